@@ -1,0 +1,77 @@
+//! Everything the planners see of one configuration: Π(X), its H0 diagram,
+//! the persistent and candidate radii, and the paper push for each radius.
+
+use glam::DVec2;
+
+use crate::push::{Push, paper_push};
+use crate::region::{PathRegion, path_region};
+use crate::scene::{Config, Scene};
+use crate::topology::{candidate_radii, h0_deaths, persistent_radii};
+
+/// Tunables of the topology, with the DESIGN defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TopologyParams {
+    /// Persistence margin ν (m).
+    pub nu: f64,
+}
+
+impl Default for TopologyParams {
+    fn default() -> Self {
+        TopologyParams { nu: 0.015 }
+    }
+}
+
+/// The topological picture of one configuration.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Analysis {
+    /// Π(X) and the obstacles in it.
+    pub region: PathRegion,
+    /// Finite H0 deaths of the region's obstacles, ascending.
+    pub deaths: Vec<f64>,
+    /// R_ν.
+    pub persistent: Vec<f64>,
+    /// R_{ν,h}.
+    pub candidates: Vec<f64>,
+}
+
+impl Analysis {
+    /// Runs Algorithm 1 and the H0 computation on `config`.
+    pub fn new(scene: &Scene, config: &Config, params: &TopologyParams) -> Self {
+        let region = path_region(scene, config);
+        let points: Vec<DVec2> = region
+            .obstacles
+            .iter()
+            .map(|&i| config.obstacles[i])
+            .collect();
+        let deaths = h0_deaths(&points);
+        let persistent = persistent_radii(&deaths, params.nu);
+        let candidates = candidate_radii(&persistent, scene.min_gap());
+        Analysis {
+            region,
+            deaths,
+            persistent,
+            candidates,
+        }
+    }
+
+    /// The radii a planner may push with: R_{ν,h}, or the whole region
+    /// (`None`) when that is empty.
+    pub fn radii(&self) -> Vec<Option<f64>> {
+        if self.candidates.is_empty() {
+            vec![None]
+        } else {
+            self.candidates.iter().map(|&r| Some(r)).collect()
+        }
+    }
+
+    /// The paper push for every radius of [`Analysis::radii`]; empty when Π(X) is.
+    pub fn pushes(&self, scene: &Scene, config: &Config) -> Vec<Push> {
+        if self.region.obstacles.is_empty() {
+            return Vec::new();
+        }
+        self.radii()
+            .into_iter()
+            .filter_map(|r| paper_push(scene, config, &self.region, r))
+            .collect()
+    }
+}

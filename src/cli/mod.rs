@@ -1,0 +1,46 @@
+//! Subcommands of the `phpush` binary, one file each.
+
+mod gen_cmd;
+mod h0_cmd;
+mod inspect_cmd;
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+/// Plans pushes that clear a path to a target on a cluttered shelf, with
+/// persistent homology choosing which groups of cylinders to push together.
+#[derive(Parser, Debug)]
+#[command(name = "phpush", version, about, long_about = None)]
+pub struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// H0 persistence diagram of 2D points read from a CSV of `x,y` rows.
+    H0(h0_cmd::Args),
+    /// Path region, H0 diagram, candidate radii and the sweep of every
+    /// candidate push of one or more scenes.
+    Inspect(inspect_cmd::Args),
+    /// Generate a seeded suite of scenes.
+    Gen(gen_cmd::Args),
+}
+
+/// Runs the parsed command; `Err` means bad input (exit code 2).
+pub fn run(cli: Cli) -> phpush::Result<ExitCode> {
+    match cli.command {
+        Command::H0(a) => h0_cmd::run(a),
+        Command::Inspect(a) => inspect_cmd::run(a),
+        Command::Gen(a) => gen_cmd::run(a),
+    }
+}
+
+/// Prints one JSON document on stdout.
+pub(crate) fn print_json(value: &serde_json::Value) {
+    match serde_json::to_string_pretty(value) {
+        Ok(s) => println!("{s}"),
+        Err(e) => eprintln!("error: could not encode JSON: {e}"),
+    }
+}

@@ -1,0 +1,152 @@
+//! Algorithm 3: the direction and the arm sweep of one paper push.
+
+use glam::DVec2;
+use serde::Serialize;
+
+use crate::frame::{Frame, Rect};
+use crate::region::PathRegion;
+use crate::scene::{Config, Scene};
+use crate::topology::{Components, crccc};
+use crate::walls::{WALL_CLEARANCE, arm_clearance, outside_x};
+
+/// Gap between the arm and the rectangle's discs when entering the side lane (m).
+pub const LANE_MARGIN: f64 = 0.005;
+/// How far the arm's rounded end stops short of the target's surface (m).
+pub const TARGET_STANDOFF: f64 = 0.005;
+/// Centroids closer than this count as equal in the direction rule.
+const TIE_TOL: f64 = 1e-9;
+
+/// Which way a sweep pushes, in the region's frame.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Direction {
+    /// Towards +y (the N side): SweepingBottomToTop.
+    Up,
+    /// Towards −y (the S side): SweepingTopToBottom.
+    Down,
+}
+
+impl Direction {
+    /// +1 for up, −1 for down.
+    pub fn sign(self) -> f64 {
+        match self {
+            Direction::Up => 1.0,
+            Direction::Down => -1.0,
+        }
+    }
+}
+
+/// One push of Algorithm 3 on the cluster CC(X, r)_c.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Push {
+    /// The radius r; `None` when R_{ν,h} was empty and the whole region is one group.
+    pub radius: Option<f64>,
+    /// Scene indices of the cluster's obstacles.
+    pub objects: Vec<usize>,
+    /// R(X, r) in the region's frame.
+    pub rect: Rect,
+    /// The direction rule's choice.
+    pub direction: Direction,
+    /// Arm tip waypoints in shelf coordinates: home, side lane outside, insert,
+    /// sweep, retract.
+    pub waypoints: Vec<DVec2>,
+}
+
+/// The direction rule of Algorithm 3, with both tie-breaks.
+pub fn direction(rect: &Rect, region: &PathRegion, scene: &Scene) -> Direction {
+    let c = rect.centre().y;
+    let cp = region.centre_y();
+    if c > cp + TIE_TOL {
+        Direction::Up
+    } else if c < cp - TIE_TOL {
+        Direction::Down
+    } else {
+        let shelf_centre = DVec2::new(scene.shelf.depth, scene.shelf.width) * 0.5;
+        let cw = region.frame.to_local(shelf_centre).y;
+        if c <= cw + TIE_TOL {
+            Direction::Down
+        } else {
+            Direction::Up
+        }
+    }
+}
+
+/// The paper's push for radius `radius` (`None`: the whole region), or `None`
+/// when the region is empty.
+pub fn paper_push(
+    scene: &Scene,
+    config: &Config,
+    region: &PathRegion,
+    radius: Option<f64>,
+) -> Option<Push> {
+    let points: Vec<DVec2> = region
+        .obstacles
+        .iter()
+        .map(|&i| config.obstacles[i])
+        .collect();
+    let comps = Components::at_radius(&points, radius.unwrap_or(f64::INFINITY));
+    let members = comps.closest(&points, region.gripper)?;
+    let rect = crccc(&points, members, &region.frame)?;
+    let dir = direction(&rect, region, scene);
+    Some(Push {
+        radius,
+        objects: members.iter().map(|&k| region.obstacles[k]).collect(),
+        rect,
+        direction: dir,
+        waypoints: sweep(scene, region, &rect, dir),
+    })
+}
+
+/// The DESIGN sweep: sideways to the lane outside the shelf, insert, sweep
+/// across until the trailing edge clears Π(X) by r, retract.
+pub fn sweep(scene: &Scene, region: &PathRegion, rect: &Rect, dir: Direction) -> Vec<DVec2> {
+    let (a, r) = (scene.arm.radius, scene.object_radius);
+    let s = dir.sign();
+    let (near, far) = match dir {
+        Direction::Up => (rect.min.y, region.band.max.y),
+        Direction::Down => (rect.max.y, region.band.min.y),
+    };
+    let reach = (rect.max.x + r).min(region.target_local.x - (r + a + TARGET_STANDOFF));
+    let centre = region.centre_y();
+    let lane = clamp_lateral(scene, &region.frame, reach, centre, near - s * (a + r + LANE_MARGIN));
+    let end = clamp_lateral(scene, &region.frame, reach, centre, far + s * (r + a));
+    let f = &region.frame;
+    vec![
+        outside_on_line(scene, f, centre),
+        outside_on_line(scene, f, lane),
+        f.to_world(DVec2::new(reach, lane)),
+        f.to_world(DVec2::new(reach, end)),
+        outside_on_line(scene, f, end),
+    ]
+}
+
+/// The point of the local line y = `v` whose shelf x is [`outside_x`].
+pub fn outside_on_line(scene: &Scene, frame: &Frame, v: f64) -> DVec2 {
+    let (sin, cos) = frame.angle.sin_cos();
+    let u = (outside_x(scene) - frame.origin.x + sin * v) / cos;
+    frame.to_world(DVec2::new(u, v))
+}
+
+/// Moves `want` back towards `safe` until the capsule with its tip at local
+/// (`u`, y) keeps [`WALL_CLEARANCE`] off every wall.
+///
+/// Clearance along a translation is concave (distance to a convex wall is
+/// convex), so the clear positions form an interval and bisection finds its end.
+pub fn clamp_lateral(scene: &Scene, frame: &Frame, u: f64, safe: f64, want: f64) -> f64 {
+    let clear = |v: f64| {
+        arm_clearance(scene, frame.to_world(DVec2::new(u, v)), frame.heading()) >= WALL_CLEARANCE
+    };
+    if clear(want) {
+        return want;
+    }
+    let (mut good, mut bad) = (safe, want);
+    for _ in 0..60 {
+        let mid = 0.5 * (good + bad);
+        if clear(mid) {
+            good = mid;
+        } else {
+            bad = mid;
+        }
+    }
+    good
+}

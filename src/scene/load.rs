@@ -1,0 +1,117 @@
+use std::path::{Path, PathBuf};
+
+use serde_json::Value;
+
+use super::Scene;
+use super::validate::validate;
+use crate::error::{Error, Result};
+
+const TOP_KEYS: &[&str] = &[
+    "name",
+    "source",
+    "units",
+    "shelf",
+    "object_radius",
+    "object_height",
+    "target",
+    "obstacles",
+    "arm",
+    "seed",
+    "generator",
+];
+const SHELF_KEYS: &[&str] = &["depth", "width"];
+const ARM_KEYS: &[&str] = &["radius", "gripper_width", "speed"];
+
+/// Reads, parses and validates the scene file at `path`.
+pub fn load_scene(path: &Path) -> Result<Scene> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    parse_scene(&bytes, path)
+}
+
+/// Parses and validates scene JSON; `path` only names the source in errors.
+pub fn parse_scene(bytes: &[u8], path: &Path) -> Result<Scene> {
+    let bad = |m: String| Error::invalid(path, m);
+    let text = std::str::from_utf8(bytes)
+        .map_err(|e| bad(format!("not a UTF-8 text file ({e}); expected scene JSON")))?;
+    if text.trim().is_empty() {
+        return Err(bad("empty file; expected scene JSON".into()));
+    }
+    let value: Value =
+        serde_json::from_str(text).map_err(|e| bad(format!("invalid JSON: {e}")))?;
+    check_keys(&value).map_err(bad)?;
+    let mut scene: Scene = serde_path_to_error::deserialize(value).map_err(|e| {
+        let at = e.path().to_string();
+        bad(format!("{}: {}", at, e.into_inner()))
+    })?;
+    if scene.name.is_empty() {
+        scene.name = path
+            .file_stem()
+            .map(|s| s.to_string_lossy().into_owned())
+            .unwrap_or_default();
+    }
+    validate(&scene).map_err(bad)?;
+    Ok(scene)
+}
+
+/// Names the first unknown key, so a typo is not silently ignored.
+fn check_keys(value: &Value) -> std::result::Result<(), String> {
+    let Value::Object(top) = value else {
+        return Err("expected a JSON object at the top level".into());
+    };
+    unknown(top, TOP_KEYS, "")?;
+    if let Some(Value::Object(shelf)) = top.get("shelf") {
+        unknown(shelf, SHELF_KEYS, "shelf.")?;
+    }
+    if let Some(Value::Object(arm)) = top.get("arm") {
+        unknown(arm, ARM_KEYS, "arm.")?;
+    }
+    Ok(())
+}
+
+fn unknown(
+    map: &serde_json::Map<String, Value>,
+    known: &[&str],
+    prefix: &str,
+) -> std::result::Result<(), String> {
+    match map.keys().find(|k| !known.contains(&k.as_str())) {
+        Some(k) => Err(format!(
+            "unknown key '{prefix}{k}' (known keys: {})",
+            known.join(", ")
+        )),
+        None => Ok(()),
+    }
+}
+
+/// Expands files and directories into the sorted list of `*.json` scene files.
+///
+/// Directories are walked recursively; a file given by name is taken whatever
+/// its extension, so a mistyped path still gets a clear error from the loader.
+pub fn scene_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            walk(p, &mut out)?;
+        } else if p.exists() {
+            out.push(p.clone());
+        } else {
+            return Err(Error::invalid(p, "no such file or directory"));
+        }
+    }
+    Ok(out)
+}
+
+fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
+    let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| Error::io(dir, e))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .collect();
+    entries.sort();
+    for p in entries {
+        if p.is_dir() {
+            walk(&p, out)?;
+        } else if p.extension().is_some_and(|x| x == "json") {
+            out.push(p);
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,92 @@
+//! Shelf scenes: the data model, the JSON file format and its validation.
+//!
+//! The frame is the shelf frame of DESIGN.md: x is depth (0 at the open edge),
+//! y is width (S wall at 0, N wall at `shelf.width`), all in metres.
+
+mod arm;
+mod load;
+mod validate;
+
+pub use arm::Arm;
+pub use load::{load_scene, parse_scene, scene_files};
+
+use glam::DVec2;
+use serde::{Deserialize, Serialize};
+
+/// Inner size of the shelf. The open edge is at x = 0.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Shelf {
+    /// Distance from the open edge to the back wall (m).
+    pub depth: f64,
+    /// Distance from the S wall to the N wall (m).
+    pub width: f64,
+}
+
+/// One shelf problem: a target behind upright cylinders of one radius.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Scene {
+    /// Short name, for tables and pictures.
+    #[serde(default)]
+    pub name: String,
+    /// Where the scene came from (free text).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub source: String,
+    /// Always `"m"`; anything else is rejected.
+    pub units: String,
+    /// The shelf's inner size.
+    pub shelf: Shelf,
+    /// Radius of every cylinder, target included (m).
+    pub object_radius: f64,
+    /// Height of every cylinder (m); only used for pictures and bookkeeping.
+    #[serde(default = "default_height")]
+    pub object_height: f64,
+    /// Centre of the target cylinder.
+    pub target: [f64; 2],
+    /// Centres of the movable obstacles. Their positions in this list are
+    /// the obstacle indices used everywhere else.
+    pub obstacles: Vec<[f64; 2]>,
+    /// Robot parameters; missing fields take the DESIGN defaults.
+    #[serde(default, skip_serializing_if = "Arm::is_default")]
+    pub arm: Arm,
+    /// Seed of the generator that made this scene, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub seed: Option<u64>,
+    /// The generator (and command) that made this scene, if any.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub generator: Option<String>,
+}
+
+fn default_height() -> f64 {
+    0.1
+}
+
+/// The positions of every cylinder at one moment: what a push changes.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Config {
+    /// Obstacle centres, in scene order.
+    pub obstacles: Vec<DVec2>,
+    /// Target centre.
+    pub target: DVec2,
+}
+
+impl Scene {
+    /// The initial configuration of the scene.
+    pub fn config(&self) -> Config {
+        Config {
+            obstacles: self.obstacles.iter().map(|p| DVec2::from(*p)).collect(),
+            target: DVec2::from(self.target),
+        }
+    }
+
+    /// Half-width w of the path region: `arm.radius + r`.
+    pub fn corridor_half_width(&self) -> f64 {
+        self.arm.radius + self.object_radius
+    }
+
+    /// The gap threshold h = 1.1·gripper_width + 2r.
+    pub fn min_gap(&self) -> f64 {
+        1.1 * self.arm.gripper_width + 2.0 * self.object_radius
+    }
+}

@@ -1,0 +1,124 @@
+use std::collections::HashMap;
+
+use super::Scene;
+
+/// Centres closer than 2r by more than this overlap.
+pub(crate) const OVERLAP_TOL: f64 = 1e-6;
+/// Largest accepted magnitude of any length or coordinate, in metres.
+const MAX_LENGTH: f64 = 1000.0;
+
+type Check = std::result::Result<(), String>;
+
+/// Checks everything DESIGN.md requires of a scene; the message names the culprit.
+pub(super) fn validate(s: &Scene) -> Check {
+    if s.units != "m" {
+        return Err(format!(
+            "units must be \"m\" (metres), found \"{}\"",
+            s.units
+        ));
+    }
+    positive("shelf.depth", s.shelf.depth)?;
+    positive("shelf.width", s.shelf.width)?;
+    positive("object_radius", s.object_radius)?;
+    positive("object_height", s.object_height)?;
+    positive("arm.radius", s.arm.radius)?;
+    positive("arm.gripper_width", s.arm.gripper_width)?;
+    positive("arm.speed", s.arm.speed)?;
+    let w = s.corridor_half_width();
+    if 2.0 * w > s.shelf.width {
+        return Err(format!(
+            "shelf.width {} m is narrower than the arm's corridor 2w = {} m",
+            s.shelf.width,
+            2.0 * w
+        ));
+    }
+    finite_point("target", s.target)?;
+    for (i, p) in s.obstacles.iter().enumerate() {
+        finite_point(&format!("obstacle {i}"), *p)?;
+    }
+    inside_walls("the target", s.target, s)?;
+    for (i, p) in s.obstacles.iter().enumerate() {
+        inside_walls(&format!("obstacle {i}"), *p, s)?;
+    }
+    no_overlaps(s)
+}
+
+fn positive(name: &str, v: f64) -> Check {
+    if !v.is_finite() || v <= 0.0 {
+        return Err(format!("{name} must be a positive number of metres, found {v}"));
+    }
+    if v > MAX_LENGTH {
+        return Err(format!("{name} = {v} is out of range (at most {MAX_LENGTH})"));
+    }
+    Ok(())
+}
+
+fn finite_point(name: &str, p: [f64; 2]) -> Check {
+    if p.iter().any(|c| !c.is_finite() || c.abs() > MAX_LENGTH) {
+        return Err(format!("{name} has a non-finite or out-of-range coordinate {p:?}"));
+    }
+    Ok(())
+}
+
+fn inside_walls(name: &str, p: [f64; 2], s: &Scene) -> Check {
+    let r = s.object_radius;
+    let [x, y] = p;
+    let outside = [
+        (r - y, "outside the S wall"),
+        (y + r - s.shelf.width, "outside the N wall"),
+        (x + r - s.shelf.depth, "outside the back wall"),
+        (r - x, "over the open edge"),
+    ];
+    for (excess, side) in outside {
+        if excess > OVERLAP_TOL {
+            return Err(format!("{name} lies {:.1} mm {side}", excess * 1e3));
+        }
+    }
+    Ok(())
+}
+
+/// Finds the first overlapping pair with a uniform grid, so 10⁵ obstacles stay fast.
+fn no_overlaps(s: &Scene) -> Check {
+    let r = s.object_radius;
+    let cell = 2.0 * r;
+    let key = |p: [f64; 2]| ((p[0] / cell).floor() as i64, (p[1] / cell).floor() as i64);
+    // Index 0 is the target, obstacle i is i + 1, so reports can name either.
+    let points: Vec<[f64; 2]> = std::iter::once(s.target)
+        .chain(s.obstacles.iter().copied())
+        .collect();
+    let mut grid: HashMap<(i64, i64), Vec<usize>> = HashMap::new();
+    for (i, p) in points.iter().enumerate() {
+        grid.entry(key(*p)).or_default().push(i);
+    }
+    let mut worst: Option<(usize, usize, f64)> = None;
+    for (i, p) in points.iter().enumerate() {
+        let (cx, cy) = key(*p);
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for &j in grid.get(&(cx + dx, cy + dy)).into_iter().flatten() {
+                    if j <= i {
+                        continue;
+                    }
+                    let d = ((p[0] - points[j][0]).powi(2) + (p[1] - points[j][1]).powi(2)).sqrt();
+                    let depth = 2.0 * r - d;
+                    if depth > OVERLAP_TOL && worst.is_none_or(|(a, b, _)| (i, j) < (a, b)) {
+                        worst = Some((i, j, depth));
+                    }
+                }
+            }
+        }
+    }
+    match worst {
+        None => Ok(()),
+        Some((i, j, depth)) => {
+            let name = |k: usize| {
+                if k == 0 {
+                    "the target".to_string()
+                } else {
+                    format!("obstacle {}", k - 1)
+                }
+            };
+            Err(format!("{} overlaps {} by {:.1} mm", name(i), name(j), depth * 1e3))
+        }
+    }
+}

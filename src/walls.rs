@@ -1,0 +1,79 @@
+//! The arm capsule against the shelf walls, in the shelf frame.
+
+use glam::DVec2;
+
+use crate::scene::Scene;
+
+/// How far the arm capsule is kept off every wall (m).
+pub const WALL_CLEARANCE: f64 = 0.001;
+
+/// Where arm moves outside the shelf happen: the tip this far before the open
+/// edge, so the capsule clears the wall ends.
+pub fn outside_x(scene: &Scene) -> f64 {
+    -(scene.arm.radius + 0.01)
+}
+
+/// Length of the modelled arm link behind the tip: long enough that its back
+/// end is always outside the shelf.
+pub fn arm_length(scene: &Scene) -> f64 {
+    2.0 * (scene.shelf.depth + scene.shelf.width) + 1.0
+}
+
+/// The arm link as a segment `(back end, tip)` for a tip and unit heading.
+pub fn arm_segment(scene: &Scene, tip: DVec2, heading: DVec2) -> (DVec2, DVec2) {
+    (tip - heading * arm_length(scene), tip)
+}
+
+/// The three walls as segments on their inner faces.
+pub fn wall_segments(scene: &Scene) -> [(DVec2, DVec2); 3] {
+    let (d, w) = (scene.shelf.depth, scene.shelf.width);
+    [
+        (DVec2::new(0.0, 0.0), DVec2::new(d, 0.0)),
+        (DVec2::new(0.0, w), DVec2::new(d, w)),
+        (DVec2::new(d, 0.0), DVec2::new(d, w)),
+    ]
+}
+
+/// Signed clearance between the arm capsule and the nearest wall (m): negative
+/// when it cuts into one, or when the tip is beyond a wall.
+pub fn arm_clearance(scene: &Scene, tip: DVec2, heading: DVec2) -> f64 {
+    let beyond = tip.y < 0.0 || tip.y > scene.shelf.width || tip.x > scene.shelf.depth;
+    if beyond {
+        return -1.0;
+    }
+    let (a, b) = arm_segment(scene, tip, heading);
+    wall_segments(scene)
+        .iter()
+        .map(|&(p, q)| segment_distance(a, b, p, q))
+        .fold(f64::INFINITY, f64::min)
+        - scene.arm.radius
+}
+
+/// Distance from point `p` to segment `ab`.
+pub fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
+    let ab = b - a;
+    let t = if ab.length_squared() > 0.0 {
+        ((p - a).dot(ab) / ab.length_squared()).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    p.distance(a + ab * t)
+}
+
+/// Distance between segments `ab` and `cd` (0 when they cross).
+pub fn segment_distance(a: DVec2, b: DVec2, c: DVec2, d: DVec2) -> f64 {
+    let cross = |o: DVec2, p: DVec2, q: DVec2| (p - o).perp_dot(q - o);
+    let (d1, d2) = (cross(a, b, c), cross(a, b, d));
+    let (d3, d4) = (cross(c, d, a), cross(c, d, b));
+    if d1 * d2 < 0.0 && d3 * d4 < 0.0 {
+        return 0.0;
+    }
+    [
+        point_segment_distance(a, c, d),
+        point_segment_distance(b, c, d),
+        point_segment_distance(c, a, b),
+        point_segment_distance(d, a, b),
+    ]
+    .into_iter()
+    .fold(f64::INFINITY, f64::min)
+}
