@@ -117,7 +117,11 @@ fn attempt(kind: Kind, seed: u64, rng: &mut ChaCha8Rng) -> Option<Scene> {
         };
         let p = round(p);
         let inside = p.x >= RADIUS && p.x <= d - RADIUS && p.y >= RADIUS && p.y <= width - RADIUS;
-        if inside && placed.iter().all(|q| q.distance(p) >= 2.0 * RADIUS + SPACING) {
+        if inside
+            && placed
+                .iter()
+                .all(|q| q.distance(p) >= 2.0 * RADIUS + SPACING)
+        {
             placed.push(p);
             scene.obstacles.push(p.into());
         }

@@ -31,7 +31,10 @@ pub fn parse_points_csv(bytes: &[u8], path: &Path) -> Result<Vec<DVec2>> {
         if record.len() != 2 {
             return Err(Error::invalid(
                 path,
-                format!("line {line}: expected 2 columns x,y, found {}", record.len()),
+                format!(
+                    "line {line}: expected 2 columns x,y, found {}",
+                    record.len()
+                ),
             ));
         }
         let coord = |s: &str| -> Result<f64> {

@@ -108,7 +108,13 @@ pub fn sweep(scene: &Scene, region: &PathRegion, rect: &Rect, dir: Direction) ->
     };
     let reach = (rect.max.x + r).min(region.target_local.x - (r + a + TARGET_STANDOFF));
     let centre = region.centre_y();
-    let lane = clamp_lateral(scene, &region.frame, reach, centre, near - s * (a + r + LANE_MARGIN));
+    let lane = clamp_lateral(
+        scene,
+        &region.frame,
+        reach,
+        centre,
+        near - s * (a + r + LANE_MARGIN),
+    );
     let end = clamp_lateral(scene, &region.frame, reach, centre, far + s * (r + a));
     let f = &region.frame;
     vec![

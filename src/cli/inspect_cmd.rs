@@ -39,7 +39,11 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     }
     if a.json {
         let single = files.len() == 1 && a.scenes.len() == 1 && a.scenes[0].is_file();
-        super::print_json(&if single { docs.remove(0) } else { Value::Array(docs) });
+        super::print_json(&if single {
+            docs.remove(0)
+        } else {
+            Value::Array(docs)
+        });
     }
     Ok(ExitCode::SUCCESS)
 }
@@ -90,7 +94,9 @@ fn print_summary(file: &std::path::Path, an: &Analysis, pushes: &[Push]) {
     println!("  R_ν:             [{}]", fmt(&an.persistent));
     println!("  R_ν,h:           [{}]", fmt(&an.candidates));
     for p in pushes {
-        let r = p.radius.map_or("whole region".to_string(), |r| format!("r = {r:.4}"));
+        let r = p
+            .radius
+            .map_or("whole region".to_string(), |r| format!("r = {r:.4}"));
         println!(
             "  push {r}: objects {:?}, {:?}, {} waypoints",
             p.objects,

@@ -36,8 +36,7 @@ pub fn parse_scene(bytes: &[u8], path: &Path) -> Result<Scene> {
     if text.trim().is_empty() {
         return Err(bad("empty file; expected scene JSON".into()));
     }
-    let value: Value =
-        serde_json::from_str(text).map_err(|e| bad(format!("invalid JSON: {e}")))?;
+    let value: Value = serde_json::from_str(text).map_err(|e| bad(format!("invalid JSON: {e}")))?;
     check_keys(&value).map_err(bad)?;
     let mut scene: Scene = serde_path_to_error::deserialize(value).map_err(|e| {
         let at = e.path().to_string();

@@ -45,17 +45,23 @@ pub(super) fn validate(s: &Scene) -> Check {
 
 fn positive(name: &str, v: f64) -> Check {
     if !v.is_finite() || v <= 0.0 {
-        return Err(format!("{name} must be a positive number of metres, found {v}"));
+        return Err(format!(
+            "{name} must be a positive number of metres, found {v}"
+        ));
     }
     if v > MAX_LENGTH {
-        return Err(format!("{name} = {v} is out of range (at most {MAX_LENGTH})"));
+        return Err(format!(
+            "{name} = {v} is out of range (at most {MAX_LENGTH})"
+        ));
     }
     Ok(())
 }
 
 fn finite_point(name: &str, p: [f64; 2]) -> Check {
     if p.iter().any(|c| !c.is_finite() || c.abs() > MAX_LENGTH) {
-        return Err(format!("{name} has a non-finite or out-of-range coordinate {p:?}"));
+        return Err(format!(
+            "{name} has a non-finite or out-of-range coordinate {p:?}"
+        ));
     }
     Ok(())
 }
@@ -118,7 +124,12 @@ fn no_overlaps(s: &Scene) -> Check {
                     format!("obstacle {}", k - 1)
                 }
             };
-            Err(format!("{} overlaps {} by {:.1} mm", name(i), name(j), depth * 1e3))
+            Err(format!(
+                "{} overlaps {} by {:.1} mm",
+                name(i),
+                name(j),
+                depth * 1e3
+            ))
         }
     }
 }

@@ -42,10 +42,13 @@ impl Components {
         self.groups
             .iter()
             .map(|g| (dist(g), g))
-            .fold(None, |best: Option<(f64, &Vec<usize>)>, (d, g)| match best {
-                Some((bd, _)) if bd <= d => best,
-                _ => Some((d, g)),
-            })
+            .fold(
+                None,
+                |best: Option<(f64, &Vec<usize>)>, (d, g)| match best {
+                    Some((bd, _)) if bd <= d => best,
+                    _ => Some((d, g)),
+                },
+            )
             .map(|(_, g)| g.as_slice())
     }
 }

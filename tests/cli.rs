@@ -1,0 +1,154 @@
+//! The real binary: JSON contracts, help text and exit codes.
+use std::path::Path;
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn phpush(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_phpush"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
+fn json(out: &Output) -> Value {
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).expect("stdout is one JSON document")
+}
+
+fn tmp(name: &str) -> std::path::PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join("cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+#[test]
+fn h0_json_has_bars_with_null_infinity() {
+    let csv = tmp("square.csv");
+    std::fs::write(&csv, "x,y\n0,0\n1,0\n# comment\n0,1\n\n1,1\n0,0\n").unwrap();
+    let v = json(&phpush(&["h0", "--json", csv.to_str().unwrap()]));
+    let bars = v["bars"].as_array().unwrap();
+    // Unit square plus a duplicate: three merges at 1, the duplicate's 0-bar dropped.
+    assert_eq!(bars.len(), 4);
+    for b in &bars[..3] {
+        assert_eq!(b[0].as_f64(), Some(0.0));
+        assert_eq!(b[1].as_f64(), Some(1.0));
+    }
+    assert!(bars[3][1].is_null());
+}
+
+#[test]
+fn inspect_json_follows_the_design_contract() {
+    let v = json(&phpush(&["inspect", "--json", "scenes/fig1/fig1.json"]));
+    let region = &v["path_region"];
+    assert_eq!(region["angle"].as_f64(), Some(0.0));
+    let blockers: Vec<u64> = region["obstacles"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_u64().unwrap())
+        .collect();
+    assert_eq!(blockers, vec![0, 1, 2, 3, 4, 5, 6]);
+    let deaths = v["h0_deaths"].as_array().unwrap();
+    assert_eq!(deaths.len(), blockers.len() - 1);
+    let cand = v["candidate_radii"].as_array().unwrap();
+    let pushes = v["pushes"].as_array().unwrap();
+    assert_eq!(pushes.len(), cand.len());
+    for (p, r) in pushes.iter().zip(cand) {
+        assert_eq!(&p["radius"], r);
+        assert_eq!(p["rect"].as_array().unwrap().len(), 4);
+        assert!(["up", "down"].contains(&p["direction"].as_str().unwrap()));
+        assert!(
+            p["waypoints"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .all(|w| w.as_array().unwrap().len() == 2)
+        );
+        assert!(!p["objects"].as_array().unwrap().is_empty());
+    }
+}
+
+#[test]
+fn inspect_over_a_folder_gives_an_array() {
+    let v = json(&phpush(&["inspect", "--json", "scenes/papallas"]));
+    assert_eq!(v.as_array().unwrap().len(), 10);
+}
+
+#[test]
+fn gen_is_reproducible() {
+    let (a, b) = (tmp("gen_a"), tmp("gen_b"));
+    for d in [&a, &b] {
+        let out = phpush(&[
+            "gen",
+            "--kind",
+            "random",
+            "--count",
+            "3",
+            "--seed",
+            "9",
+            "--out",
+            d.to_str().unwrap(),
+            "--json",
+        ]);
+        assert_eq!(json(&out)["files"].as_array().unwrap().len(), 3);
+    }
+    for k in 1..=3 {
+        let name = format!("random-{k:03}.json");
+        assert_eq!(
+            std::fs::read(a.join(&name)).unwrap(),
+            std::fs::read(b.join(&name)).unwrap()
+        );
+    }
+}
+
+#[test]
+fn help_is_real_and_exits_zero() {
+    for cmd in ["h0", "inspect", "gen"] {
+        let out = phpush(&[cmd, "--help"]);
+        assert!(out.status.success());
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(text.contains("--json") && text.len() > 200, "{cmd}: {text}");
+    }
+}
+
+fn assert_bad(args: &[&str], want: &str) {
+    let out = phpush(args);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+    assert!(err.contains(want), "{args:?}: wanted '{want}' in '{err}'");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+#[test]
+fn bad_input_and_usage_exit_2_with_a_message() {
+    let text = tmp("text.csv");
+    std::fs::write(&text, "1,2\nhello,3\n").unwrap();
+    let cols = tmp("cols.csv");
+    std::fs::write(&cols, "1,2\n3,4,5\n").unwrap();
+    let bad_scene = tmp("bad.json");
+    std::fs::write(&bad_scene, "{\"units\": \"m\"").unwrap();
+    assert_bad(
+        &["h0", text.to_str().unwrap()],
+        "line 2: 'hello' is not a finite number",
+    );
+    assert_bad(
+        &["h0", cols.to_str().unwrap()],
+        "line 2: expected 2 columns x,y, found 3",
+    );
+    assert_bad(&["h0", "no/such/file.csv"], "no/such/file.csv");
+    assert_bad(
+        &["inspect", bad_scene.to_str().unwrap()],
+        "bad.json: invalid JSON",
+    );
+    assert_bad(&["inspect", "missing.json"], "missing.json: no such file");
+    assert_bad(
+        &["gen", "--kind", "dense", "--out", "x"],
+        "invalid value 'dense'",
+    );
+    assert_bad(&["frobnicate"], "unrecognized subcommand");
+}

@@ -1,0 +1,24 @@
+// Shared helpers for the integration tests (included with `mod common_scene;`).
+#![allow(dead_code)]
+
+use phpush::scene::{Arm, Scene, Shelf};
+
+/// A 0.6 m × 0.6 m shelf with r = 0.03 and the default arm, so w = 0.07.
+pub fn scene(target: [f64; 2], obstacles: &[[f64; 2]]) -> Scene {
+    Scene {
+        name: "test".into(),
+        source: String::new(),
+        units: "m".into(),
+        shelf: Shelf {
+            depth: 0.6,
+            width: 0.6,
+        },
+        object_radius: 0.03,
+        object_height: 0.1,
+        target,
+        obstacles: obstacles.to_vec(),
+        arm: Arm::default(),
+        seed: None,
+        generator: None,
+    }
+}
