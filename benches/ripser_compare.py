@@ -25,8 +25,11 @@ BIN = ROOT / "target" / "release" / "phpush"
 
 
 def ripser_bars(x):
+    # ripser.py's distances for duplicate points come out as ~1e-8 rather than 0
+    # (rounding in its distance computation); those are the zero-length bars it
+    # means to drop, so bars below the 2e-6 tolerance are dropped here too.
     d = ripser(x, maxdim=0)["dgms"][0]
-    return sorted((float(b), float(e)) for b, e in d)
+    return sorted((float(b), float(e)) for b, e in d if e > 2e-6)
 
 
 def phpush_bars(x, path):

@@ -7,13 +7,18 @@
 #![warn(missing_docs)]
 
 pub mod analysis;
+pub mod backend;
 pub mod error;
+pub mod execute;
 pub mod frame;
 pub mod generate;
+pub mod planner;
 pub mod points;
 pub mod push;
+pub mod reach;
 pub mod region;
 pub mod scene;
+pub mod sim;
 pub mod topology;
 pub mod walls;
 

@@ -1,8 +1,10 @@
 //! Subcommands of the `phpush` binary, one file each.
 
+mod bench_cmd;
 mod gen_cmd;
 mod h0_cmd;
 mod inspect_cmd;
+mod solve_cmd;
 
 use std::process::ExitCode;
 
@@ -26,6 +28,10 @@ enum Command {
     Inspect(inspect_cmd::Args),
     /// Generate a seeded suite of scenes.
     Gen(gen_cmd::Args),
+    /// Plan pushes for one scene with one planner, then execute the plan on rapier.
+    Solve(solve_cmd::Args),
+    /// Every scene × planner: JSONL results and the paper's comparison table.
+    Bench(bench_cmd::Args),
 }
 
 /// Runs the parsed command; `Err` means bad input (exit code 2).
@@ -34,6 +40,8 @@ pub fn run(cli: Cli) -> phpush::Result<ExitCode> {
         Command::H0(a) => h0_cmd::run(a),
         Command::Inspect(a) => inspect_cmd::run(a),
         Command::Gen(a) => gen_cmd::run(a),
+        Command::Solve(a) => solve_cmd::run(a),
+        Command::Bench(a) => bench_cmd::run(a),
     }
 }
 

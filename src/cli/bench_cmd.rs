@@ -1,0 +1,264 @@
+use std::collections::{BTreeMap, HashSet};
+use std::fs::OpenOptions;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::sync::Mutex;
+
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+use serde_json::Value;
+
+use super::solve_cmd::{PlanOpts, solve_one};
+use phpush::backend::select;
+use phpush::error::Error;
+use phpush::planner::{PLANNER_NAMES, planner_by_name};
+use phpush::scene::{load_scene, scene_files};
+use phpush::sim::PhysicsParams;
+
+/// Runs every scene × planner, appending one JSONL line per finished pair,
+/// and prints the paper's table per scene folder and planner.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// Scene files or directories (searched recursively).
+    #[arg(required = true)]
+    scenes: Vec<PathBuf>,
+    /// Comma-separated planners.
+    #[arg(long, value_delimiter = ',', default_values_t = PLANNER_NAMES.iter().map(|s| s.to_string()))]
+    planners: Vec<String>,
+    /// JSONL results file; each finished pair is appended and flushed at once.
+    #[arg(long, default_value = "results.jsonl")]
+    out: PathBuf,
+    /// Keep the valid lines already in --out and run only the missing pairs;
+    /// a half-written last line is dropped and redone.
+    #[arg(long)]
+    resume: bool,
+    /// Pairs run in parallel (default: the number of cores).
+    #[arg(long)]
+    jobs: Option<usize>,
+    #[command(flatten)]
+    opts: PlanOpts,
+    /// Print the table as JSON on stdout.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> phpush::Result<ExitCode> {
+    let settings = a.opts.settings()?;
+    for p in &a.planners {
+        planner_by_name(p)?;
+    }
+    let files = scene_files(&a.scenes)?;
+    let scenes = files
+        .iter()
+        .map(|f| load_scene(f).map(|s| (f.clone(), s)))
+        .collect::<phpush::Result<Vec<_>>>()?;
+    let backend = select(a.opts.backend, PhysicsParams::default())?;
+    eprintln!(
+        "backend: {} ({}); {}",
+        backend.info.name, backend.info.adapter, backend.info.reason
+    );
+    let mut lines = if a.resume {
+        read_valid(&a.out)?
+    } else {
+        Vec::new()
+    };
+    rewrite(&a.out, &lines)?;
+    let done: HashSet<(String, String)> = lines.iter().filter_map(key).collect();
+    let todo: Vec<(usize, &String)> = scenes
+        .iter()
+        .enumerate()
+        .flat_map(|(i, _)| a.planners.iter().map(move |p| (i, p)))
+        .filter(|(i, p)| !done.contains(&(files[*i].display().to_string(), p.to_string())))
+        .collect();
+    eprintln!(
+        "{} pairs to run, {} already in {}",
+        todo.len(),
+        done.len(),
+        a.out.display()
+    );
+    let bar = ProgressBar::new(todo.len() as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed_precise} eta {eta} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    let file = Mutex::new(
+        OpenOptions::new()
+            .append(true)
+            .open(&a.out)
+            .map_err(|e| Error::io(&a.out, e))?,
+    );
+    let fresh = Mutex::new(Vec::new());
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.jobs.unwrap_or(0))
+        .build()
+        .map_err(|e| Error::Input(format!("cannot start {} threads: {e}", a.jobs.unwrap_or(0))))?;
+    let result: phpush::Result<()> = pool.install(|| {
+        todo.par_iter().try_for_each(|&(i, name)| {
+            let (path, scene) = &scenes[i];
+            let planner = planner_by_name(name)?;
+            let mut doc = solve_one(
+                scene,
+                path,
+                planner.as_ref(),
+                backend.sim.as_ref(),
+                &backend.info,
+                &settings,
+                &a.opts,
+            )?;
+            doc["folder"] = Value::String(folder_of(path));
+            let text = serde_json::to_string(&doc).map_err(|e| Error::Input(e.to_string()))?;
+            {
+                let mut f = file
+                    .lock()
+                    .map_err(|_| Error::Input("results file lock poisoned".into()))?;
+                writeln!(f, "{text}")
+                    .and_then(|_| f.flush())
+                    .map_err(|e| Error::io(&a.out, e))?;
+            }
+            bar.set_message(format!("{} {}", scene.name, name));
+            bar.inc(1);
+            if let Ok(mut v) = fresh.lock() {
+                v.push(doc);
+            }
+            Ok(())
+        })
+    });
+    bar.finish_and_clear();
+    result?;
+    lines.extend(fresh.into_inner().unwrap_or_default());
+    let table = summarise(&lines, &a.planners);
+    if a.json {
+        super::print_json(&serde_json::to_value(&table).unwrap_or(Value::Null));
+    } else {
+        print_table(&table);
+    }
+    eprintln!("results: {}", a.out.display());
+    Ok(ExitCode::SUCCESS)
+}
+
+fn folder_of(path: &Path) -> String {
+    path.parent()
+        .and_then(|p| p.file_name())
+        .map_or_else(|| ".".into(), |n| n.to_string_lossy().into_owned())
+}
+
+fn key(v: &Value) -> Option<(String, String)> {
+    Some((
+        v["scene"].as_str()?.to_string(),
+        v["planner"].as_str()?.to_string(),
+    ))
+}
+
+/// The lines of `path` that parse and name a scene and planner; others (a
+/// line cut short by a kill) are dropped so they are run again.
+pub fn read_valid(path: &Path) -> phpush::Result<Vec<Value>> {
+    let text = match std::fs::read_to_string(path) {
+        Ok(t) => t,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(Vec::new()),
+        Err(e) => return Err(Error::io(path, e)),
+    };
+    let mut seen = HashSet::new();
+    Ok(text
+        .lines()
+        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
+        .filter(|v| key(v).is_some_and(|k| seen.insert(k)))
+        .collect())
+}
+
+/// Writes `lines` to `path` through a temporary file, so a kill never leaves
+/// the file half-rewritten.
+fn rewrite(path: &Path, lines: &[Value]) -> phpush::Result<()> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    }
+    let tmp = path.with_extension("jsonl.tmp");
+    let mut text = String::new();
+    for l in lines {
+        text.push_str(&serde_json::to_string(l).unwrap_or_default());
+        text.push('\n');
+    }
+    std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
+}
+
+/// One row of the paper's table.
+#[derive(Debug, serde::Serialize)]
+pub struct Row {
+    folder: String,
+    planner: String,
+    scenes: usize,
+    success_rate: f64,
+    mean_actions: Option<f64>,
+    mean_planning_s: f64,
+    median_planning_s: f64,
+    mean_execution_s: Option<f64>,
+}
+
+/// The table per scene folder and planner, in planner order.
+pub fn summarise(lines: &[Value], planners: &[String]) -> Vec<Row> {
+    let mut groups: BTreeMap<(String, usize), Vec<&Value>> = BTreeMap::new();
+    for l in lines {
+        let (Some(f), Some(p)) = (l["folder"].as_str(), l["planner"].as_str()) else {
+            continue;
+        };
+        let order = planners.iter().position(|x| x == p).unwrap_or(usize::MAX);
+        groups.entry((f.to_string(), order)).or_default().push(l);
+    }
+    groups
+        .into_iter()
+        .map(|((folder, _), g)| {
+            let ok: Vec<&&Value> = g
+                .iter()
+                .filter(|v| v["success"].as_bool() == Some(true))
+                .collect();
+            let mean =
+                |xs: Vec<f64>| (!xs.is_empty()).then(|| xs.iter().sum::<f64>() / xs.len() as f64);
+            let mut plan: Vec<f64> = g
+                .iter()
+                .filter_map(|v| v["planning_time_s"].as_f64())
+                .collect();
+            plan.sort_by(f64::total_cmp);
+            Row {
+                planner: g[0]["planner"].as_str().unwrap_or("?").to_string(),
+                folder,
+                scenes: g.len(),
+                success_rate: ok.len() as f64 / g.len() as f64,
+                mean_actions: mean(
+                    ok.iter()
+                        .map(|v| v["actions"].as_array().map_or(0, Vec::len) as f64)
+                        .collect(),
+                ),
+                mean_planning_s: mean(plan.clone()).unwrap_or(0.0),
+                median_planning_s: plan.get(plan.len() / 2).copied().unwrap_or(0.0),
+                mean_execution_s: mean(
+                    ok.iter()
+                        .filter_map(|v| v["execution_time_s"].as_f64())
+                        .collect(),
+                ),
+            }
+        })
+        .collect()
+}
+
+/// The table as Markdown.
+pub fn print_table(rows: &[Row]) {
+    println!(
+        "| folder | planner | scenes | success | mean actions | mean planning (s) | median planning (s) | mean execution (s) |"
+    );
+    println!("|---|---|---:|---:|---:|---:|---:|---:|");
+    let opt = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |x| format!("{x:.p$}"));
+    for r in rows {
+        println!(
+            "| {} | {} | {} | {:.0}% | {} | {:.3} | {:.3} | {} |",
+            r.folder,
+            r.planner,
+            r.scenes,
+            100.0 * r.success_rate,
+            opt(r.mean_actions, 2),
+            r.mean_planning_s,
+            r.median_planning_s,
+            opt(r.mean_execution_s, 1),
+        );
+    }
+}

@@ -1,0 +1,197 @@
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Duration;
+
+use serde_json::{Value, json};
+
+use phpush::backend::{BackendChoice, select};
+use phpush::error::Error;
+use phpush::execute::{ExecuteParams, Execution, execute};
+use phpush::planner::{Action, Budget, Plan, PlanSettings, planner_by_name};
+use phpush::scene::{Config, Scene, load_scene};
+use phpush::sim::{BackendInfo, PhysicsParams, RapierSim, Simulator};
+
+/// Options shared by `solve` and `bench`.
+#[derive(clap::Args, Debug, Clone)]
+pub struct PlanOpts {
+    /// Simulator the planner uses: auto picks the GPU on a hardware adapter,
+    /// else rapier2d; cpu forces rapier2d; gpu forces the WGSL kernel.
+    #[arg(long, value_enum, default_value = "auto")]
+    pub backend: BackendChoice,
+    /// Planning budget per scene and planner (s).
+    #[arg(long, default_value_t = 300.0)]
+    pub time_limit: f64,
+    /// Most search nodes per solve.
+    #[arg(long, default_value_t = Budget::default().max_nodes)]
+    pub max_nodes: usize,
+    /// Most pushes per plan.
+    #[arg(long, default_value_t = Budget::default().max_depth)]
+    pub max_depth: usize,
+    /// Seed of the sampling planners (grtc, random) and of the noise.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+    /// Std. dev. of the initial cylinder positions at execution (m).
+    #[arg(long, default_value_t = 0.0)]
+    pub pose_noise: f64,
+    /// Std. dev. of the executed arm waypoints (m).
+    #[arg(long, default_value_t = 0.0)]
+    pub actuation_noise: f64,
+    /// A push or an episode that moves the target further than this fails (m).
+    #[arg(long, default_value_t = 0.05)]
+    pub max_target_shift: f64,
+}
+
+impl PlanOpts {
+    /// Planner settings from the flags; bad numbers are usage errors.
+    pub fn settings(&self) -> phpush::Result<PlanSettings> {
+        let ok = |name: &str, v: f64| {
+            if v.is_finite() && v >= 0.0 {
+                Ok(v)
+            } else {
+                Err(Error::Input(format!(
+                    "--{name} must be a finite number ≥ 0, got {v}"
+                )))
+            }
+        };
+        let time = ok("time-limit", self.time_limit)?;
+        ok("pose-noise", self.pose_noise)?;
+        ok("actuation-noise", self.actuation_noise)?;
+        Ok(PlanSettings {
+            budget: Budget {
+                time: Duration::from_secs_f64(time),
+                max_nodes: self.max_nodes,
+                max_depth: self.max_depth,
+            },
+            max_target_shift: ok("max-target-shift", self.max_target_shift)?,
+            seed: self.seed,
+            ..PlanSettings::default()
+        })
+    }
+
+    /// Execution noise from the flags.
+    pub fn execute_params(&self) -> ExecuteParams {
+        ExecuteParams {
+            pose_noise: self.pose_noise,
+            actuation_noise: self.actuation_noise,
+            seed: self.seed,
+            max_target_shift: self.max_target_shift,
+        }
+    }
+}
+
+/// Plans a push sequence for one scene, then executes it on rapier.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// The scene file.
+    scene: PathBuf,
+    /// phia, phis, phia+, phis+, ooa, grtc or random.
+    #[arg(long, default_value = "phis+")]
+    planner: String,
+    #[command(flatten)]
+    opts: PlanOpts,
+    /// Print the DESIGN's solve JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> phpush::Result<ExitCode> {
+    let settings = a.opts.settings()?;
+    let planner = planner_by_name(&a.planner)?;
+    let scene = load_scene(&a.scene)?;
+    let backend = select(a.opts.backend, PhysicsParams::default())?;
+    eprintln!(
+        "backend: {} ({}); {}",
+        backend.info.name, backend.info.adapter, backend.info.reason
+    );
+    let doc = solve_one(
+        &scene,
+        &a.scene,
+        planner.as_ref(),
+        backend.sim.as_ref(),
+        &backend.info,
+        &settings,
+        &a.opts,
+    )?;
+    let success = doc["success"].as_bool() == Some(true);
+    if a.json {
+        super::print_json(&doc);
+    } else {
+        println!(
+            "{}: {} {} in {} pushes, planning {:.3} s, execution {:.1} s, {} nodes",
+            a.scene.display(),
+            a.planner,
+            if success { "succeeded" } else { "failed" },
+            doc["actions"].as_array().map_or(0, Vec::len),
+            doc["planning_time_s"].as_f64().unwrap_or(0.0),
+            doc["execution_time_s"].as_f64().unwrap_or(0.0),
+            doc["nodes_expanded"],
+        );
+    }
+    Ok(if success {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::from(1)
+    })
+}
+
+/// Plans and executes one scene; the DESIGN's solve JSON.
+pub fn solve_one(
+    scene: &Scene,
+    path: &Path,
+    planner: &dyn phpush::planner::Planner,
+    sim: &dyn Simulator,
+    info: &BackendInfo,
+    settings: &PlanSettings,
+    opts: &PlanOpts,
+) -> phpush::Result<Value> {
+    let plan = planner.plan(scene, sim, settings)?;
+    let exec = execute(
+        scene,
+        &plan.actions,
+        &RapierSim::default(),
+        &opts.execute_params(),
+    );
+    Ok(solve_json(path, planner.name(), &plan, &exec, info))
+}
+
+fn solve_json(
+    path: &Path,
+    planner: &str,
+    plan: &Plan,
+    exec: &Execution,
+    info: &BackendInfo,
+) -> Value {
+    let actions: Vec<Value> = plan
+        .actions
+        .iter()
+        .enumerate()
+        .map(|(i, a)| action_json(a, exec.states.get(i)))
+        .collect();
+    json!({
+        "scene": path.display().to_string(),
+        "planner": planner,
+        "status": plan.status,
+        "success": exec.success,
+        "failure": exec.failure,
+        "actions": actions,
+        "planning_time_s": plan.planning_time.as_secs_f64(),
+        "execution_time_s": exec.execution_time,
+        "nodes_expanded": plan.nodes_expanded,
+        "backend": info,
+    })
+}
+
+fn action_json(a: &Action, state: Option<&Config>) -> Value {
+    let pts = |v: &[glam::DVec2]| v.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>();
+    json!({
+        "primitive": a.primitive,
+        "radius": a.radius,
+        "objects": a.objects,
+        "direction": a.direction,
+        "waypoints": pts(&a.waypoints),
+        "state_after": state.map(|c| json!({
+            "obstacles": pts(&c.obstacles),
+            "target": [c.target.x, c.target.y],
+        })),
+    })
+}

@@ -1,0 +1,73 @@
+use glam::DVec2;
+use serde::Serialize;
+
+use crate::push::{Direction, Push};
+use crate::scene::{Config, Scene};
+use crate::sim::{Job, polyline_length};
+
+/// Which primitive an action uses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Primitive {
+    /// The paper's sweep (Algorithm 3).
+    Sweep,
+    /// The paper's sweep in the direction the rule did not pick.
+    ReverseSweep,
+    /// Insert along a lane beside the deepest blocker, past it, and push it
+    /// sideways away from the corridor with the arm's end.
+    TipPush,
+    /// A straight push of one object towards a sampled goal (GRTC).
+    Straight,
+}
+
+/// One push as planned: the arm's tip waypoints and what it aims to move.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Action {
+    /// The primitive.
+    pub primitive: Primitive,
+    /// The persistent radius used, if any (`None`: the whole region, or no PH).
+    pub radius: Option<f64>,
+    /// Scene indices of the obstacles the push aims at.
+    pub objects: Vec<usize>,
+    /// Sweep direction, for sweeps.
+    pub direction: Option<Direction>,
+    /// Tip waypoints in the shelf frame, starting and ending outside the shelf.
+    pub waypoints: Vec<DVec2>,
+    /// Unit heading of the arm link during the push.
+    pub heading: DVec2,
+}
+
+impl Action {
+    /// An action from a paper push, with the arm pointing along `heading`.
+    pub fn from_push(push: Push, primitive: Primitive, heading: DVec2) -> Self {
+        Action {
+            primitive,
+            radius: push.radius,
+            objects: push.objects,
+            direction: Some(push.direction),
+            waypoints: push.waypoints,
+            heading,
+        }
+    }
+
+    /// Arm path length of this action when the arm starts at `from` (m).
+    pub fn path_length(&self, from: DVec2) -> f64 {
+        let first = self.waypoints.first().copied().unwrap_or(from);
+        from.distance(first) + polyline_length(&self.waypoints)
+    }
+
+    /// Where the arm is after this action.
+    pub fn end(&self, from: DVec2) -> DVec2 {
+        self.waypoints.last().copied().unwrap_or(from)
+    }
+
+    /// The simulator job of this action from `start`.
+    pub fn job<'a>(&self, scene: &'a Scene, start: &Config) -> Job<'a> {
+        Job {
+            scene,
+            start: start.clone(),
+            path: self.waypoints.clone(),
+            heading: self.heading,
+        }
+    }
+}

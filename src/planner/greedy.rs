@@ -1,0 +1,145 @@
+use glam::DVec2;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+use super::primitives::sweep_at;
+use super::{
+    Action, Clock, Plan, PlanSettings, Planner, Primitive, PrimitiveSet, Status, Transition, judge,
+};
+use crate::analysis::Analysis;
+use crate::error::Result;
+use crate::planner::candidate_actions;
+use crate::push::{Direction, paper_push, sweep};
+use crate::reach::is_goal;
+use crate::scene::{Config, Scene};
+use crate::sim::Simulator;
+
+/// OOA's fixed radius: below any centre distance, so every cluster is one object.
+pub const OOA_RADIUS: f64 = 0.01;
+
+/// How a greedy planner picks its next push.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GreedyRule {
+    /// PHIA (Algorithm 4): r_m = min R_{ν,h}.
+    MinRadius,
+    /// OOA: r_m = 0.01, one object at a time.
+    OneObject,
+    /// Random: a seeded random r from R_{ν,h} and a random direction.
+    Random,
+}
+
+/// One push at a time until Π(X) is empty: PHIA, OOA and the random baseline.
+#[derive(Clone, Debug)]
+pub struct Greedy {
+    rule: GreedyRule,
+    set: PrimitiveSet,
+}
+
+impl Greedy {
+    /// A greedy planner.
+    pub fn new(rule: GreedyRule, set: PrimitiveSet) -> Self {
+        Greedy { rule, set }
+    }
+
+    /// The pushes to try, best first. The paper versions try exactly one;
+    /// PHIA+ falls back to the other candidates when the first one fails.
+    fn choices(
+        &self,
+        scene: &Scene,
+        cfg: &Config,
+        an: &Analysis,
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<Action> {
+        match (self.rule, self.set) {
+            (GreedyRule::MinRadius, PrimitiveSet::Paper) => sweep_at(scene, cfg, an, an.radii()[0])
+                .into_iter()
+                .collect(),
+            (GreedyRule::MinRadius, PrimitiveSet::Plus) => {
+                candidate_actions(scene, cfg, an, self.set)
+            }
+            (GreedyRule::OneObject, _) => sweep_at(scene, cfg, an, Some(OOA_RADIUS))
+                .into_iter()
+                .collect(),
+            (GreedyRule::Random, _) => {
+                let radii = an.radii();
+                let r = radii[rng.random_range(0..radii.len())];
+                let dir = if rng.random_bool(0.5) {
+                    Direction::Up
+                } else {
+                    Direction::Down
+                };
+                let heading = an.region.frame.heading();
+                paper_push(scene, cfg, &an.region, r)
+                    .map(|mut p| {
+                        p.waypoints = sweep(scene, &an.region, &p.rect, dir);
+                        p.direction = dir;
+                        Action::from_push(p, Primitive::Sweep, heading)
+                    })
+                    .into_iter()
+                    .collect()
+            }
+        }
+    }
+}
+
+impl Planner for Greedy {
+    fn name(&self) -> &'static str {
+        match (self.rule, self.set) {
+            (GreedyRule::MinRadius, PrimitiveSet::Paper) => "phia",
+            (GreedyRule::MinRadius, PrimitiveSet::Plus) => "phia+",
+            (GreedyRule::OneObject, _) => "ooa",
+            (GreedyRule::Random, _) => "random",
+        }
+    }
+
+    fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan> {
+        let clock = Clock::start(settings.budget.time);
+        let mut rng = ChaCha8Rng::seed_from_u64(super::scene_seed(scene, settings.seed));
+        let mut cfg = scene.config();
+        let mut actions = Vec::new();
+        let mut nodes = 0;
+        let finish = |status, actions, nodes| Plan {
+            status,
+            actions,
+            nodes_expanded: nodes,
+            planning_time: clock.elapsed(),
+        };
+        loop {
+            if is_goal(scene, &cfg) {
+                return Ok(finish(Status::Solved, actions, nodes));
+            }
+            let b = &settings.budget;
+            if clock.expired() || nodes >= b.max_nodes || actions.len() >= b.max_depth {
+                return Ok(finish(Status::Budget, actions, nodes));
+            }
+            nodes += 1;
+            let an = Analysis::new(scene, &cfg, &settings.topology);
+            if an.region.obstacles.is_empty() {
+                // Π(X) is empty but the reach is not clear: no push can help.
+                return Ok(finish(Status::Infeasible, actions, nodes));
+            }
+            let tries = self.choices(scene, &cfg, &an, &mut rng);
+            let jobs: Vec<_> = tries.iter().map(|a| a.job(scene, &cfg)).collect();
+            let outcomes = sim.run(&jobs)?;
+            let next = tries.into_iter().zip(outcomes).find_map(|(a, out)| {
+                match judge(scene, settings, &out) {
+                    Transition::Moved(c) => Some((a, c)),
+                    _ => None,
+                }
+            });
+            match next {
+                Some((a, c)) => {
+                    actions.push(a);
+                    cfg = c;
+                }
+                None => return Ok(finish(Status::Infeasible, actions, nodes)),
+            }
+        }
+    }
+}
+
+/// The arm's start: outside the shelf on the initial centre line.
+pub(crate) fn home(scene: &Scene) -> DVec2 {
+    let cfg = scene.config();
+    crate::reach::reach_path(scene, &cfg)[0]
+}

@@ -1,0 +1,164 @@
+//! Planners: the paper's PHIA and PHIS, the baselines OOA, GRTC and random,
+//! and the improved-primitive searches PHIA+ and PHIS+.
+//!
+//! They share one small interface, [`Planner`], with [`Budget`]s that stop a
+//! solve and a [`Status`] for outcomes that are not errors.
+
+mod action;
+mod greedy;
+mod grtc;
+mod phis;
+mod primitives;
+mod transition;
+
+pub use action::{Action, Primitive};
+pub(crate) use greedy::home as home_of;
+pub use greedy::{Greedy, GreedyRule};
+pub use grtc::Grtc;
+pub use phis::{Phis, PhisSearch};
+pub use primitives::{PrimitiveSet, candidate_actions};
+pub use transition::{Transition, judge};
+
+use std::time::{Duration, Instant};
+
+use serde::Serialize;
+
+use crate::analysis::TopologyParams;
+use crate::error::{Error, Result};
+use crate::scene::Scene;
+use crate::sim::Simulator;
+
+/// Limits that stop a solve.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Budget {
+    /// Wall-clock planning time.
+    pub time: Duration,
+    /// Most search nodes to expand.
+    pub max_nodes: usize,
+    /// Most pushes in a plan.
+    pub max_depth: usize,
+}
+
+impl Default for Budget {
+    fn default() -> Self {
+        Budget {
+            time: Duration::from_secs(300),
+            max_nodes: 5_000,
+            max_depth: 12,
+        }
+    }
+}
+
+/// Settings every planner reads.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PlanSettings {
+    /// When to stop.
+    pub budget: Budget,
+    /// ν for the persistent radii.
+    pub topology: TopologyParams,
+    /// A push that moves the target further than this from its start fails (m).
+    pub max_target_shift: f64,
+    /// Seed of the planners that sample (GRTC, random).
+    pub seed: u64,
+}
+
+impl Default for PlanSettings {
+    fn default() -> Self {
+        PlanSettings {
+            budget: Budget::default(),
+            topology: TopologyParams::default(),
+            max_target_shift: 0.05,
+            seed: 0,
+        }
+    }
+}
+
+/// How a solve ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Status {
+    /// A plan reaches the goal on the planner's own model.
+    Solved,
+    /// A budget ran out first.
+    Budget,
+    /// The planner has no way on: every branch failed.
+    Infeasible,
+}
+
+/// A planner's answer.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// How the solve ended.
+    pub status: Status,
+    /// The pushes, in order (empty unless solved, or for a partial greedy plan).
+    pub actions: Vec<Action>,
+    /// Search nodes expanded.
+    pub nodes_expanded: usize,
+    /// Wall-clock planning time.
+    pub planning_time: Duration,
+}
+
+/// One planning algorithm.
+pub trait Planner: Send + Sync {
+    /// The name used on the command line and in results.
+    fn name(&self) -> &'static str;
+    /// Plans a push sequence for `scene` from its initial configuration.
+    fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan>;
+}
+
+/// Every planner name, in table order.
+pub const PLANNER_NAMES: &[&str] = &["phia", "phis", "phia+", "phis+", "ooa", "grtc", "random"];
+
+/// The planner called `name`.
+pub fn planner_by_name(name: &str) -> Result<Box<dyn Planner>> {
+    Ok(match name {
+        "phia" => Box::new(Greedy::new(GreedyRule::MinRadius, PrimitiveSet::Paper)),
+        "phia+" => Box::new(Greedy::new(GreedyRule::MinRadius, PrimitiveSet::Plus)),
+        "ooa" => Box::new(Greedy::new(GreedyRule::OneObject, PrimitiveSet::Paper)),
+        "random" => Box::new(Greedy::new(GreedyRule::Random, PrimitiveSet::Paper)),
+        "phis" => Box::new(Phis::new(PrimitiveSet::Paper)),
+        "phis+" => Box::new(Phis::new(PrimitiveSet::Plus)),
+        "grtc" => Box::new(Grtc::default()),
+        _ => {
+            return Err(Error::Input(format!(
+                "unknown planner '{name}' (known: {})",
+                PLANNER_NAMES.join(", ")
+            )));
+        }
+    })
+}
+
+/// A wall-clock deadline.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Clock {
+    start: Instant,
+    limit: Duration,
+}
+
+impl Clock {
+    pub(crate) fn start(limit: Duration) -> Self {
+        Clock {
+            start: Instant::now(),
+            limit,
+        }
+    }
+
+    pub(crate) fn expired(&self) -> bool {
+        self.start.elapsed() >= self.limit
+    }
+
+    pub(crate) fn elapsed(&self) -> Duration {
+        self.start.elapsed()
+    }
+}
+
+/// A stable per-scene seed, so sampling planners differ across scenes but
+/// repeat across runs.
+pub(crate) fn scene_seed(scene: &Scene, seed: u64) -> u64 {
+    scene
+        .name
+        .bytes()
+        .fold(0xcbf2_9ce4_8422_2325u64 ^ seed, |h, b| {
+            (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
+        })
+}

@@ -1,0 +1,201 @@
+use glam::DVec2;
+
+use super::greedy::home;
+use super::{Action, Clock, Plan, PlanSettings, Planner, PrimitiveSet, Status, Transition, judge};
+use crate::analysis::Analysis;
+use crate::error::Result;
+use crate::planner::candidate_actions;
+use crate::reach::{is_goal, reach_path};
+use crate::scene::{Config, Scene};
+use crate::sim::{Job, Outcome, Simulator, polyline_length};
+
+/// PHIS (Algorithm 5): breadth-first over every radius of R_{ν,h}, each layer
+/// one simulator batch; the answer is the successful path with the least
+/// execution time.
+#[derive(Clone, Debug)]
+pub struct Phis {
+    set: PrimitiveSet,
+}
+
+impl Phis {
+    /// PHIS over `set`.
+    pub fn new(set: PrimitiveSet) -> Self {
+        Phis { set }
+    }
+}
+
+impl Planner for Phis {
+    fn name(&self) -> &'static str {
+        match self.set {
+            PrimitiveSet::Paper => "phis",
+            PrimitiveSet::Plus => "phis+",
+        }
+    }
+
+    fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan> {
+        let mut search = PhisSearch::new(scene, *settings, self.set);
+        loop {
+            let jobs = search.next_jobs();
+            if jobs.is_empty() {
+                break;
+            }
+            // Chunks keep the time limit honoured inside a wide layer.
+            let chunk = 4 * rayon::current_num_threads().max(1);
+            let mut outcomes = Vec::with_capacity(jobs.len());
+            for part in jobs.chunks(chunk) {
+                if search.clock.expired() {
+                    break;
+                }
+                outcomes.extend(sim.run(part)?);
+            }
+            search.absorb(outcomes);
+        }
+        Ok(search.finish())
+    }
+}
+
+#[derive(Clone, Debug)]
+struct Node {
+    config: Config,
+    /// Arm path length so far (m).
+    cost: f64,
+    /// Where the arm is.
+    at: DVec2,
+    parent: Option<usize>,
+    action: Option<Action>,
+    depth: usize,
+}
+
+/// One PHIS search as a state machine, so a bench can put the layers of many
+/// scenes into one simulator batch: call [`PhisSearch::next_jobs`], run the jobs,
+/// hand the outcomes to [`PhisSearch::absorb`], until no jobs come.
+pub struct PhisSearch<'a> {
+    scene: &'a Scene,
+    settings: PlanSettings,
+    set: PrimitiveSet,
+    clock: Clock,
+    nodes: Vec<Node>,
+    layer: Vec<usize>,
+    pending: Vec<(usize, Action)>,
+    best: Option<(f64, usize)>,
+    expanded: usize,
+    budget_hit: bool,
+}
+
+impl<'a> PhisSearch<'a> {
+    /// A search from the scene's initial configuration.
+    pub fn new(scene: &'a Scene, settings: PlanSettings, set: PrimitiveSet) -> Self {
+        let root = Node {
+            config: scene.config(),
+            cost: 0.0,
+            at: home(scene),
+            parent: None,
+            action: None,
+            depth: 0,
+        };
+        PhisSearch {
+            scene,
+            settings,
+            set,
+            clock: Clock::start(settings.budget.time),
+            nodes: vec![root],
+            layer: vec![0],
+            pending: Vec::new(),
+            best: None,
+            expanded: 0,
+            budget_hit: false,
+        }
+    }
+
+    fn beaten(&self, cost: f64) -> bool {
+        self.best.is_some_and(|(b, _)| cost >= b)
+    }
+
+    /// Goal-tests the current layer, expands what is left of it, and returns
+    /// the simulator jobs of every child; empty when the search is over.
+    pub fn next_jobs(&mut self) -> Vec<Job<'a>> {
+        if self.clock.expired() {
+            self.budget_hit |= !self.layer.is_empty();
+            self.layer.clear();
+        }
+        let budget = self.settings.budget;
+        for n in std::mem::take(&mut self.layer) {
+            let node = &self.nodes[n];
+            if self.beaten(node.cost) {
+                continue;
+            }
+            if is_goal(self.scene, &node.config) {
+                let reach = reach_path(self.scene, &node.config);
+                let total = node.cost + node.at.distance(reach[0]) + polyline_length(&reach);
+                if !self.beaten(total) {
+                    self.best = Some((total, n));
+                }
+                continue;
+            }
+            if node.depth >= budget.max_depth || self.expanded >= budget.max_nodes {
+                self.budget_hit = true;
+                continue;
+            }
+            self.expanded += 1;
+            let an = Analysis::new(self.scene, &node.config, &self.settings.topology);
+            let (cost, at) = (node.cost, node.at);
+            for a in candidate_actions(self.scene, &node.config, &an, self.set) {
+                if !self.beaten(cost + a.path_length(at)) {
+                    self.pending.push((n, a));
+                }
+            }
+        }
+        self.pending
+            .iter()
+            .map(|(n, a)| a.job(self.scene, &self.nodes[*n].config))
+            .collect()
+    }
+
+    /// Takes the outcomes of the last [`PhisSearch::next_jobs`], in order; fewer
+    /// outcomes than jobs means the time ran out mid-layer.
+    pub fn absorb(&mut self, outcomes: Vec<Outcome>) {
+        if outcomes.len() < self.pending.len() {
+            self.budget_hit = true;
+        }
+        let pending = std::mem::take(&mut self.pending);
+        for ((n, a), out) in pending.into_iter().zip(outcomes) {
+            if let Transition::Moved(config) = judge(self.scene, &self.settings, &out) {
+                let parent = &self.nodes[n];
+                let node = Node {
+                    config,
+                    cost: parent.cost + a.path_length(parent.at),
+                    at: a.end(parent.at),
+                    parent: Some(n),
+                    depth: parent.depth + 1,
+                    action: Some(a),
+                };
+                self.layer.push(self.nodes.len());
+                self.nodes.push(node);
+            }
+        }
+    }
+
+    /// The plan: the cheapest successful path found, else why there is none.
+    pub fn finish(self) -> Plan {
+        let status = match (self.best, self.budget_hit) {
+            (Some(_), _) => Status::Solved,
+            (None, true) => Status::Budget,
+            (None, false) => Status::Infeasible,
+        };
+        let mut actions = Vec::new();
+        let mut cur = self.best.map(|(_, n)| n);
+        while let Some(n) = cur {
+            if let Some(a) = &self.nodes[n].action {
+                actions.push(a.clone());
+            }
+            cur = self.nodes[n].parent;
+        }
+        actions.reverse();
+        Plan {
+            status,
+            actions,
+            nodes_expanded: self.expanded,
+            planning_time: self.clock.elapsed(),
+        }
+    }
+}

@@ -1,0 +1,56 @@
+use crate::analysis::Analysis;
+use crate::planner::action::{Action, Primitive};
+use crate::push::{Direction, paper_push, sweep};
+use crate::scene::{Config, Scene};
+
+/// Which pushes a planner may choose among.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PrimitiveSet {
+    /// The paper's sweep only, one per candidate radius (the reference).
+    Paper,
+    /// The paper's sweep plus the improved primitives.
+    Plus,
+}
+
+/// Every candidate action for `config`: one paper sweep per radius of
+/// R_{ν,h} (or the whole region), and with [`PrimitiveSet::Plus`] the extra
+/// primitives beside them.
+pub fn candidate_actions(
+    scene: &Scene,
+    config: &Config,
+    analysis: &Analysis,
+    set: PrimitiveSet,
+) -> Vec<Action> {
+    let heading = analysis.region.frame.heading();
+    let mut out = Vec::new();
+    for push in analysis.pushes(scene, config) {
+        if set == PrimitiveSet::Plus {
+            let other = match push.direction {
+                Direction::Up => Direction::Down,
+                Direction::Down => Direction::Up,
+            };
+            let mut reverse = push.clone();
+            reverse.direction = other;
+            reverse.waypoints = sweep(scene, &analysis.region, &push.rect, other);
+            out.push(Action::from_push(reverse, Primitive::ReverseSweep, heading));
+        }
+        out.insert(
+            out.len()
+                .saturating_sub(usize::from(set == PrimitiveSet::Plus)),
+            Action::from_push(push, Primitive::Sweep, heading),
+        );
+    }
+    out
+}
+
+/// The paper sweep at one radius (`None`: the whole region).
+pub fn sweep_at(
+    scene: &Scene,
+    config: &Config,
+    analysis: &Analysis,
+    radius: Option<f64>,
+) -> Option<Action> {
+    let heading = analysis.region.frame.heading();
+    paper_push(scene, config, &analysis.region, radius)
+        .map(|p| Action::from_push(p, Primitive::Sweep, heading))
+}

@@ -1,0 +1,50 @@
+//! The final straight reach to the target, and the goal test every planner and
+//! the executor share.
+
+use glam::{DVec2, Vec2};
+use parry2d::math::Pose;
+use parry2d::query;
+use parry2d::shape::{Ball, Capsule};
+
+use crate::push::outside_on_line;
+use crate::region::path_region;
+use crate::scene::{Config, Scene};
+use crate::walls::{arm_clearance, arm_segment};
+
+/// The reach as tip waypoints: from outside the shelf on the centre line of
+/// Π(X) to the grasp point, one object radius short of the target's centre.
+pub fn reach_path(scene: &Scene, config: &Config) -> Vec<DVec2> {
+    let region = path_region(scene, config);
+    let grasp = config.target - region.frame.heading() * scene.object_radius;
+    vec![
+        outside_on_line(scene, &region.frame, region.centre_y()),
+        grasp,
+    ]
+}
+
+/// True when the arm capsule at the end of the reach touches no obstacle and
+/// no wall. The arm link trails back out of the shelf, so the final pose
+/// covers every pose of the straight reach.
+pub fn reach_is_clear(scene: &Scene, config: &Config) -> bool {
+    let region = path_region(scene, config);
+    let heading = region.frame.heading();
+    let path = reach_path(scene, config);
+    let grasp = path[path.len() - 1];
+    if arm_clearance(scene, grasp, heading) < 0.0 {
+        return false;
+    }
+    let (a, b) = arm_segment(scene, grasp, heading);
+    let f = |v: DVec2| Vec2::new(v.x as f32, v.y as f32);
+    let arm = Capsule::new(f(a), f(b), scene.arm.radius as f32);
+    let disc = Ball::new(scene.object_radius as f32);
+    config.obstacles.iter().all(|p| {
+        let pose = Pose::from_translation(f(*p));
+        query::intersection_test(&Pose::IDENTITY, &arm, &pose, &disc)
+            .is_ok_and(|hit| !hit.intersecting)
+    })
+}
+
+/// The goal: Π(X) is empty and the straight reach is collision-free.
+pub fn is_goal(scene: &Scene, config: &Config) -> bool {
+    path_region(scene, config).obstacles.is_empty() && reach_is_clear(scene, config)
+}

@@ -1,0 +1,175 @@
+//! The transition model: what a batch of arm pushes does to the cylinders.
+//!
+//! One trait, [`Simulator`], takes a *batch* of [`Job`]s (a configuration and an
+//! arm polyline each) and returns one [`Outcome`] per job. A PHIS layer across
+//! every scene of a run is one call. Backends: [`RapierSim`] on the CPU (the
+//! reference physics) and the WGSL kernel on the GPU.
+
+mod path;
+mod rapier;
+
+pub use path::{PathSampler, polyline_length};
+pub use rapier::RapierSim;
+
+use glam::DVec2;
+use serde::Serialize;
+
+use crate::error::Result;
+use crate::scene::{Config, Scene};
+use crate::walls::arm_clearance;
+
+/// A disc whose centre moved less than this did not move (m).
+pub const MOVE_TOL: f64 = 1e-4;
+
+/// Physical constants shared by both backends, with documented defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PhysicsParams {
+    /// Mass of every cylinder (kg).
+    pub disc_mass: f64,
+    /// Coulomb friction coefficient between a cylinder and the shelf floor.
+    pub floor_friction: f64,
+    /// Friction coefficient of cylinder–cylinder and arm–cylinder contacts.
+    pub contact_friction: f64,
+    /// Gravity (m/s²); with `floor_friction` it sets the sliding deceleration μg.
+    pub gravity: f64,
+    /// Rapier time step (s).
+    pub dt: f64,
+    /// Longest the discs may coast after the arm stops (s).
+    pub settle_time: f64,
+    /// Longest arm advance per GPU substep (m).
+    pub max_step: f64,
+    /// Projection iterations per GPU substep.
+    pub iterations: u32,
+}
+
+impl Default for PhysicsParams {
+    fn default() -> Self {
+        PhysicsParams {
+            disc_mass: 0.25,
+            floor_friction: 0.4,
+            contact_friction: 0.3,
+            gravity: 9.81,
+            dt: 1.0 / 60.0,
+            settle_time: 0.5,
+            max_step: 0.002,
+            iterations: 8,
+        }
+    }
+}
+
+/// One rollout: the arm follows `path` (tip waypoints, shelf frame) with its
+/// link pointing back along `heading`, starting from `start`.
+#[derive(Clone, Debug)]
+pub struct Job<'a> {
+    /// The scene (shelf, radii, arm).
+    pub scene: &'a Scene,
+    /// Where every cylinder is before the push.
+    pub start: Config,
+    /// Tip waypoints.
+    pub path: Vec<DVec2>,
+    /// Unit heading of the arm link (tip minus tail direction).
+    pub heading: DVec2,
+}
+
+/// What one rollout did.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Outcome {
+    /// Final obstacle centres (the start, if the state went non-finite).
+    #[serde(skip)]
+    pub end: Config,
+    /// Indices of the obstacles that moved more than [`MOVE_TOL`].
+    pub moved: Vec<usize>,
+    /// A cylinder left the shelf (over the open edge or through a wall).
+    pub left_shelf: bool,
+    /// The arm capsule touched a wall somewhere along the path.
+    pub arm_hit_wall: bool,
+    /// The state went non-finite (NaN or infinite); `end` is then `start`.
+    pub non_finite: bool,
+    /// Simulation steps taken.
+    pub substeps: u64,
+}
+
+impl Outcome {
+    /// Builds the outcome of a rollout from its start and end states.
+    /// Discs that moved less than [`MOVE_TOL`] keep their start position
+    /// exactly, so float noise never reads as a change of configuration.
+    pub fn from_states(job: &Job, mut end: Config, substeps: u64) -> Outcome {
+        let finite = end.target.is_finite() && end.obstacles.iter().all(|p| p.is_finite());
+        if !finite {
+            return Outcome {
+                end: job.start.clone(),
+                moved: Vec::new(),
+                left_shelf: false,
+                arm_hit_wall: arm_hits_wall(job),
+                non_finite: true,
+                substeps,
+            };
+        }
+        let mut moved = Vec::new();
+        for (i, (e, s)) in end
+            .obstacles
+            .iter_mut()
+            .zip(&job.start.obstacles)
+            .enumerate()
+        {
+            if e.distance(*s) > MOVE_TOL {
+                moved.push(i);
+            } else {
+                *e = *s;
+            }
+        }
+        if end.target.distance(job.start.target) <= MOVE_TOL {
+            end.target = job.start.target;
+        }
+        let left_shelf = std::iter::once(&end.target)
+            .chain(&end.obstacles)
+            .any(|p| off_shelf(job.scene, *p));
+        Outcome {
+            end,
+            moved,
+            left_shelf,
+            arm_hit_wall: arm_hits_wall(job),
+            non_finite: false,
+            substeps,
+        }
+    }
+
+    /// True when the push broke a rule: anything left the shelf, the arm hit a
+    /// wall, or the state went non-finite.
+    pub fn broke_rule(&self) -> bool {
+        self.left_shelf || self.arm_hit_wall || self.non_finite
+    }
+}
+
+/// A centre over the open edge (the cylinder falls), or beyond a wall's face
+/// (it went through the wall).
+fn off_shelf(scene: &Scene, p: DVec2) -> bool {
+    p.x < 0.0 || p.x > scene.shelf.depth || p.y < 0.0 || p.y > scene.shelf.width
+}
+
+/// The arm moves by translations, so checking each waypoint is exact: along
+/// a translation the clearance to a convex wall is concave.
+fn arm_hits_wall(job: &Job) -> bool {
+    job.path
+        .iter()
+        .any(|&p| arm_clearance(job.scene, p, job.heading) < 0.0)
+}
+
+/// Which backend runs, on which adapter, and why it was chosen.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct BackendInfo {
+    /// `"cpu"` (rapier2d) or `"gpu"` (WGSL).
+    pub name: String,
+    /// The adapter (GPU) or the CPU engine.
+    pub adapter: String,
+    /// Why this backend was chosen.
+    pub reason: String,
+}
+
+/// A transition model over batches of jobs.
+pub trait Simulator: Send + Sync {
+    /// Which backend this is.
+    fn info(&self) -> BackendInfo;
+    /// Runs every job; the outcomes are in job order.
+    fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>>;
+}

@@ -1,0 +1,187 @@
+use glam::{DVec2, Vec2};
+use rapier2d::prelude::*;
+use rayon::prelude::*;
+
+use super::{BackendInfo, Job, Outcome, PathSampler, PhysicsParams};
+use crate::error::Result;
+use crate::scene::{Config, Scene};
+use crate::walls::{arm_length, outside_x};
+
+/// Wall thickness in the physics world (m).
+const WALL: f32 = 0.05;
+/// Discs slower than this are at rest (m/s).
+const REST_SPEED: f32 = 1e-4;
+
+/// The reference physics: rapier2d with dynamic discs, Coulomb floor friction
+/// and a kinematic capsule arm, one world per job, jobs spread with rayon.
+#[derive(Clone, Debug, Default)]
+pub struct RapierSim {
+    /// Physical constants.
+    pub params: PhysicsParams,
+}
+
+impl RapierSim {
+    /// A simulator with `params`.
+    pub fn new(params: PhysicsParams) -> Self {
+        RapierSim { params }
+    }
+
+    /// One rollout in a fresh world.
+    pub fn rollout(&self, job: &Job) -> Outcome {
+        let mut world = World::new(job, &self.params);
+        let step = job.scene.arm.speed * self.params.dt;
+        let mut substeps = 0u64;
+        let sampler = PathSampler::new(&job.path, step, outside_x(job.scene));
+        if let Some(p) = sampler.start() {
+            world.place_arm(p);
+        }
+        for tip in sampler {
+            world.step(tip);
+            substeps += 1;
+        }
+        let settle_steps = (self.params.settle_time / self.params.dt).ceil() as u64;
+        let last = job.path.last().copied().unwrap_or(DVec2::ZERO);
+        for _ in 0..settle_steps {
+            if world.at_rest() {
+                break;
+            }
+            world.step(last);
+            substeps += 1;
+        }
+        Outcome::from_states(job, world.config(), substeps)
+    }
+}
+
+impl super::Simulator for RapierSim {
+    fn info(&self) -> BackendInfo {
+        BackendInfo {
+            name: "cpu".into(),
+            adapter: format!("rapier2d on {} threads", rayon::current_num_threads()),
+            reason: String::new(),
+        }
+    }
+
+    fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>> {
+        Ok(jobs.par_iter().map(|j| self.rollout(j)).collect())
+    }
+}
+
+fn v2(p: DVec2) -> Vector {
+    Vec2::new(p.x as f32, p.y as f32)
+}
+
+/// One job's physics world.
+struct World {
+    world: PhysicsWorld,
+    discs: Vec<RigidBodyHandle>,
+    arm: RigidBodyHandle,
+    slow_down: f32,
+}
+
+impl World {
+    fn new(job: &Job, p: &PhysicsParams) -> Self {
+        let s: &Scene = job.scene;
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vector::ZERO;
+        world.integration_parameters.dt = p.dt as f32;
+        // Objects are centimetres across: scale rapier's tolerances to them.
+        world.integration_parameters.length_unit = 0.1;
+        add_walls(&mut world, s, p);
+        let r = s.object_radius as f32;
+        let density = p.disc_mass as f32 / (std::f32::consts::PI * r * r);
+        let mut discs = Vec::with_capacity(job.start.obstacles.len() + 1);
+        for c in std::iter::once(&job.start.target).chain(&job.start.obstacles) {
+            let body = RigidBodyBuilder::dynamic()
+                .translation(v2(*c))
+                .lock_rotations();
+            let collider = ColliderBuilder::ball(r)
+                .density(density)
+                .friction(p.contact_friction as f32)
+                .restitution(0.0);
+            discs.push(world.insert(body, collider).0);
+        }
+        let tail = v2(-job.heading * arm_length(s));
+        let arm_body = RigidBodyBuilder::kinematic_position_based();
+        let arm_shape =
+            ColliderBuilder::capsule_from_endpoints(tail, Vector::ZERO, s.arm.radius as f32)
+                .friction(p.contact_friction as f32);
+        let arm = world.insert(arm_body, arm_shape).0;
+        World {
+            world,
+            discs,
+            arm,
+            slow_down: (p.floor_friction * p.gravity * p.dt) as f32,
+        }
+    }
+
+    fn place_arm(&mut self, tip: DVec2) {
+        if let Some(b) = self.world.bodies.get_mut(self.arm) {
+            b.set_translation(v2(tip), true);
+        }
+    }
+
+    /// Floor friction as a Coulomb impulse on each disc, then one rapier step.
+    fn step(&mut self, tip: DVec2) {
+        for &h in &self.discs {
+            if let Some(b) = self.world.bodies.get_mut(h) {
+                let v = b.linvel();
+                let speed = v.length();
+                if speed > 0.0 {
+                    let keep = (speed - self.slow_down).max(0.0) / speed;
+                    b.set_linvel(v * keep, false);
+                }
+            }
+        }
+        if let Some(b) = self.world.bodies.get_mut(self.arm) {
+            b.set_next_kinematic_translation(v2(tip));
+        }
+        self.world.step();
+    }
+
+    fn at_rest(&self) -> bool {
+        self.discs.iter().all(|&h| {
+            self.world
+                .bodies
+                .get(h)
+                .is_none_or(|b| b.linvel().length() < REST_SPEED)
+        })
+    }
+
+    fn config(&self) -> Config {
+        let pos = |h: &RigidBodyHandle| {
+            self.world.bodies.get(*h).map_or(DVec2::NAN, |b| {
+                let t = b.translation();
+                DVec2::new(t.x as f64, t.y as f64)
+            })
+        };
+        Config {
+            target: pos(&self.discs[0]),
+            obstacles: self.discs[1..].iter().map(pos).collect(),
+        }
+    }
+}
+
+/// Static S, N and back walls, flush with the shelf's inner faces; the open
+/// edge (x < 0) has none.
+fn add_walls(world: &mut PhysicsWorld, s: &Scene, p: &PhysicsParams) {
+    let (d, w) = (s.shelf.depth as f32, s.shelf.width as f32);
+    let walls = [
+        (
+            Vec2::new(d / 2.0 + WALL, -WALL),
+            Vec2::new(d / 2.0 + WALL, WALL),
+        ),
+        (
+            Vec2::new(d / 2.0 + WALL, w + WALL),
+            Vec2::new(d / 2.0 + WALL, WALL),
+        ),
+        (
+            Vec2::new(d + WALL, w / 2.0),
+            Vec2::new(WALL, w / 2.0 + 2.0 * WALL),
+        ),
+    ];
+    for (centre, half) in walls {
+        let body = RigidBodyBuilder::fixed().translation(centre);
+        let collider = ColliderBuilder::cuboid(half.x, half.y).friction(p.contact_friction as f32);
+        world.insert(body, collider);
+    }
+}

@@ -1,0 +1,110 @@
+//! The rapier backend: pushes do what a push should, rest stays rest, walls hold,
+//! and results do not depend on the thread count.
+mod common_scene;
+
+use common_scene::scene;
+use glam::DVec2;
+use phpush::push::paper_push;
+use phpush::region::path_region;
+use phpush::scene::{Scene, load_scene, scene_files};
+use phpush::sim::{Job, Outcome, RapierSim, Simulator};
+
+fn paper_job(s: &Scene) -> Job<'_> {
+    let cfg = s.config();
+    let region = path_region(s, &cfg);
+    let push = paper_push(s, &cfg, &region, None).expect("a blocker");
+    Job {
+        scene: s,
+        start: cfg,
+        path: push.waypoints,
+        heading: region.frame.heading(),
+    }
+}
+
+fn run(s: &Scene) -> Outcome {
+    RapierSim::default().run(&[paper_job(s)]).unwrap().remove(0)
+}
+
+#[test]
+fn lone_disc_is_swept_out_of_the_corridor() {
+    let s = scene([0.5, 0.3], &[[0.25, 0.31]]);
+    let out = run(&s);
+    assert_eq!(out.moved, vec![0]);
+    assert!(!out.broke_rule());
+    let region = path_region(&s, &out.end);
+    assert!(
+        region.obstacles.is_empty(),
+        "ended at {}",
+        out.end.obstacles[0]
+    );
+    assert!(out.end.target.distance(DVec2::new(0.5, 0.3)) < 1e-3);
+}
+
+#[test]
+fn three_touching_discs_all_leave_the_corridor() {
+    let s = scene([0.5, 0.3], &[[0.25, 0.27], [0.25, 0.33], [0.302, 0.30]]);
+    let out = run(&s);
+    assert_eq!(out.moved, vec![0, 1, 2]);
+    let region = path_region(&s, &out.end);
+    assert!(
+        region.obstacles.is_empty(),
+        "left in Π: {:?}",
+        region.obstacles
+    );
+}
+
+#[test]
+fn discs_at_rest_stay_at_rest() {
+    // The arm sweeps one disc; the others are far from its path.
+    let s = scene([0.5, 0.3], &[[0.25, 0.31], [0.5, 0.1], [0.55, 0.5]]);
+    let out = run(&s);
+    assert_eq!(out.moved, vec![0]);
+    for i in [1, 2] {
+        assert_eq!(out.end.obstacles[i], s.config().obstacles[i]);
+    }
+}
+
+#[test]
+fn walls_hold_on_every_paper_push_of_the_suite() {
+    let sim = RapierSim::default();
+    let scenes: Vec<Scene> = scene_files(&["scenes/papallas".into(), "scenes/fig1".into()])
+        .unwrap()
+        .iter()
+        .map(|f| load_scene(f).unwrap())
+        .collect();
+    let jobs: Vec<Job> = scenes.iter().map(paper_job).collect();
+    for (job, out) in jobs.iter().zip(sim.run(&jobs).unwrap()) {
+        assert!(!out.arm_hit_wall && !out.non_finite);
+        let (r, s) = (job.scene.object_radius, job.scene);
+        for p in std::iter::once(&out.end.target).chain(&out.end.obstacles) {
+            let depth = [r - p.y, p.y + r - s.shelf.width, p.x + r - s.shelf.depth];
+            let worst = depth.into_iter().fold(f64::MIN, f64::max);
+            assert!(
+                worst < 1e-3,
+                "{}: a disc is {:.2} mm into a wall",
+                s.name,
+                worst * 1e3
+            );
+        }
+    }
+}
+
+#[test]
+fn identical_for_one_and_two_threads() {
+    let scenes: Vec<Scene> = scene_files(&["scenes/random".into()])
+        .unwrap()
+        .iter()
+        .take(8)
+        .map(|f| load_scene(f).unwrap())
+        .collect();
+    let jobs: Vec<Job> = scenes.iter().map(paper_job).collect();
+    let sim = RapierSim::default();
+    let with = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .unwrap()
+            .install(|| sim.run(&jobs).unwrap())
+    };
+    assert_eq!(with(1), with(2));
+}
