@@ -101,12 +101,24 @@ pub fn paper_push(
 /// across until the trailing edge clears Π(X) by r, retract.
 pub fn sweep(scene: &Scene, region: &PathRegion, rect: &Rect, dir: Direction) -> Vec<DVec2> {
     let (a, r) = (scene.arm.radius, scene.object_radius);
+    let reach = (rect.max.x + r).min(region.target_local.x - (r + a + TARGET_STANDOFF));
+    sweep_at_depth(scene, region, rect, dir, reach)
+}
+
+/// The same sweep with the tip inserted to local depth `reach`.
+pub fn sweep_at_depth(
+    scene: &Scene,
+    region: &PathRegion,
+    rect: &Rect,
+    dir: Direction,
+    reach: f64,
+) -> Vec<DVec2> {
+    let (a, r) = (scene.arm.radius, scene.object_radius);
     let s = dir.sign();
     let (near, far) = match dir {
         Direction::Up => (rect.min.y, region.band.max.y),
         Direction::Down => (rect.max.y, region.band.min.y),
     };
-    let reach = (rect.max.x + r).min(region.target_local.x - (r + a + TARGET_STANDOFF));
     let centre = region.centre_y();
     let lane = clamp_lateral(
         scene,

@@ -152,3 +152,127 @@ fn bad_input_and_usage_exit_2_with_a_message() {
     );
     assert_bad(&["frobnicate"], "unrecognized subcommand");
 }
+
+#[test]
+fn solve_json_follows_the_design_contract() {
+    let out = phpush(&[
+        "solve",
+        "scenes/fig1/fig1.json",
+        "--planner",
+        "phis",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    let v = json(&out);
+    assert_eq!(v["planner"], "phis");
+    assert_eq!(v["status"], "solved");
+    assert_eq!(v["success"], true);
+    for key in ["planning_time_s", "execution_time_s"] {
+        assert!(v[key].as_f64().unwrap() > 0.0, "{key}");
+    }
+    assert!(v["nodes_expanded"].as_u64().unwrap() >= 1);
+    assert_eq!(v["backend"]["name"], "cpu");
+    assert!(v["backend"]["reason"].as_str().unwrap().contains("cpu"));
+    let actions = v["actions"].as_array().unwrap();
+    assert!(!actions.is_empty());
+    for a in actions {
+        for key in ["radius", "objects", "direction", "waypoints"] {
+            assert!(a.get(key).is_some(), "{key}");
+        }
+        let st = &a["state_after"];
+        assert_eq!(st["obstacles"].as_array().unwrap().len(), 11);
+        assert_eq!(st["target"].as_array().unwrap().len(), 2);
+    }
+}
+
+#[test]
+fn failed_plan_exits_1_and_bad_planner_exits_2() {
+    // A zero time budget can never plan fig1.
+    let out = phpush(&[
+        "solve",
+        "scenes/fig1/fig1.json",
+        "--planner",
+        "phia",
+        "--time-limit",
+        "0",
+        "--json",
+    ]);
+    assert_eq!(out.status.code(), Some(1));
+    let v: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["status"], "budget");
+    assert_bad(
+        &["solve", "scenes/fig1/fig1.json", "--planner", "astar"],
+        "unknown planner 'astar'",
+    );
+    assert_bad(
+        &["solve", "scenes/fig1/fig1.json", "--time-limit=-1"],
+        "--time-limit must be",
+    );
+}
+
+fn bench_lines(path: &Path) -> Vec<Value> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect()
+}
+
+#[test]
+fn bench_writes_one_line_per_pair_and_resume_skips_done_pairs() {
+    let out = tmp("bench.jsonl");
+    let _ = std::fs::remove_file(&out);
+    let o = out.to_str().unwrap();
+    let args = [
+        "bench",
+        "scenes/simple",
+        "--planners",
+        "phia,ooa",
+        "--out",
+        o,
+        "--json",
+    ];
+    let table = json(&phpush(&args));
+    let lines = bench_lines(&out);
+    assert_eq!(lines.len(), 20);
+    assert!(
+        lines
+            .iter()
+            .all(|l| l["folder"] == "simple" && l["scene"].is_string())
+    );
+    let rows = table.as_array().unwrap();
+    assert_eq!(rows.len(), 2);
+    assert_eq!(rows[0]["planner"], "phia");
+    assert_eq!(rows[0]["scenes"], 10);
+    // Cut the file mid-line, as a kill would, and resume: the cut pair is redone.
+    let text = std::fs::read_to_string(&out).unwrap();
+    let keep: Vec<&str> = text.lines().take(7).collect();
+    std::fs::write(
+        &out,
+        format!(
+            "{}\n{}",
+            keep.join("\n"),
+            &text.lines().nth(7).unwrap()[..40]
+        ),
+    )
+    .unwrap();
+    let mut resume = args.to_vec();
+    resume.push("--resume");
+    let out2 = phpush(&resume);
+    assert!(String::from_utf8_lossy(&out2.stderr).contains("13 pairs to run, 7 already"));
+    let again = bench_lines(&out);
+    assert_eq!(again.len(), 20);
+    let mut keys: Vec<(String, String)> = again
+        .iter()
+        .map(|l| {
+            (
+                l["scene"].as_str().unwrap().into(),
+                l["planner"].as_str().unwrap().into(),
+            )
+        })
+        .collect();
+    keys.sort();
+    keys.dedup();
+    assert_eq!(keys.len(), 20);
+}

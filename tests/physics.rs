@@ -1,8 +1,8 @@
 //! The rapier backend: pushes do what a push should, rest stays rest, walls hold,
 //! and results do not depend on the thread count.
-mod common_scene;
+mod common;
 
-use common_scene::scene;
+use common::scene;
 use glam::DVec2;
 use phpush::push::paper_push;
 use phpush::region::path_region;

@@ -1,8 +1,8 @@
 //! Algorithm 3: the direction rule, the DESIGN waypoints, and on every scene of
 //! the suite that no sweep puts the arm capsule into a wall (checked with parry2d).
-mod common_scene;
+mod common;
 
-use common_scene::scene;
+use common::scene;
 use glam::{DVec2, Vec2};
 use parry2d::math::Pose;
 use parry2d::query::{self, ShapeCastOptions};

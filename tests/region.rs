@@ -1,7 +1,7 @@
 //! Algorithm 1 against hand-computed answers (0.6 m shelf, w = 0.07).
-mod common_scene;
+mod common;
 
-use common_scene::scene;
+use common::scene;
 use glam::DVec2;
 use phpush::region::{Tilt, path_region};
 

@@ -148,3 +148,30 @@ fn components_and_closest_cluster() {
     assert_eq!(c.closest(&p, DVec2::new(0.8, 0.0)), Some(&[4usize][..]));
     assert_eq!(Components::at_radius(&p, f64::INFINITY).groups.len(), 1);
 }
+
+#[test]
+fn matches_ripser_py_fixtures() {
+    // Written by `python3 benches/ripser_compare.py --fixtures` from ripser.py's
+    // own output; ripser computes in f32, hence the 2e-6 tolerance.
+    let text = std::fs::read_to_string("tests/data/ripser_h0.json").unwrap();
+    let cases: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for case in cases.as_array().unwrap() {
+        let p: Vec<DVec2> = case["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|q| DVec2::new(q[0].as_f64().unwrap(), q[1].as_f64().unwrap()))
+            .collect();
+        let want: Vec<f64> = case["deaths"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|d| d.as_f64().unwrap())
+            .collect();
+        let got = h0_deaths(&p);
+        assert_eq!(got.len(), want.len(), "{}", case["name"]);
+        for (g, w) in got.iter().zip(&want) {
+            assert!((g - w).abs() <= 2e-6, "{}: {g} vs {w}", case["name"]);
+        }
+    }
+}

@@ -177,6 +177,7 @@ fn solve_json(
         "planning_time_s": plan.planning_time.as_secs_f64(),
         "execution_time_s": exec.execution_time,
         "nodes_expanded": plan.nodes_expanded,
+        "rejected_pushes": plan.rejected,
         "backend": info,
     })
 }

@@ -13,9 +13,10 @@ pub enum Primitive {
     Sweep,
     /// The paper's sweep in the direction the rule did not pick.
     ReverseSweep,
-    /// Insert along a lane beside the deepest blocker, past it, and push it
-    /// sideways away from the corridor with the arm's end.
-    TipPush,
+    /// The sweep inserted past the cluster's deepest centre instead of
+    /// stopping short of the target: it clears obstacles beside the target,
+    /// at the risk (judged by the simulator) of nudging the target.
+    DeepSweep,
     /// A straight push of one object towards a sampled goal (GRTC).
     Straight,
 }

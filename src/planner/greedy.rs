@@ -3,14 +3,13 @@ use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
 use super::primitives::sweep_at;
-use super::{
-    Action, Clock, Plan, PlanSettings, Planner, Primitive, PrimitiveSet, Status, Transition, judge,
-};
+use super::{Action, Clock, Plan, PlanSettings, Planner, Primitive, PrimitiveSet, Status, judge};
 use crate::analysis::Analysis;
 use crate::error::Result;
 use crate::planner::candidate_actions;
 use crate::push::{Direction, paper_push, sweep};
 use crate::reach::is_goal;
+use crate::region::path_region;
 use crate::scene::{Config, Scene};
 use crate::sim::Simulator;
 
@@ -98,41 +97,46 @@ impl Planner for Greedy {
         let mut cfg = scene.config();
         let mut actions = Vec::new();
         let mut nodes = 0;
-        let finish = |status, actions, nodes| Plan {
+        let mut rejected = super::Rejections::new();
+        let finish = |status, actions, nodes, rejected| Plan {
             status,
             actions,
             nodes_expanded: nodes,
             planning_time: clock.elapsed(),
+            rejected,
         };
         loop {
             if is_goal(scene, &cfg) {
-                return Ok(finish(Status::Solved, actions, nodes));
+                return Ok(finish(Status::Solved, actions, nodes, rejected));
             }
             let b = &settings.budget;
             if clock.expired() || nodes >= b.max_nodes || actions.len() >= b.max_depth {
-                return Ok(finish(Status::Budget, actions, nodes));
+                return Ok(finish(Status::Budget, actions, nodes, rejected));
             }
             nodes += 1;
             let an = Analysis::new(scene, &cfg, &settings.topology);
             if an.region.obstacles.is_empty() {
                 // Π(X) is empty but the reach is not clear: no push can help.
-                return Ok(finish(Status::Infeasible, actions, nodes));
+                return Ok(finish(Status::Infeasible, actions, nodes, rejected));
             }
             let tries = self.choices(scene, &cfg, &an, &mut rng);
             let jobs: Vec<_> = tries.iter().map(|a| a.job(scene, &cfg)).collect();
             let outcomes = sim.run(&jobs)?;
-            let next = tries.into_iter().zip(outcomes).find_map(|(a, out)| {
-                match judge(scene, settings, &out) {
-                    Transition::Moved(c) => Some((a, c)),
-                    _ => None,
-                }
-            });
+            // The paper versions try one push; PHIA+ keeps the candidate that
+            // leaves the fewest blockers (the first such in candidate order).
+            let next = tries
+                .into_iter()
+                .zip(outcomes)
+                .filter_map(|(a, out)| {
+                    super::note(&mut rejected, judge(scene, settings, &out)).map(|c| (a, c))
+                })
+                .min_by_key(|(_, c)| path_region(scene, c).obstacles.len());
             match next {
                 Some((a, c)) => {
                     actions.push(a);
                     cfg = c;
                 }
-                None => return Ok(finish(Status::Infeasible, actions, nodes)),
+                None => return Ok(finish(Status::Infeasible, actions, nodes, rejected)),
             }
         }
     }

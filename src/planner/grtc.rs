@@ -2,7 +2,7 @@ use glam::DVec2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use super::{Action, Clock, Plan, PlanSettings, Planner, Primitive, Status, Transition, judge};
+use super::{Action, Clock, Plan, PlanSettings, Planner, Primitive, Status, judge};
 use crate::error::Result;
 use crate::push::LANE_MARGIN;
 use crate::reach::is_goal;
@@ -41,19 +41,21 @@ impl Planner for Grtc {
         let mut cfg = scene.config();
         let mut actions = Vec::new();
         let mut nodes = 0;
-        let finish = |status, actions, nodes| Plan {
+        let mut rejected = super::Rejections::new();
+        let finish = |status, actions, nodes, rejected| Plan {
             status,
             actions,
             nodes_expanded: nodes,
             planning_time: clock.elapsed(),
+            rejected,
         };
         'push: loop {
             if is_goal(scene, &cfg) {
-                return Ok(finish(Status::Solved, actions, nodes));
+                return Ok(finish(Status::Solved, actions, nodes, rejected));
             }
             let b = &settings.budget;
             if clock.expired() || nodes >= b.max_nodes || actions.len() >= b.max_depth {
-                return Ok(finish(Status::Budget, actions, nodes));
+                return Ok(finish(Status::Budget, actions, nodes, rejected));
             }
             nodes += 1;
             let region = path_region(scene, &cfg);
@@ -61,7 +63,7 @@ impl Planner for Grtc {
                 let u = |k: usize| region.frame.to_local(cfg.obstacles[k]).x;
                 u(i).total_cmp(&u(j))
             }) else {
-                return Ok(finish(Status::Infeasible, actions, nodes));
+                return Ok(finish(Status::Infeasible, actions, nodes, rejected));
             };
             for _ in 0..self.rounds {
                 let tries: Vec<Action> = (0..self.samples)
@@ -72,13 +74,15 @@ impl Planner for Grtc {
                 let best = tries
                     .into_iter()
                     .zip(outcomes)
-                    .filter_map(|(a, out)| match judge(scene, settings, &out) {
-                        Transition::Moved(c)
-                            if !region_of(scene, &c).contains(c.obstacles[blocker]) =>
-                        {
-                            Some((a.path_length(a.waypoints[0]), a, c))
+                    .filter_map(|(a, out)| {
+                        let c = super::note(&mut rejected, judge(scene, settings, &out))?;
+                        if region_of(scene, &c).contains(c.obstacles[blocker]) {
+                            *rejected
+                                .entry("the blocker stayed in the path region")
+                                .or_default() += 1;
+                            return None;
                         }
-                        _ => None,
+                        Some((a.path_length(a.waypoints[0]), a, c))
                     })
                     .min_by(|x, y| x.0.total_cmp(&y.0));
                 if let Some((_, a, c)) = best {
@@ -87,7 +91,7 @@ impl Planner for Grtc {
                     continue 'push;
                 }
             }
-            return Ok(finish(Status::Infeasible, actions, nodes));
+            return Ok(finish(Status::Infeasible, actions, nodes, rejected));
         }
     }
 }

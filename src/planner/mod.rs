@@ -96,6 +96,26 @@ pub struct Plan {
     pub nodes_expanded: usize,
     /// Wall-clock planning time.
     pub planning_time: Duration,
+    /// Simulated pushes the planner rejected, by reason.
+    pub rejected: Rejections,
+}
+
+/// Counts of rejected pushes by reason, for diagnosing failures.
+pub type Rejections = std::collections::BTreeMap<&'static str, usize>;
+
+/// Records why a transition was rejected; returns the new configuration if any.
+pub(crate) fn note(rejected: &mut Rejections, t: Transition) -> Option<crate::scene::Config> {
+    match t {
+        Transition::Moved(c) => Some(c),
+        Transition::Unchanged => {
+            *rejected.entry("nothing moved").or_default() += 1;
+            None
+        }
+        Transition::Failed(why) => {
+            *rejected.entry(why).or_default() += 1;
+            None
+        }
+    }
 }
 
 /// One planning algorithm.
@@ -145,6 +165,10 @@ impl Clock {
 
     pub(crate) fn expired(&self) -> bool {
         self.start.elapsed() >= self.limit
+    }
+
+    pub(crate) fn deadline(&self) -> Instant {
+        self.start + self.limit
     }
 
     pub(crate) fn elapsed(&self) -> Duration {

@@ -1,7 +1,7 @@
 use glam::DVec2;
 
 use super::greedy::home;
-use super::{Action, Clock, Plan, PlanSettings, Planner, PrimitiveSet, Status, Transition, judge};
+use super::{Action, Clock, Plan, PlanSettings, Planner, PrimitiveSet, Status, judge};
 use crate::analysis::Analysis;
 use crate::error::Result;
 use crate::planner::candidate_actions;
@@ -39,15 +39,7 @@ impl Planner for Phis {
             if jobs.is_empty() {
                 break;
             }
-            // Chunks keep the time limit honoured inside a wide layer.
-            let chunk = 4 * rayon::current_num_threads().max(1);
-            let mut outcomes = Vec::with_capacity(jobs.len());
-            for part in jobs.chunks(chunk) {
-                if search.clock.expired() {
-                    break;
-                }
-                outcomes.extend(sim.run(part)?);
-            }
+            let outcomes = sim.run_within(&jobs, search.clock.deadline())?;
             search.absorb(outcomes);
         }
         Ok(search.finish())
@@ -80,6 +72,7 @@ pub struct PhisSearch<'a> {
     best: Option<(f64, usize)>,
     expanded: usize,
     budget_hit: bool,
+    rejected: super::Rejections,
 }
 
 impl<'a> PhisSearch<'a> {
@@ -104,6 +97,7 @@ impl<'a> PhisSearch<'a> {
             best: None,
             expanded: 0,
             budget_hit: false,
+            rejected: super::Rejections::new(),
         }
     }
 
@@ -151,15 +145,18 @@ impl<'a> PhisSearch<'a> {
             .collect()
     }
 
-    /// Takes the outcomes of the last [`PhisSearch::next_jobs`], in order; fewer
-    /// outcomes than jobs means the time ran out mid-layer.
-    pub fn absorb(&mut self, outcomes: Vec<Outcome>) {
-        if outcomes.len() < self.pending.len() {
+    /// Takes the outcomes of the last [`PhisSearch::next_jobs`], in job order;
+    /// `None` (or a missing outcome) is a job the time limit cut off.
+    pub fn absorb(&mut self, outcomes: Vec<Option<Outcome>>) {
+        let pending = std::mem::take(&mut self.pending);
+        if outcomes.len() < pending.len() || outcomes.iter().any(Option::is_none) {
             self.budget_hit = true;
         }
-        let pending = std::mem::take(&mut self.pending);
         for ((n, a), out) in pending.into_iter().zip(outcomes) {
-            if let Transition::Moved(config) = judge(self.scene, &self.settings, &out) {
+            let Some(out) = out else { continue };
+            if let Some(config) =
+                super::note(&mut self.rejected, judge(self.scene, &self.settings, &out))
+            {
                 let parent = &self.nodes[n];
                 let node = Node {
                     config,
@@ -196,6 +193,7 @@ impl<'a> PhisSearch<'a> {
             actions,
             nodes_expanded: self.expanded,
             planning_time: self.clock.elapsed(),
+            rejected: self.rejected,
         }
     }
 }

@@ -1,6 +1,6 @@
 use crate::analysis::Analysis;
 use crate::planner::action::{Action, Primitive};
-use crate::push::{Direction, paper_push, sweep};
+use crate::push::{Direction, paper_push, sweep, sweep_at_depth};
 use crate::scene::{Config, Scene};
 
 /// Which pushes a planner may choose among.
@@ -24,21 +24,27 @@ pub fn candidate_actions(
     let heading = analysis.region.frame.heading();
     let mut out = Vec::new();
     for push in analysis.pushes(scene, config) {
-        if set == PrimitiveSet::Plus {
-            let other = match push.direction {
-                Direction::Up => Direction::Down,
-                Direction::Down => Direction::Up,
-            };
-            let mut reverse = push.clone();
-            reverse.direction = other;
-            reverse.waypoints = sweep(scene, &analysis.region, &push.rect, other);
-            out.push(Action::from_push(reverse, Primitive::ReverseSweep, heading));
+        let rect = push.rect;
+        let paper = Action::from_push(push.clone(), Primitive::Sweep, heading);
+        out.push(paper);
+        if set == PrimitiveSet::Paper {
+            continue;
         }
-        out.insert(
-            out.len()
-                .saturating_sub(usize::from(set == PrimitiveSet::Plus)),
-            Action::from_push(push, Primitive::Sweep, heading),
-        );
+        let deep = rect.max.x + scene.object_radius;
+        for dir in [Direction::Up, Direction::Down] {
+            let mut p = push.clone();
+            p.direction = dir;
+            if dir != push.direction {
+                p.waypoints = sweep(scene, &analysis.region, &rect, dir);
+                out.push(Action::from_push(
+                    p.clone(),
+                    Primitive::ReverseSweep,
+                    heading,
+                ));
+            }
+            p.waypoints = sweep_at_depth(scene, &analysis.region, &rect, dir, deep);
+            out.push(Action::from_push(p, Primitive::DeepSweep, heading));
+        }
     }
     out
 }

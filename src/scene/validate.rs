@@ -77,7 +77,7 @@ fn inside_walls(name: &str, p: [f64; 2], s: &Scene) -> Check {
     ];
     for (excess, side) in outside {
         if excess > OVERLAP_TOL {
-            return Err(format!("{name} lies {:.1} mm {side}", excess * 1e3));
+            return Err(format!("{name} lies {} {side}", length(excess)));
         }
     }
     Ok(())
@@ -131,5 +131,14 @@ fn no_overlaps(s: &Scene) -> Check {
                 depth * 1e3
             ))
         }
+    }
+}
+
+/// A small length for a message: millimetres, or micrometres below 0.05 mm.
+fn length(m: f64) -> String {
+    if m >= 5e-5 {
+        format!("{:.1} mm", m * 1e3)
+    } else {
+        format!("{:.1} µm", m * 1e6)
     }
 }

@@ -11,6 +11,8 @@ mod rapier;
 pub use path::{PathSampler, polyline_length};
 pub use rapier::RapierSim;
 
+use std::time::Instant;
+
 use glam::DVec2;
 use serde::Serialize;
 
@@ -172,4 +174,13 @@ pub trait Simulator: Send + Sync {
     fn info(&self) -> BackendInfo;
     /// Runs every job; the outcomes are in job order.
     fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>>;
+
+    /// Runs the batch as one call, but jobs not started by `deadline` come
+    /// back as `None`, so a time limit holds inside a wide batch.
+    fn run_within(&self, jobs: &[Job], deadline: Instant) -> Result<Vec<Option<Outcome>>> {
+        if Instant::now() >= deadline {
+            return Ok(vec![None; jobs.len()]);
+        }
+        Ok(self.run(jobs)?.into_iter().map(Some).collect())
+    }
 }

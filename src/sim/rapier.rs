@@ -1,3 +1,5 @@
+use std::time::Instant;
+
 use glam::{DVec2, Vec2};
 use rapier2d::prelude::*;
 use rayon::prelude::*;
@@ -63,6 +65,13 @@ impl super::Simulator for RapierSim {
 
     fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>> {
         Ok(jobs.par_iter().map(|j| self.rollout(j)).collect())
+    }
+
+    fn run_within(&self, jobs: &[Job], deadline: Instant) -> Result<Vec<Option<Outcome>>> {
+        Ok(jobs
+            .par_iter()
+            .map(|j| (Instant::now() < deadline).then(|| self.rollout(j)))
+            .collect())
     }
 }
 

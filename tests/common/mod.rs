@@ -1,4 +1,4 @@
-// Shared helpers for the integration tests (included with `mod common_scene;`).
+// Shared helpers for the integration tests (`mod common;`).
 #![allow(dead_code)]
 
 use phpush::scene::{Arm, Scene, Shelf};

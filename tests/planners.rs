@@ -1,0 +1,213 @@
+//! The planners on real physics and on mock simulators: layering, failure
+//! rules, the least-time answer, budgets, seeds and execution.
+mod common;
+
+use std::sync::Mutex;
+use std::time::Duration;
+
+use common::scene;
+use phpush::execute::{ExecuteParams, execute};
+use phpush::planner::{Budget, PlanSettings, Primitive, Status, planner_by_name};
+use phpush::scene::{Scene, load_scene};
+use phpush::sim::{BackendInfo, Job, Outcome, RapierSim, Simulator};
+
+/// Rapier, recording the size of every batch it is given.
+#[derive(Default)]
+struct Counting {
+    inner: RapierSim,
+    batches: Mutex<Vec<usize>>,
+}
+
+impl Simulator for Counting {
+    fn info(&self) -> BackendInfo {
+        self.inner.info()
+    }
+    fn run(&self, jobs: &[Job]) -> phpush::Result<Vec<Outcome>> {
+        self.batches.lock().unwrap().push(jobs.len());
+        self.inner.run(jobs)
+    }
+}
+
+/// A simulator in which no push ever moves anything.
+struct Frozen;
+
+impl Simulator for Frozen {
+    fn info(&self) -> BackendInfo {
+        RapierSim::default().info()
+    }
+    fn run(&self, jobs: &[Job]) -> phpush::Result<Vec<Outcome>> {
+        Ok(jobs
+            .iter()
+            .map(|j| Outcome::from_states(j, j.start.clone(), 0))
+            .collect())
+    }
+}
+
+fn fig1() -> Scene {
+    load_scene("scenes/fig1/fig1.json".as_ref()).unwrap()
+}
+
+fn plan(
+    name: &str,
+    s: &Scene,
+    sim: &dyn Simulator,
+    settings: &PlanSettings,
+) -> phpush::planner::Plan {
+    planner_by_name(name)
+        .unwrap()
+        .plan(s, sim, settings)
+        .unwrap()
+}
+
+#[test]
+fn phis_expands_each_layer_as_one_batch() {
+    let sim = Counting::default();
+    let p = plan("phis+", &fig1(), &sim, &PlanSettings::default());
+    assert_eq!(p.status, Status::Solved);
+    let batches = sim.batches.lock().unwrap();
+    // One call per layer: the root layer holds every candidate of the root.
+    assert!(batches.len() <= p.actions.len() + 2, "{batches:?}");
+    assert!(batches[0] > 1, "{batches:?}");
+    assert!(p.nodes_expanded >= 1);
+}
+
+#[test]
+fn unchanged_children_are_failures() {
+    for name in ["phia", "phis", "phis+", "ooa", "random"] {
+        let p = plan(name, &fig1(), &Frozen, &PlanSettings::default());
+        assert_eq!(p.status, Status::Infeasible, "{name}");
+        assert!(
+            p.rejected.get("nothing moved").copied().unwrap_or(0) > 0,
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn phis_finds_a_path_no_slower_than_phia() {
+    let sim = RapierSim::default();
+    let exec = ExecuteParams::default();
+    for f in [
+        "scenes/fig1/fig1.json",
+        "scenes/random/random-002.json",
+        "scenes/random/random-004.json",
+    ] {
+        let s = load_scene(f.as_ref()).unwrap();
+        let a = plan("phia", &s, &sim, &PlanSettings::default());
+        let b = plan("phis", &s, &sim, &PlanSettings::default());
+        if a.status == Status::Solved {
+            assert_eq!(b.status, Status::Solved, "{f}");
+            let ta = execute(&s, &a.actions, &sim, &exec).execution_time;
+            let tb = execute(&s, &b.actions, &sim, &exec).execution_time;
+            assert!(tb <= ta + 1e-9, "{f}: phis {tb} s > phia {ta} s");
+        }
+    }
+}
+
+#[test]
+fn budgets_stop_a_solve_with_status_budget() {
+    let s = fig1();
+    let sim = RapierSim::default();
+    let with = |budget: Budget| PlanSettings {
+        budget,
+        ..PlanSettings::default()
+    };
+    let zero_time = with(Budget {
+        time: Duration::ZERO,
+        ..Budget::default()
+    });
+    let one_push = with(Budget {
+        max_depth: 1,
+        ..Budget::default()
+    });
+    let one_node = with(Budget {
+        max_nodes: 1,
+        ..Budget::default()
+    });
+    for name in ["phia", "phis", "ooa", "grtc"] {
+        assert_eq!(
+            plan(name, &s, &sim, &zero_time).status,
+            Status::Budget,
+            "{name} time"
+        );
+    }
+    // fig1 needs two greedy pushes, OOA four.
+    assert_eq!(plan("phia", &s, &sim, &one_push).status, Status::Budget);
+    assert_eq!(plan("ooa", &s, &sim, &one_node).status, Status::Budget);
+}
+
+#[test]
+fn ooa_pushes_one_object_at_a_time() {
+    let p = plan(
+        "ooa",
+        &fig1(),
+        &RapierSim::default(),
+        &PlanSettings::default(),
+    );
+    assert_eq!(p.status, Status::Solved);
+    assert!(p.actions.len() > 1);
+    assert!(p.actions.iter().all(|a| a.objects.len() == 1));
+}
+
+#[test]
+fn paper_planners_use_only_the_paper_sweep() {
+    let sim = RapierSim::default();
+    for f in std::fs::read_dir("scenes/random").unwrap().take(30) {
+        let s = load_scene(&f.unwrap().path()).unwrap();
+        for name in ["phia", "phis"] {
+            let p = plan(name, &s, &sim, &PlanSettings::default());
+            assert!(p.actions.iter().all(|a| a.primitive == Primitive::Sweep));
+        }
+    }
+}
+
+#[test]
+fn seeded_planners_repeat_and_seeds_matter() {
+    let s = load_scene("scenes/random/random-004.json".as_ref()).unwrap();
+    let sim = RapierSim::default();
+    let seeded = |seed| PlanSettings {
+        seed,
+        ..PlanSettings::default()
+    };
+    for name in ["grtc", "random"] {
+        let a = plan(name, &s, &sim, &seeded(1));
+        let b = plan(name, &s, &sim, &seeded(1));
+        assert_eq!(a.actions, b.actions, "{name}");
+    }
+    let differ = (0..6).any(|k| {
+        plan("grtc", &s, &sim, &seeded(k)).actions != plan("grtc", &s, &sim, &seeded(k + 1)).actions
+    });
+    assert!(differ, "grtc ignores its seed");
+}
+
+#[test]
+fn execution_succeeds_on_a_solved_plan_and_noise_is_seeded() {
+    let s = fig1();
+    let sim = RapierSim::default();
+    let p = plan("phis+", &s, &sim, &PlanSettings::default());
+    let clean = execute(&s, &p.actions, &sim, &ExecuteParams::default());
+    assert!(clean.success, "{:?}", clean.failure);
+    assert_eq!(clean.states.len(), p.actions.len());
+    // Execution time counts the whole arm path at arm.speed, reach included.
+    assert!(clean.execution_time > 0.0);
+    let noisy = ExecuteParams {
+        pose_noise: 0.003,
+        actuation_noise: 0.003,
+        seed: 5,
+        ..ExecuteParams::default()
+    };
+    let a = execute(&s, &p.actions, &sim, &noisy);
+    let b = execute(&s, &p.actions, &sim, &noisy);
+    assert_eq!(a.states, b.states);
+    assert_ne!(a.states, clean.states);
+}
+
+#[test]
+fn empty_scene_is_solved_with_zero_pushes() {
+    let s = scene([0.5, 0.3], &[]);
+    for name in phpush::planner::PLANNER_NAMES {
+        let p = plan(name, &s, &RapierSim::default(), &PlanSettings::default());
+        assert_eq!(p.status, Status::Solved, "{name}");
+        assert!(p.actions.is_empty());
+    }
+}
