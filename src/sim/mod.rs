@@ -5,10 +5,14 @@
 //! every scene of a run is one call. Backends: [`RapierSim`] on the CPU (the
 //! reference physics) and the WGSL kernel on the GPU.
 
+pub mod gpu;
 mod path;
+pub mod quasi_static;
 mod rapier;
 
+pub use gpu::GpuSim;
 pub use path::{PathSampler, polyline_length};
+pub use quasi_static::QuasiStaticSim;
 pub use rapier::RapierSim;
 
 use std::time::Instant;

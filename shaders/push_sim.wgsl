@@ -1,0 +1,237 @@
+// Quasi-static, position-based push rollouts: one workgroup per job.
+//
+// Each substep the arm tip advances by at most `max_step` along the job's
+// polyline; discs are then projected out of the arm capsule and the walls,
+// and disc–disc overlaps are relaxed (Jacobi) until nothing moves or
+// `iterations` passes are done. Floor friction is implicit: a disc only moves
+// when something pushes it. src/sim/quasi_static.rs is the exact CPU copy.
+
+const WG: u32 = 32u;
+const MAX_DISCS: u32 = 256u;
+const FLAG_NON_FINITE: u32 = 1u;
+const FLAG_LEFT_SHELF: u32 = 2u;
+const FLAG_ARM_WALL: u32 = 4u;
+const FLAG_TOO_MANY: u32 = 8u;
+const RELAX_TOL: f32 = 1e-6;
+
+struct Params {
+    n_jobs: u32,
+    iterations: u32,
+    max_step: f32,
+    dispatch_x: u32,
+}
+
+struct JobDesc {
+    disc_offset: u32,
+    n_discs: u32,
+    wp_offset: u32,
+    n_wp: u32,
+    radius: f32,
+    arm_radius: f32,
+    depth: f32,
+    width: f32,
+    heading_x: f32,
+    heading_y: f32,
+    arm_len: f32,
+    outside_x: f32,
+}
+
+struct JobResult {
+    flags: u32,
+    substeps: u32,
+}
+
+@group(0) @binding(0) var<uniform> params: Params;
+@group(0) @binding(1) var<storage, read> jobs: array<JobDesc>;
+@group(0) @binding(2) var<storage, read> discs_in: array<vec2<f32>>;
+@group(0) @binding(3) var<storage, read> waypoints: array<vec2<f32>>;
+@group(0) @binding(4) var<storage, read_write> discs_out: array<vec2<f32>>;
+@group(0) @binding(5) var<storage, read_write> results: array<JobResult>;
+
+var<workgroup> pos: array<vec2<f32>, MAX_DISCS>;
+var<workgroup> corr: array<vec2<f32>, MAX_DISCS>;
+var<workgroup> changed: atomic<u32>;
+var<workgroup> any_changed: u32;
+
+fn closest_on_segment(p: vec2<f32>, a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
+    let ab = b - a;
+    let l2 = dot(ab, ab);
+    var t = 0.0;
+    if (l2 > 0.0) {
+        t = clamp(dot(p - a, ab) / l2, 0.0, 1.0);
+    }
+    return a + ab * t;
+}
+
+// Pushes a disc centre out of the arm capsule (radius arm + r).
+fn out_of_arm(p: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>) -> vec2<f32> {
+    let q = closest_on_segment(p, tail, tip);
+    let d = p - q;
+    let l = length(d);
+    if (l >= reach) {
+        return p;
+    }
+    if (l > 1e-7) {
+        return q + d * (reach / l);
+    }
+    return q + vec2<f32>(-heading.y, heading.x) * reach;
+}
+
+// Keeps a disc inside the S, N and back walls; past the open edge there are none.
+fn inside_walls(p: vec2<f32>, job: JobDesc) -> vec2<f32> {
+    if (p.x < 0.0) {
+        return p;
+    }
+    let r = job.radius;
+    return vec2<f32>(min(p.x, job.depth - r), clamp(p.y, r, job.width - r));
+}
+
+fn segment_distance(a: vec2<f32>, b: vec2<f32>, c: vec2<f32>, d: vec2<f32>) -> f32 {
+    let d1 = cross2(b - a, c - a);
+    let d2 = cross2(b - a, d - a);
+    let d3 = cross2(d - c, a - c);
+    let d4 = cross2(d - c, b - c);
+    if (d1 * d2 < 0.0 && d3 * d4 < 0.0) {
+        return 0.0;
+    }
+    let e1 = length(a - closest_on_segment(a, c, d));
+    let e2 = length(b - closest_on_segment(b, c, d));
+    let e3 = length(c - closest_on_segment(c, a, b));
+    let e4 = length(d - closest_on_segment(d, a, b));
+    return min(min(e1, e2), min(e3, e4));
+}
+
+fn cross2(u: vec2<f32>, v: vec2<f32>) -> f32 {
+    return u.x * v.y - u.y * v.x;
+}
+
+fn arm_hits_wall(tail: vec2<f32>, tip: vec2<f32>, job: JobDesc) -> bool {
+    if (tip.y < 0.0 || tip.y > job.width || tip.x > job.depth) {
+        return true;
+    }
+    let s0 = vec2<f32>(0.0, 0.0);
+    let s1 = vec2<f32>(job.depth, 0.0);
+    let n0 = vec2<f32>(0.0, job.width);
+    let n1 = vec2<f32>(job.depth, job.width);
+    let m = min(segment_distance(tail, tip, s0, s1), min(segment_distance(tail, tip, n0, n1), segment_distance(tail, tip, s1, n1)));
+    return m < job.arm_radius;
+}
+
+fn finite(v: vec2<f32>) -> bool {
+    // NaN fails every comparison; infinities exceed any shelf.
+    return abs(v.x) < 1e30 && abs(v.y) < 1e30;
+}
+
+@compute @workgroup_size(32)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
+    let j = wid.y * params.dispatch_x + wid.x;
+    if (j >= params.n_jobs) {
+        return;
+    }
+    let job = jobs[j];
+    if (job.n_discs > MAX_DISCS) {
+        if (lid == 0u) {
+            results[j] = JobResult(FLAG_TOO_MANY, 0u);
+        }
+        return;
+    }
+    let n = job.n_discs;
+    let r = job.radius;
+    let reach = job.arm_radius + r;
+    let heading = vec2<f32>(job.heading_x, job.heading_y);
+    for (var i = lid; i < n; i += WG) {
+        pos[i] = discs_in[job.disc_offset + i];
+    }
+    workgroupBarrier();
+
+    var flags = 0u;
+    var substeps = 0u;
+    for (var k = 0u; k + 1u < job.n_wp; k += 1u) {
+        let a = waypoints[job.wp_offset + k];
+        let b = waypoints[job.wp_offset + k + 1u];
+        let seg = b - a;
+        let len = length(seg);
+        if (arm_hits_wall(b - heading * job.arm_len, b, job) || (k == 0u && arm_hits_wall(a - heading * job.arm_len, a, job))) {
+            flags |= FLAG_ARM_WALL;
+        }
+        // Outside the shelf the arm touches nothing; backing out along its own
+        // link sweeps no new area. Both take one step.
+        let outside = a.x <= job.outside_x + 1e-6 && b.x <= job.outside_x + 1e-6;
+        let backward = dot(seg, heading) <= -0.999999 * len;
+        var steps = u32(ceil(len / params.max_step));
+        if (outside || backward || steps == 0u) {
+            steps = 1u;
+        }
+        for (var s = 1u; s <= steps; s += 1u) {
+            let tip = a + seg * (f32(s) / f32(steps));
+            let tail = tip - heading * job.arm_len;
+            substeps += 1u;
+            for (var i = lid; i < n; i += WG) {
+                let p = inside_walls(out_of_arm(pos[i], tail, tip, reach, heading), job);
+                if (any(p != pos[i])) {
+                    atomicOr(&changed, 1u);
+                }
+                pos[i] = p;
+            }
+            workgroupBarrier();
+            if (lid == 0u) {
+                any_changed = atomicExchange(&changed, 0u);
+            }
+            if (workgroupUniformLoad(&any_changed) == 0u) {
+                continue;
+            }
+            for (var it = 0u; it < params.iterations; it += 1u) {
+                for (var i = lid; i < n; i += WG) {
+                    let p = pos[i];
+                    var c = vec2<f32>(0.0, 0.0);
+                    for (var q = 0u; q < n; q += 1u) {
+                        let d = p - pos[q];
+                        let l2 = dot(d, d);
+                        if (q != i && l2 < 4.0 * r * r) {
+                            let l = sqrt(l2);
+                            if (l > 1e-7) {
+                                c += d * ((2.0 * r - l) * 0.5 / l);
+                            } else if (i < q) {
+                                c += vec2<f32>(0.0, -r);
+                            } else {
+                                c += vec2<f32>(0.0, r);
+                            }
+                        }
+                    }
+                    corr[i] = c;
+                }
+                workgroupBarrier();
+                for (var i = lid; i < n; i += WG) {
+                    let old = pos[i];
+                    let p = inside_walls(out_of_arm(old + corr[i], tail, tip, reach, heading), job);
+                    if (length(p - old) > RELAX_TOL) {
+                        atomicOr(&changed, 1u);
+                    }
+                    pos[i] = p;
+                }
+                workgroupBarrier();
+                if (lid == 0u) {
+                    any_changed = atomicExchange(&changed, 0u);
+                }
+                if (workgroupUniformLoad(&any_changed) == 0u) {
+                    break;
+                }
+            }
+        }
+    }
+
+    for (var i = lid; i < n; i += WG) {
+        let p = pos[i];
+        discs_out[job.disc_offset + i] = p;
+        if (!finite(p)) {
+            atomicOr(&changed, FLAG_NON_FINITE);
+        } else if (p.x < 0.0 || p.x > job.depth || p.y < 0.0 || p.y > job.width) {
+            atomicOr(&changed, FLAG_LEFT_SHELF);
+        }
+    }
+    workgroupBarrier();
+    if (lid == 0u) {
+        results[j] = JobResult(flags | atomicLoad(&changed), substeps);
+        atomicStore(&changed, 0u);
+    }
+}

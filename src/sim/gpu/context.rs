@@ -1,0 +1,454 @@
+use std::sync::Arc;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use glam::DVec2;
+use wgpu::util::DeviceExt;
+
+use super::layout::{GpuJob, GpuParams, GpuResult, flags};
+use crate::error::{Error, Result};
+use crate::scene::Config;
+use crate::sim::quasi_static::MAX_DISCS;
+use crate::sim::{BackendInfo, Job, Outcome, PhysicsParams, Simulator};
+use crate::walls::{arm_length, outside_x};
+
+/// Most workgroups along one dispatch dimension (WebGPU's guaranteed limit).
+const MAX_GROUPS: u32 = 65_535;
+
+/// Which adapters a [`GpuSim`] may take.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum AdapterChoice {
+    /// Hardware only (discrete, integrated or virtual GPUs).
+    Hardware,
+    /// Any adapter, software rasterisers (lavapipe, llvmpipe, WARP) included.
+    Any,
+}
+
+/// Every adapter wgpu finds, as (name, device type, backend).
+pub fn list_adapters() -> Vec<wgpu::AdapterInfo> {
+    let instance =
+        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+    pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY))
+        .iter()
+        .map(|a| a.get_info())
+        .collect()
+}
+
+fn rank(t: wgpu::DeviceType) -> u8 {
+    match t {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Other => 3,
+        wgpu::DeviceType::Cpu => 4,
+    }
+}
+
+/// Buffers sized for the largest batch so far.
+struct Buffers {
+    jobs: usize,
+    discs: usize,
+    waypoints: usize,
+    params: wgpu::Buffer,
+    job_buf: wgpu::Buffer,
+    discs_in: wgpu::Buffer,
+    wp_buf: wgpu::Buffer,
+    discs_out: wgpu::Buffer,
+    results: wgpu::Buffer,
+    discs_read: wgpu::Buffer,
+    results_read: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+}
+
+struct Device {
+    device: wgpu::Device,
+    queue: wgpu::Queue,
+    pipeline: wgpu::ComputePipeline,
+    layout: wgpu::BindGroupLayout,
+    limits: wgpu::Limits,
+    buffers: Option<Buffers>,
+}
+
+/// The WGSL push simulator on a wgpu device.
+pub struct GpuSim {
+    params: PhysicsParams,
+    info: BackendInfo,
+    lost: Arc<AtomicBool>,
+    device: Mutex<Device>,
+}
+
+/// A batch flattened for upload.
+#[derive(Default)]
+struct Packed {
+    jobs: Vec<GpuJob>,
+    discs: Vec<[f32; 2]>,
+    waypoints: Vec<[f32; 2]>,
+}
+
+impl GpuSim {
+    /// Opens the best adapter allowed by `choice` and builds the pipeline.
+    pub fn new(params: PhysicsParams, choice: AdapterChoice) -> Result<Self> {
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY));
+        adapters.retain(|a| {
+            choice == AdapterChoice::Any || a.get_info().device_type != wgpu::DeviceType::Cpu
+        });
+        adapters.sort_by_key(|a| {
+            let i = a.get_info();
+            (rank(i.device_type), i.backend != wgpu::Backend::Vulkan)
+        });
+        let adapter = adapters.into_iter().next().ok_or_else(|| {
+            Error::Simulator(match choice {
+                AdapterChoice::Hardware => "wgpu found no hardware GPU adapter".into(),
+                AdapterChoice::Any => {
+                    "wgpu found no adapter at all (is a Vulkan driver installed?)".into()
+                }
+            })
+        })?;
+        let ai = adapter.get_info();
+        let limits = adapter.limits();
+        let desc = wgpu::DeviceDescriptor {
+            label: Some("phpush"),
+            required_limits: limits.clone(),
+            ..Default::default()
+        };
+        let (device, queue) = pollster::block_on(adapter.request_device(&desc))
+            .map_err(|e| Error::Simulator(format!("cannot open {}: {e}", ai.name)))?;
+        let lost = Arc::new(AtomicBool::new(false));
+        let flag = lost.clone();
+        device.set_device_lost_callback(move |_, _| flag.store(true, Ordering::SeqCst));
+        let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some("push_sim"),
+            source: wgpu::ShaderSource::Wgsl(super::PUSH_SIM_WGSL.into()),
+        });
+        let layout = bind_group_layout(&device);
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("push_sim"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some("push_sim"),
+            layout: Some(&pipeline_layout),
+            module: &module,
+            entry_point: Some("main"),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(Error::Simulator(format!(
+                "the WGSL pipeline failed on {}: {e}",
+                ai.name
+            )));
+        }
+        let info = BackendInfo {
+            name: "gpu".into(),
+            adapter: format!("{} ({:?}, {:?})", ai.name, ai.device_type, ai.backend),
+            reason: String::new(),
+        };
+        Ok(GpuSim {
+            params,
+            info,
+            lost,
+            device: Mutex::new(Device {
+                device,
+                queue,
+                pipeline,
+                layout,
+                limits,
+                buffers: None,
+            }),
+        })
+    }
+
+    /// True when the adapter is a software rasteriser.
+    pub fn is_software(&self) -> bool {
+        self.info.adapter.contains("Cpu")
+    }
+
+    fn pack(&self, jobs: &[Job]) -> Packed {
+        let mut p = Packed::default();
+        for j in jobs {
+            let s = j.scene;
+            let n = j.start.obstacles.len() + 1;
+            p.jobs.push(GpuJob {
+                disc_offset: p.discs.len() as u32,
+                n_discs: n as u32,
+                wp_offset: p.waypoints.len() as u32,
+                n_wp: j.path.len() as u32,
+                radius: s.object_radius as f32,
+                arm_radius: s.arm.radius as f32,
+                depth: s.shelf.depth as f32,
+                width: s.shelf.width as f32,
+                heading_x: j.heading.x as f32,
+                heading_y: j.heading.y as f32,
+                arm_len: arm_length(s) as f32,
+                outside_x: outside_x(s) as f32,
+            });
+            let f = |v: &DVec2| [v.x as f32, v.y as f32];
+            p.discs.extend(
+                std::iter::once(&j.start.target)
+                    .chain(&j.start.obstacles)
+                    .map(f),
+            );
+            p.waypoints.extend(j.path.iter().map(f));
+        }
+        p
+    }
+
+    /// Largest number of jobs of this batch shape one dispatch can hold.
+    fn chunk_len(&self, jobs: &[Job], limits: &wgpu::Limits) -> usize {
+        let per_job = jobs
+            .iter()
+            .map(|j| 8 * (j.start.obstacles.len() + 1).max(j.path.len()) + 48)
+            .max()
+            .unwrap_or(64) as u64;
+        let cap = limits
+            .max_storage_buffer_binding_size
+            .min(limits.max_buffer_size as u64);
+        let by_memory = (cap / per_job).max(1) as usize;
+        by_memory.min(MAX_GROUPS as usize * MAX_GROUPS as usize)
+    }
+
+    fn run_chunk(&self, dev: &mut Device, jobs: &[Job]) -> Result<Vec<Outcome>> {
+        if self.lost.load(Ordering::SeqCst) {
+            return Err(Error::Simulator(format!(
+                "the GPU device was lost ({})",
+                self.info.adapter
+            )));
+        }
+        let packed = self.pack(jobs);
+        let scope = dev.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let inner = dev.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        ensure_buffers(dev, &packed);
+        let b = dev
+            .buffers
+            .as_ref()
+            .ok_or_else(|| Error::Simulator("GPU buffers missing".into()))?;
+        let n = packed.jobs.len() as u32;
+        let dispatch_x = n.clamp(1, MAX_GROUPS);
+        let dispatch_y = n.div_ceil(dispatch_x).max(1);
+        let params = GpuParams {
+            n_jobs: n,
+            iterations: self.params.iterations,
+            max_step: self.params.max_step as f32,
+            dispatch_x,
+        };
+        dev.queue
+            .write_buffer(&b.params, 0, bytemuck::bytes_of(&params));
+        dev.queue
+            .write_buffer(&b.job_buf, 0, bytemuck::cast_slice(&packed.jobs));
+        dev.queue
+            .write_buffer(&b.discs_in, 0, bytemuck::cast_slice(&packed.discs));
+        dev.queue
+            .write_buffer(&b.wp_buf, 0, bytemuck::cast_slice(&packed.waypoints));
+        let disc_bytes = (packed.discs.len() * 8) as u64;
+        let result_bytes = (packed.jobs.len() * 8) as u64;
+        let mut enc = dev.device.create_command_encoder(&Default::default());
+        {
+            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("push_sim"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&dev.pipeline);
+            pass.set_bind_group(0, &b.bind_group, &[]);
+            pass.dispatch_workgroups(dispatch_x, dispatch_y, 1);
+        }
+        enc.copy_buffer_to_buffer(&b.discs_out, 0, &b.discs_read, 0, disc_bytes);
+        enc.copy_buffer_to_buffer(&b.results, 0, &b.results_read, 0, result_bytes);
+        dev.queue.submit(Some(enc.finish()));
+        let discs: Vec<[f32; 2]> = read_back(&dev.device, &b.discs_read, disc_bytes)?;
+        let results: Vec<GpuResult> = read_back(&dev.device, &b.results_read, result_bytes)?;
+        for s in [inner, scope] {
+            if let Some(e) = pollster::block_on(s.pop()) {
+                return Err(Error::Simulator(format!(
+                    "GPU error on {}: {e}",
+                    self.info.adapter
+                )));
+            }
+        }
+        if self.lost.load(Ordering::SeqCst) {
+            return Err(Error::Simulator(format!(
+                "the GPU device was lost ({})",
+                self.info.adapter
+            )));
+        }
+        Ok(jobs
+            .iter()
+            .zip(&packed.jobs)
+            .zip(&results)
+            .map(|((job, gj), res)| {
+                let d = &discs[gj.disc_offset as usize..(gj.disc_offset + gj.n_discs) as usize];
+                let v = |p: &[f32; 2]| DVec2::new(p[0] as f64, p[1] as f64);
+                let end = Config {
+                    target: v(&d[0]),
+                    obstacles: d[1..].iter().map(v).collect(),
+                };
+                let mut out = Outcome::from_states(job, end, res.substeps as u64);
+                out.non_finite |= res.flags & flags::NON_FINITE != 0;
+                out
+            })
+            .collect())
+    }
+}
+
+impl Simulator for GpuSim {
+    fn info(&self) -> BackendInfo {
+        self.info.clone()
+    }
+
+    /// Jobs with more discs than a workgroup holds run on the CPU copy of
+    /// the same model; everything else goes to the GPU in as few dispatches
+    /// as the device limits allow.
+    fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>> {
+        let mut dev = self.device.lock().map_err(|_| {
+            Error::Simulator("the GPU context is poisoned by an earlier panic".into())
+        })?;
+        let (small, big): (Vec<usize>, Vec<usize>) =
+            (0..jobs.len()).partition(|&i| jobs[i].start.obstacles.len() < MAX_DISCS);
+        let mut out: Vec<Option<Outcome>> = vec![None; jobs.len()];
+        let picked: Vec<Job> = small.iter().map(|&i| jobs[i].clone()).collect();
+        let chunk = self.chunk_len(&picked, &dev.limits.clone());
+        let mut k = 0;
+        for part in picked.chunks(chunk.max(1)) {
+            for o in self.run_chunk(&mut dev, part)? {
+                out[small[k]] = Some(o);
+                k += 1;
+            }
+        }
+        let cpu = crate::sim::QuasiStaticSim {
+            params: self.params,
+        };
+        for i in big {
+            out[i] = Some(cpu.rollout(&jobs[i]));
+        }
+        Ok(out.into_iter().flatten().collect())
+    }
+}
+
+fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
+    let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
+        binding,
+        visibility: wgpu::ShaderStages::COMPUTE,
+        ty: wgpu::BindingType::Buffer {
+            ty,
+            has_dynamic_offset: false,
+            min_binding_size: None,
+        },
+        count: None,
+    };
+    let storage = |read_only| wgpu::BufferBindingType::Storage { read_only };
+    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+        label: Some("push_sim"),
+        entries: &[
+            entry(0, wgpu::BufferBindingType::Uniform),
+            entry(1, storage(true)),
+            entry(2, storage(true)),
+            entry(3, storage(true)),
+            entry(4, storage(false)),
+            entry(5, storage(false)),
+        ],
+    })
+}
+
+/// Grows the buffers when this batch is bigger than any before, with headroom
+/// so a slowly growing search does not reallocate every layer.
+fn ensure_buffers(dev: &mut Device, p: &Packed) {
+    let fits = dev.buffers.as_ref().is_some_and(|b| {
+        b.jobs >= p.jobs.len() && b.discs >= p.discs.len() && b.waypoints >= p.waypoints.len()
+    });
+    if fits {
+        return;
+    }
+    let grow = |n: usize| (n.max(1) * 5 / 4).next_power_of_two();
+    let (jobs, discs, waypoints) = (
+        grow(p.jobs.len()),
+        grow(p.discs.len()),
+        grow(p.waypoints.len()),
+    );
+    let d = &dev.device;
+    let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
+    let out = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
+    let read = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
+    let buf = |label, size: usize, usage| {
+        d.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: size as u64,
+            usage,
+            mapped_at_creation: false,
+        })
+    };
+    let params = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+        label: Some("params"),
+        contents: bytemuck::bytes_of(&GpuParams::default()),
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+    });
+    let job_buf = buf("jobs", jobs * std::mem::size_of::<GpuJob>(), storage);
+    let discs_in = buf("discs_in", discs * 8, storage);
+    let wp_buf = buf("waypoints", waypoints * 8, storage);
+    let discs_out = buf("discs_out", discs * 8, out);
+    let results = buf("results", jobs * std::mem::size_of::<GpuResult>(), out);
+    let discs_read = buf("discs_read", discs * 8, read);
+    let results_read = buf(
+        "results_read",
+        jobs * std::mem::size_of::<GpuResult>(),
+        read,
+    );
+    let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("push_sim"),
+        layout: &dev.layout,
+        entries: &[&params, &job_buf, &discs_in, &wp_buf, &discs_out, &results]
+            .iter()
+            .enumerate()
+            .map(|(i, b)| wgpu::BindGroupEntry {
+                binding: i as u32,
+                resource: b.as_entire_binding(),
+            })
+            .collect::<Vec<_>>(),
+    });
+    dev.buffers = Some(Buffers {
+        jobs,
+        discs,
+        waypoints,
+        params,
+        job_buf,
+        discs_in,
+        wp_buf,
+        discs_out,
+        results,
+        discs_read,
+        results_read,
+        bind_group,
+    });
+}
+
+/// Maps `bytes` of a readback buffer, copies them out and unmaps it.
+fn read_back<T: bytemuck::Pod>(
+    device: &wgpu::Device,
+    buf: &wgpu::Buffer,
+    bytes: u64,
+) -> Result<Vec<T>> {
+    if bytes == 0 {
+        return Ok(Vec::new());
+    }
+    let (tx, rx) = std::sync::mpsc::channel();
+    buf.map_async(wgpu::MapMode::Read, 0..bytes, move |r| {
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| Error::Simulator(format!("waiting for the GPU failed: {e}")))?;
+    rx.recv()
+        .map_err(|_| Error::Simulator("the GPU readback never completed".into()))?
+        .map_err(|e| Error::Simulator(format!("mapping the GPU results failed: {e}")))?;
+    let data = {
+        let view = buf
+            .get_mapped_range(0..bytes)
+            .map_err(|e| Error::Simulator(format!("reading the GPU results failed: {e}")))?;
+        bytemuck::cast_slice(&view).to_vec()
+    };
+    buf.unmap();
+    Ok(data)
+}

@@ -1,0 +1,69 @@
+//! Host mirrors of the WGSL structs in `shaders/push_sim.wgsl`.
+
+use bytemuck::{Pod, Zeroable};
+
+/// `Params` (uniform).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuParams {
+    /// Jobs in this dispatch.
+    pub n_jobs: u32,
+    /// Most relaxation passes per substep.
+    pub iterations: u32,
+    /// Longest arm advance per substep (m).
+    pub max_step: f32,
+    /// Workgroups along x; the job index is `y · dispatch_x + x`.
+    pub dispatch_x: u32,
+}
+
+/// `JobDesc`: where a job's discs and waypoints are, and its geometry.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuJob {
+    /// First disc in the disc buffers (the target, then the obstacles).
+    pub disc_offset: u32,
+    /// Discs, target included.
+    pub n_discs: u32,
+    /// First waypoint.
+    pub wp_offset: u32,
+    /// Waypoints.
+    pub n_wp: u32,
+    /// Object radius r.
+    pub radius: f32,
+    /// Arm capsule radius.
+    pub arm_radius: f32,
+    /// Shelf depth.
+    pub depth: f32,
+    /// Shelf width.
+    pub width: f32,
+    /// Arm heading, x.
+    pub heading_x: f32,
+    /// Arm heading, y.
+    pub heading_y: f32,
+    /// Length of the arm link behind the tip.
+    pub arm_len: f32,
+    /// Tip x at or below which the arm is outside the shelf.
+    pub outside_x: f32,
+}
+
+/// `JobResult`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuResult {
+    /// Bit 0 non-finite, 1 left the shelf, 2 arm touched a wall, 3 too many discs.
+    pub flags: u32,
+    /// Substeps the rollout took.
+    pub substeps: u32,
+}
+
+/// Kernel flag bits.
+pub mod flags {
+    /// The state went non-finite.
+    pub const NON_FINITE: u32 = 1;
+    /// A disc left the shelf.
+    pub const LEFT_SHELF: u32 = 2;
+    /// The arm capsule touched a wall.
+    pub const ARM_WALL: u32 = 4;
+    /// The job had more discs than a workgroup holds; it was not run.
+    pub const TOO_MANY: u32 = 8;
+}

@@ -1,0 +1,14 @@
+//! The GPU backend: every job of a batch rolled out by one WGSL dispatch.
+//!
+//! Device, pipeline and buffers are made once and reused; buffers grow only
+//! when a batch is larger than any before. One upload, one dispatch and one
+//! readback per batch (per chunk, when a batch exceeds the device's limits).
+
+mod context;
+mod layout;
+
+pub use context::{AdapterChoice, GpuSim, list_adapters};
+pub use layout::{GpuJob, GpuParams, GpuResult, flags};
+
+/// The kernel's WGSL source.
+pub const PUSH_SIM_WGSL: &str = include_str!("../../../shaders/push_sim.wgsl");

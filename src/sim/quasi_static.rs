@@ -1,0 +1,165 @@
+//! The exact CPU copy of `shaders/push_sim.wgsl`: the same quasi-static model,
+//! in f32, step for step, so the GPU kernel can be tested against it.
+
+use glam::Vec2;
+use rayon::prelude::*;
+
+use super::{BackendInfo, Job, Outcome, PhysicsParams};
+use crate::error::Result;
+use crate::scene::Config;
+use crate::walls::{arm_length, outside_x};
+
+/// Relaxation stops once no disc moves more than this in a pass (m).
+const RELAX_TOL: f32 = 1e-6;
+/// Most discs (target included) a GPU job holds; the kernel's workgroup array size.
+pub const MAX_DISCS: usize = 256;
+
+/// The quasi-static position-based model on the CPU.
+#[derive(Clone, Debug, Default)]
+pub struct QuasiStaticSim {
+    /// `max_step` and `iterations` are used.
+    pub params: PhysicsParams,
+}
+
+struct Geometry {
+    r: f32,
+    reach: f32,
+    depth: f32,
+    width: f32,
+    heading: Vec2,
+    arm_len: f32,
+}
+
+impl QuasiStaticSim {
+    /// One rollout, exactly as one workgroup of the kernel runs it.
+    pub fn rollout(&self, job: &Job) -> Outcome {
+        let s = job.scene;
+        let g = Geometry {
+            r: s.object_radius as f32,
+            reach: (s.arm.radius + s.object_radius) as f32,
+            depth: s.shelf.depth as f32,
+            width: s.shelf.width as f32,
+            heading: job.heading.as_vec2(),
+            arm_len: arm_length(s) as f32,
+        };
+        let out_x = outside_x(s) as f32;
+        let mut pos: Vec<Vec2> = std::iter::once(&job.start.target)
+            .chain(&job.start.obstacles)
+            .map(|p| p.as_vec2())
+            .collect();
+        let mut corr = vec![Vec2::ZERO; pos.len()];
+        let path: Vec<Vec2> = job.path.iter().map(|p| p.as_vec2()).collect();
+        let mut substeps = 0u64;
+        for w in path.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            let seg = b - a;
+            let len = seg.length();
+            let outside = a.x <= out_x + 1e-6 && b.x <= out_x + 1e-6;
+            let backward = seg.dot(g.heading) <= -0.999_999 * len;
+            let mut steps = (len / self.params.max_step as f32).ceil() as u32;
+            if outside || backward || steps == 0 {
+                steps = 1;
+            }
+            for k in 1..=steps {
+                let tip = a + seg * (k as f32 / steps as f32);
+                let tail = tip - g.heading * g.arm_len;
+                substeps += 1;
+                let mut changed = false;
+                for p in pos.iter_mut() {
+                    let q = inside_walls(out_of_arm(*p, tail, tip, &g), &g);
+                    changed |= q != *p;
+                    *p = q;
+                }
+                if !changed {
+                    continue;
+                }
+                for _ in 0..self.params.iterations {
+                    relax(&pos, &mut corr, g.r);
+                    let mut moved = false;
+                    for (p, c) in pos.iter_mut().zip(&corr) {
+                        let q = inside_walls(out_of_arm(*p + *c, tail, tip, &g), &g);
+                        moved |= (q - *p).length() > RELAX_TOL;
+                        *p = q;
+                    }
+                    if !moved {
+                        break;
+                    }
+                }
+            }
+        }
+        let to64 = |v: &Vec2| v.as_dvec2();
+        let end = Config {
+            target: to64(&pos[0]),
+            obstacles: pos[1..].iter().map(to64).collect(),
+        };
+        Outcome::from_states(job, end, substeps)
+    }
+}
+
+/// Jacobi disc–disc corrections, in the kernel's summation order.
+fn relax(pos: &[Vec2], corr: &mut [Vec2], r: f32) {
+    for (i, c) in corr.iter_mut().enumerate() {
+        let p = pos[i];
+        let mut acc = Vec2::ZERO;
+        for (q, other) in pos.iter().enumerate() {
+            let d = p - *other;
+            let l2 = d.dot(d);
+            if q != i && l2 < 4.0 * r * r {
+                let l = l2.sqrt();
+                if l > 1e-7 {
+                    acc += d * ((2.0 * r - l) * 0.5 / l);
+                } else if i < q {
+                    acc += Vec2::new(0.0, -r);
+                } else {
+                    acc += Vec2::new(0.0, r);
+                }
+            }
+        }
+        *c = acc;
+    }
+}
+
+fn closest_on_segment(p: Vec2, a: Vec2, b: Vec2) -> Vec2 {
+    let ab = b - a;
+    let l2 = ab.dot(ab);
+    let t = if l2 > 0.0 {
+        ((p - a).dot(ab) / l2).clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    a + ab * t
+}
+
+fn out_of_arm(p: Vec2, tail: Vec2, tip: Vec2, g: &Geometry) -> Vec2 {
+    let q = closest_on_segment(p, tail, tip);
+    let d = p - q;
+    let l = d.length();
+    if l >= g.reach {
+        p
+    } else if l > 1e-7 {
+        q + d * (g.reach / l)
+    } else {
+        q + Vec2::new(-g.heading.y, g.heading.x) * g.reach
+    }
+}
+
+fn inside_walls(p: Vec2, g: &Geometry) -> Vec2 {
+    if p.x < 0.0 {
+        return p;
+    }
+    Vec2::new(p.x.min(g.depth - g.r), p.y.clamp(g.r, g.width - g.r))
+}
+
+impl super::Simulator for QuasiStaticSim {
+    fn info(&self) -> BackendInfo {
+        BackendInfo {
+            name: "cpu-quasi-static".into(),
+            adapter: "the kernel's model in Rust".into(),
+            reason: String::new(),
+        }
+    }
+
+    fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>> {
+        Ok(jobs.par_iter().map(|j| self.rollout(j)).collect())
+    }
+}
