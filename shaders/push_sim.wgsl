@@ -6,7 +6,7 @@
 // `iterations` passes are done. Floor friction is implicit: a disc only moves
 // when something pushes it. src/sim/quasi_static.rs is the exact CPU copy.
 
-const WG: u32 = 32u;
+override WG: u32 = 32u;
 const MAX_DISCS: u32 = 256u;
 const FLAG_NON_FINITE: u32 = 1u;
 const FLAG_LEFT_SHELF: u32 = 2u;
@@ -19,6 +19,10 @@ struct Params {
     iterations: u32,
     max_step: f32,
     dispatch_x: u32,
+    arm_friction: f32,
+    pad0: u32,
+    pad1: u32,
+    pad2: u32,
 }
 
 struct JobDesc {
@@ -52,6 +56,15 @@ var<workgroup> pos: array<vec2<f32>, MAX_DISCS>;
 var<workgroup> corr: array<vec2<f32>, MAX_DISCS>;
 var<workgroup> changed: atomic<u32>;
 var<workgroup> any_changed: u32;
+// −1 when a disc moved this substep, else the smallest disc–arm gap.
+var<workgroup> signal: f32;
+var<workgroup> gap_bits: atomic<u32>;
+
+// Bits of the largest finite f32: the identity of the gap minimum. Positive
+// floats order like their bit patterns, so atomicMin on the bits is a float min.
+const FAR_BITS: u32 = 0x7f7fffffu;
+// Slack on the contact-free distance, so f32 rounding never skips a contact.
+const GAP_SLACK: f32 = 1e-6;
 
 fn closest_on_segment(p: vec2<f32>, a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
     let ab = b - a;
@@ -61,6 +74,11 @@ fn closest_on_segment(p: vec2<f32>, a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
         t = clamp(dot(p - a, ab) / l2, 0.0, 1.0);
     }
     return a + ab * t;
+}
+
+// Distance from a disc centre to the arm capsule's contact surface.
+fn arm_gap(p: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32) -> f32 {
+    return length(p - closest_on_segment(p, tail, tip)) - reach;
 }
 
 // Pushes a disc centre out of the arm capsule (radius arm + r).
@@ -75,6 +93,24 @@ fn out_of_arm(p: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading
         return q + d * (reach / l);
     }
     return q + vec2<f32>(-heading.y, heading.x) * reach;
+}
+
+// The arm's push in one substep: out of the capsule along the normal, and
+// dragged along the arm's tangential motion by at most friction × depth
+// (position-based Coulomb friction).
+fn pushed_by_arm(p: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>) -> vec2<f32> {
+    let out = out_of_arm(p, tail, tip, reach, heading);
+    let depth = length(out - p);
+    if (depth == 0.0) {
+        return p;
+    }
+    let n = (out - p) / depth;
+    let t = motion - n * dot(motion, n);
+    let tl = length(t);
+    if (tl <= 1e-9) {
+        return out;
+    }
+    return out + t * (min(tl, params.arm_friction * depth) / tl);
 }
 
 // Keeps a disc inside the S, N and back walls; past the open edge there are none.
@@ -117,12 +153,41 @@ fn arm_hits_wall(tail: vec2<f32>, tip: vec2<f32>, job: JobDesc) -> bool {
     return m < job.arm_radius;
 }
 
+// The Jacobi correction of disc i: half of every overlap, away from the other disc.
+fn correction(i: u32, n: u32, r: f32) -> vec2<f32> {
+    let p = pos[i];
+    var c = vec2<f32>(0.0, 0.0);
+    for (var q = 0u; q < n; q += 1u) {
+        let d = p - pos[q];
+        let l2 = dot(d, d);
+        if (q != i && l2 < 4.0 * r * r) {
+            let l = sqrt(l2);
+            if (l > 1e-7) {
+                c += d * ((2.0 * r - l) * 0.5 / l);
+            } else if (i < q) {
+                c += vec2<f32>(0.0, -r);
+            } else {
+                c += vec2<f32>(0.0, r);
+            }
+        }
+    }
+    return c;
+}
+
+// Applies disc i's correction, then the arm and the walls; true if it moved.
+fn apply(i: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, job: JobDesc) -> bool {
+    let old = pos[i];
+    let p = inside_walls(out_of_arm(old + corr[i], tail, tip, reach, heading), job);
+    pos[i] = p;
+    return length(p - old) > RELAX_TOL;
+}
+
 fn finite(v: vec2<f32>) -> bool {
     // NaN fails every comparison; infinities exceed any shelf.
     return abs(v.x) < 1e30 && abs(v.y) < 1e30;
 }
 
-@compute @workgroup_size(32)
+@compute @workgroup_size(WG)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) lid: u32) {
     let j = wid.y * params.dispatch_x + wid.x;
     if (j >= params.n_jobs) {
@@ -141,6 +206,9 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     let heading = vec2<f32>(job.heading_x, job.heading_y);
     for (var i = lid; i < n; i += WG) {
         pos[i] = discs_in[job.disc_offset + i];
+    }
+    if (lid == 0u) {
+        atomicStore(&gap_bits, FAR_BITS);
     }
     workgroupBarrier();
 
@@ -162,52 +230,49 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
         if (outside || backward || steps == 0u) {
             steps = 1u;
         }
-        for (var s = 1u; s <= steps; s += 1u) {
+        let step_len = len / f32(steps);
+        var s = 1u;
+        loop {
+            if (s > steps) {
+                break;
+            }
             let tip = a + seg * (f32(s) / f32(steps));
             let tail = tip - heading * job.arm_len;
+            let motion = seg / f32(steps);
             substeps += 1u;
             for (var i = lid; i < n; i += WG) {
-                let p = inside_walls(out_of_arm(pos[i], tail, tip, reach, heading), job);
+                let p = inside_walls(pushed_by_arm(pos[i], tail, tip, reach, heading, motion), job);
                 if (any(p != pos[i])) {
                     atomicOr(&changed, 1u);
                 }
+                atomicMin(&gap_bits, bitcast<u32>(max(arm_gap(p, tail, tip, reach), 0.0)));
                 pos[i] = p;
             }
             workgroupBarrier();
             if (lid == 0u) {
-                any_changed = atomicExchange(&changed, 0u);
+                let gap = bitcast<f32>(atomicExchange(&gap_bits, FAR_BITS));
+                signal = select(gap, -1.0, atomicExchange(&changed, 0u) != 0u);
             }
-            if (workgroupUniformLoad(&any_changed) == 0u) {
+            let sig = workgroupUniformLoad(&signal);
+            if (sig >= 0.0) {
+                // Nothing touches the arm. The arm moves at most step_len per
+                // substep and resting discs stay put, so the next substeps that
+                // fit in the gap are contact-free: count them without running them.
+                let free = u32(max(sig - GAP_SLACK, 0.0) / step_len);
+                let jump = min(free, steps - s);
+                substeps += jump;
+                s += 1u + jump;
                 continue;
             }
             for (var it = 0u; it < params.iterations; it += 1u) {
                 for (var i = lid; i < n; i += WG) {
-                    let p = pos[i];
-                    var c = vec2<f32>(0.0, 0.0);
-                    for (var q = 0u; q < n; q += 1u) {
-                        let d = p - pos[q];
-                        let l2 = dot(d, d);
-                        if (q != i && l2 < 4.0 * r * r) {
-                            let l = sqrt(l2);
-                            if (l > 1e-7) {
-                                c += d * ((2.0 * r - l) * 0.5 / l);
-                            } else if (i < q) {
-                                c += vec2<f32>(0.0, -r);
-                            } else {
-                                c += vec2<f32>(0.0, r);
-                            }
-                        }
-                    }
-                    corr[i] = c;
+                    corr[i] = correction(i, n, r);
                 }
                 workgroupBarrier();
                 for (var i = lid; i < n; i += WG) {
-                    let old = pos[i];
-                    let p = inside_walls(out_of_arm(old + corr[i], tail, tip, reach, heading), job);
-                    if (length(p - old) > RELAX_TOL) {
+                    if (apply(i, tail, tip, reach, heading, job)) {
                         atomicOr(&changed, 1u);
                     }
-                    pos[i] = p;
                 }
                 workgroupBarrier();
                 if (lid == 0u) {
@@ -217,6 +282,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                     break;
                 }
             }
+            s += 1u;
         }
     }
 

@@ -3,7 +3,8 @@
 
 use glam::DVec2;
 
-use crate::push::{Push, paper_push};
+use crate::push::{Push, cluster_push};
+use crate::reach::reach_blockers;
 use crate::region::{PathRegion, path_region};
 use crate::scene::{Config, Scene};
 use crate::topology::{candidate_radii, h0_deaths, persistent_radii};
@@ -26,6 +27,10 @@ impl Default for TopologyParams {
 pub struct Analysis {
     /// Π(X) and the obstacles in it.
     pub region: PathRegion,
+    /// The obstacles to clear: Π(X)'s, or, when Π(X) is empty but the straight
+    /// reach still collides, the obstacles it collides with (a disc just
+    /// outside the band by its centre can still touch the arm).
+    pub blockers: Vec<usize>,
     /// Finite H0 deaths of the region's obstacles, ascending.
     pub deaths: Vec<f64>,
     /// R_ν.
@@ -38,16 +43,18 @@ impl Analysis {
     /// Runs Algorithm 1 and the H0 computation on `config`.
     pub fn new(scene: &Scene, config: &Config, params: &TopologyParams) -> Self {
         let region = path_region(scene, config);
-        let points: Vec<DVec2> = region
-            .obstacles
-            .iter()
-            .map(|&i| config.obstacles[i])
-            .collect();
+        let blockers = if region.obstacles.is_empty() {
+            reach_blockers(scene, config)
+        } else {
+            region.obstacles.clone()
+        };
+        let points: Vec<DVec2> = blockers.iter().map(|&i| config.obstacles[i]).collect();
         let deaths = h0_deaths(&points);
         let persistent = persistent_radii(&deaths, params.nu);
         let candidates = candidate_radii(&persistent, scene.min_gap());
         Analysis {
             region,
+            blockers,
             deaths,
             persistent,
             candidates,
@@ -64,14 +71,15 @@ impl Analysis {
         }
     }
 
-    /// The paper push for every radius of [`Analysis::radii`]; empty when Π(X) is.
+    /// The paper push for every radius of [`Analysis::radii`]; empty when
+    /// there is nothing to clear.
     pub fn pushes(&self, scene: &Scene, config: &Config) -> Vec<Push> {
-        if self.region.obstacles.is_empty() {
+        if self.blockers.is_empty() {
             return Vec::new();
         }
         self.radii()
             .into_iter()
-            .filter_map(|r| paper_push(scene, config, &self.region, r))
+            .filter_map(|r| cluster_push(scene, config, &self.region, &self.blockers, r))
             .collect()
     }
 }

@@ -1,7 +1,13 @@
-//! Choosing the simulator backend, as DESIGN.md fixes it.
+//! Choosing the simulator backend, as DESIGN.md fixes it, and falling back to
+//! the CPU when the GPU fails mid-run.
+
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::error::{Error, Result};
-use crate::sim::{BackendInfo, PhysicsParams, RapierSim, Simulator};
+use crate::sim::gpu::{AdapterChoice, list_adapters};
+use crate::sim::{
+    BackendInfo, GpuSim, Job, Outcome, PhysicsParams, QuasiStaticSim, RapierSim, Simulator,
+};
 
 /// What the user asked for with `--backend`.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -22,24 +28,108 @@ pub struct Backend {
     pub info: BackendInfo,
 }
 
+impl Backend {
+    /// True when the simulator is the WGSL kernel.
+    pub fn is_gpu(&self) -> bool {
+        self.info.name == "gpu"
+    }
+}
+
 /// Builds the backend for `choice`.
 pub fn select(choice: BackendChoice, params: PhysicsParams) -> Result<Backend> {
-    let cpu = |reason: &str| {
-        let sim = RapierSim::new(params);
-        let mut info = sim.info();
-        info.reason = reason.into();
-        Backend {
-            sim: Box::new(sim),
-            info,
-        }
-    };
     match choice {
-        BackendChoice::Cpu => Ok(cpu("--backend cpu")),
-        BackendChoice::Auto => Ok(cpu(
-            "auto: this build has no GPU backend yet, so rapier2d runs on the CPU",
-        )),
-        BackendChoice::Gpu => Err(Error::Input(
-            "--backend gpu: this build has no GPU backend yet; use --backend cpu".into(),
-        )),
+        BackendChoice::Cpu => Ok(cpu(params, "--backend cpu")),
+        BackendChoice::Gpu => match GpuSim::new(params, AdapterChoice::Any) {
+            Ok(g) => Ok(gpu(g, params, "--backend gpu")),
+            Err(e) => Err(Error::Input(format!(
+                "--backend gpu: {e}; use --backend cpu"
+            ))),
+        },
+        BackendChoice::Auto => match GpuSim::new(params, AdapterChoice::Hardware) {
+            Ok(g) => Ok(gpu(g, params, "auto: wgpu found a hardware adapter")),
+            Err(_) => {
+                let software: Vec<String> = list_adapters()
+                    .into_iter()
+                    .filter(|a| a.device_type == wgpu::DeviceType::Cpu)
+                    .map(|a| a.name)
+                    .collect();
+                let why = if software.is_empty() {
+                    "auto: wgpu found no adapter, so rapier2d runs on the CPU".to_string()
+                } else {
+                    format!(
+                        "auto: only a software adapter ({}) was found, so rapier2d runs on the CPU",
+                        software.join(", ")
+                    )
+                };
+                Ok(cpu(params, &why))
+            }
+        },
+    }
+}
+
+fn cpu(params: PhysicsParams, reason: &str) -> Backend {
+    let sim = RapierSim::new(params);
+    let mut info = sim.info();
+    info.reason = reason.into();
+    Backend {
+        sim: Box::new(sim),
+        info,
+    }
+}
+
+fn gpu(g: GpuSim, params: PhysicsParams, reason: &str) -> Backend {
+    let mut info = g.info();
+    info.reason = reason.into();
+    Backend {
+        sim: Box::new(Fallback::new(g, params)),
+        info,
+    }
+}
+
+/// The GPU simulator, which on any GPU error warns once and from then on runs
+/// the same model on the CPU, so a run never dies with its device.
+pub struct Fallback {
+    gpu: GpuSim,
+    cpu: QuasiStaticSim,
+    failed: AtomicBool,
+}
+
+impl Fallback {
+    /// Wraps `gpu`.
+    pub fn new(gpu: GpuSim, params: PhysicsParams) -> Self {
+        Fallback {
+            gpu,
+            cpu: QuasiStaticSim { params },
+            failed: AtomicBool::new(false),
+        }
+    }
+
+    /// The wrapped GPU simulator (for fault injection in tests).
+    pub fn gpu(&self) -> &GpuSim {
+        &self.gpu
+    }
+
+    /// True once a GPU error has sent the work to the CPU.
+    pub fn fell_back(&self) -> bool {
+        self.failed.load(Ordering::SeqCst)
+    }
+}
+
+impl Simulator for Fallback {
+    fn info(&self) -> BackendInfo {
+        self.gpu.info()
+    }
+
+    fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>> {
+        if !self.fell_back() {
+            match self.gpu.run(jobs) {
+                Ok(out) => return Ok(out),
+                Err(e) => {
+                    eprintln!("warning: {e}; continuing on the CPU with the same model");
+                    self.failed.store(true, Ordering::SeqCst);
+                }
+            }
+        }
+        self.cpu.run(jobs)
     }
 }

@@ -79,18 +79,25 @@ pub fn paper_push(
     region: &PathRegion,
     radius: Option<f64>,
 ) -> Option<Push> {
-    let points: Vec<DVec2> = region
-        .obstacles
-        .iter()
-        .map(|&i| config.obstacles[i])
-        .collect();
+    cluster_push(scene, config, region, &region.obstacles, radius)
+}
+
+/// Algorithm 3 on the clusters of `blockers` (scene indices) at `radius`.
+pub fn cluster_push(
+    scene: &Scene,
+    config: &Config,
+    region: &PathRegion,
+    blockers: &[usize],
+    radius: Option<f64>,
+) -> Option<Push> {
+    let points: Vec<DVec2> = blockers.iter().map(|&i| config.obstacles[i]).collect();
     let comps = Components::at_radius(&points, radius.unwrap_or(f64::INFINITY));
     let members = comps.closest(&points, region.gripper)?;
     let rect = crccc(&points, members, &region.frame)?;
     let dir = direction(&rect, region, scene);
     Some(Push {
         radius,
-        objects: members.iter().map(|&k| region.obstacles[k]).collect(),
+        objects: members.iter().map(|&k| blockers[k]).collect(),
         rect,
         direction: dir,
         waypoints: sweep(scene, region, &rect, dir),

@@ -26,22 +26,27 @@ pub fn reach_path(scene: &Scene, config: &Config) -> Vec<DVec2> {
 /// no wall. The arm link trails back out of the shelf, so the final pose
 /// covers every pose of the straight reach.
 pub fn reach_is_clear(scene: &Scene, config: &Config) -> bool {
-    let region = path_region(scene, config);
-    let heading = region.frame.heading();
-    let path = reach_path(scene, config);
-    let grasp = path[path.len() - 1];
-    if arm_clearance(scene, grasp, heading) < 0.0 {
-        return false;
-    }
+    let heading = path_region(scene, config).frame.heading();
+    let grasp = reach_path(scene, config)[1];
+    arm_clearance(scene, grasp, heading) >= 0.0 && reach_blockers(scene, config).is_empty()
+}
+
+/// The obstacles the arm capsule touches at the end of the straight reach
+/// (checked with parry2d).
+pub fn reach_blockers(scene: &Scene, config: &Config) -> Vec<usize> {
+    let heading = path_region(scene, config).frame.heading();
+    let grasp = reach_path(scene, config)[1];
     let (a, b) = arm_segment(scene, grasp, heading);
     let f = |v: DVec2| Vec2::new(v.x as f32, v.y as f32);
     let arm = Capsule::new(f(a), f(b), scene.arm.radius as f32);
     let disc = Ball::new(scene.object_radius as f32);
-    config.obstacles.iter().all(|p| {
-        let pose = Pose::from_translation(f(*p));
-        query::intersection_test(&Pose::IDENTITY, &arm, &pose, &disc)
-            .is_ok_and(|hit| !hit.intersecting)
-    })
+    (0..config.obstacles.len())
+        .filter(|&i| {
+            let pose = Pose::from_translation(f(config.obstacles[i]));
+            query::intersection_test(&Pose::IDENTITY, &arm, &pose, &disc)
+                .is_ok_and(|hit| hit.intersecting)
+        })
+        .collect()
 }
 
 /// The goal: Π(X) is empty and the straight reach is collision-free.

@@ -9,10 +9,12 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::Value;
 
-use super::solve_cmd::{PlanOpts, solve_one};
+use super::solve_cmd::{PlanOpts, report, solve_one};
 use phpush::backend::select;
 use phpush::error::Error;
-use phpush::planner::{PLANNER_NAMES, planner_by_name};
+use phpush::planner::{
+    PLANNER_NAMES, PhisSearch, Plan, PrimitiveSet, phis_lockstep, phis_primitives, planner_by_name,
+};
 use phpush::scene::{load_scene, scene_files};
 use phpush::sim::PhysicsParams;
 
@@ -93,19 +95,54 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         .num_threads(a.jobs.unwrap_or(0))
         .build()
         .map_err(|e| Error::Input(format!("cannot start {} threads: {e}", a.jobs.unwrap_or(0))))?;
+    // On the GPU the PHIS searches of every scene run in lock-step, one
+    // batch per layer across all of them; everything else runs pair by pair.
+    let (lockstep, single): (Vec<_>, Vec<_>) = todo
+        .iter()
+        .partition(|(_, p)| backend.is_gpu() && phis_primitives(p).is_some());
+    let mut planned: Vec<Option<Plan>> = vec![None; lockstep.len()];
+    if !lockstep.is_empty() {
+        eprintln!(
+            "planning {} PHIS searches in lock-step on the GPU",
+            lockstep.len()
+        );
+        let searches = lockstep
+            .iter()
+            .map(|&&(i, p)| {
+                let set = phis_primitives(p).unwrap_or(PrimitiveSet::Paper);
+                PhisSearch::new(&scenes[i].1, settings, set)
+            })
+            .collect();
+        planned = phis_lockstep(searches, backend.sim.as_ref())?
+            .into_iter()
+            .map(Some)
+            .collect();
+    }
+    let work: Vec<(usize, &String, Option<Plan>)> = lockstep
+        .iter()
+        .zip(planned)
+        .map(|(&&(i, p), plan)| (i, p, plan))
+        .chain(single.iter().map(|&&(i, p)| (i, p, None)))
+        .collect();
     let result: phpush::Result<()> = pool.install(|| {
-        todo.par_iter().try_for_each(|&(i, name)| {
-            let (path, scene) = &scenes[i];
-            let planner = planner_by_name(name)?;
-            let mut doc = solve_one(
-                scene,
-                path,
-                planner.as_ref(),
-                backend.sim.as_ref(),
-                &backend.info,
-                &settings,
-                &a.opts,
-            )?;
+        work.par_iter().try_for_each(|(i, name, plan)| {
+            let (path, scene) = &scenes[*i];
+            let mut doc = match plan {
+                Some(plan) => report(scene, path, name, plan, &backend.info, &a.opts),
+                None => {
+                    let planner = planner_by_name(name)?;
+                    let sim = backend.sim.as_ref();
+                    solve_one(
+                        scene,
+                        path,
+                        planner.as_ref(),
+                        sim,
+                        &backend.info,
+                        &settings,
+                        &a.opts,
+                    )?
+                }
+            };
             doc["folder"] = Value::String(folder_of(path));
             let text = serde_json::to_string(&doc).map_err(|e| Error::Input(e.to_string()))?;
             {

@@ -1,6 +1,7 @@
 //! Subcommands of the `phpush` binary, one file each.
 
 mod bench_cmd;
+mod bench_sim_cmd;
 mod gen_cmd;
 mod h0_cmd;
 mod inspect_cmd;
@@ -32,6 +33,8 @@ enum Command {
     Solve(solve_cmd::Args),
     /// Every scene × planner: JSONL results and the paper's comparison table.
     Bench(bench_cmd::Args),
+    /// Simulator throughput on a batch of candidate pushes from the suite.
+    BenchSim(bench_sim_cmd::Args),
 }
 
 /// Runs the parsed command; `Err` means bad input (exit code 2).
@@ -42,6 +45,7 @@ pub fn run(cli: Cli) -> phpush::Result<ExitCode> {
         Command::Gen(a) => gen_cmd::run(a),
         Command::Solve(a) => solve_cmd::run(a),
         Command::Bench(a) => bench_cmd::run(a),
+        Command::BenchSim(a) => bench_sim_cmd::run(a),
     }
 }
 

@@ -145,13 +145,25 @@ pub fn solve_one(
     opts: &PlanOpts,
 ) -> phpush::Result<Value> {
     let plan = planner.plan(scene, sim, settings)?;
+    Ok(report(scene, path, planner.name(), &plan, info, opts))
+}
+
+/// Executes `plan` on the reference physics; the DESIGN's solve JSON.
+pub fn report(
+    scene: &Scene,
+    path: &Path,
+    planner: &str,
+    plan: &Plan,
+    info: &BackendInfo,
+    opts: &PlanOpts,
+) -> Value {
     let exec = execute(
         scene,
         &plan.actions,
         &RapierSim::default(),
         &opts.execute_params(),
     );
-    Ok(solve_json(path, planner.name(), &plan, &exec, info))
+    solve_json(path, planner, plan, &exec, info)
 }
 
 fn solve_json(

@@ -7,7 +7,7 @@ use super::{Action, Clock, Plan, PlanSettings, Planner, Primitive, PrimitiveSet,
 use crate::analysis::Analysis;
 use crate::error::Result;
 use crate::planner::candidate_actions;
-use crate::push::{Direction, paper_push, sweep};
+use crate::push::{Direction, cluster_push, sweep};
 use crate::reach::is_goal;
 use crate::region::path_region;
 use crate::scene::{Config, Scene};
@@ -68,7 +68,7 @@ impl Greedy {
                     Direction::Down
                 };
                 let heading = an.region.frame.heading();
-                paper_push(scene, cfg, &an.region, r)
+                cluster_push(scene, cfg, &an.region, &an.blockers, r)
                     .map(|mut p| {
                         p.waypoints = sweep(scene, &an.region, &p.rect, dir);
                         p.direction = dir;
@@ -115,8 +115,8 @@ impl Planner for Greedy {
             }
             nodes += 1;
             let an = Analysis::new(scene, &cfg, &settings.topology);
-            if an.region.obstacles.is_empty() {
-                // Π(X) is empty but the reach is not clear: no push can help.
+            if an.blockers.is_empty() {
+                // Nothing to push, yet the reach is not clear (a wall): no push helps.
                 return Ok(finish(Status::Infeasible, actions, nodes, rejected));
             }
             let tries = self.choices(scene, &cfg, &an, &mut rng);

@@ -16,7 +16,7 @@ pub(crate) use greedy::home as home_of;
 pub use greedy::{Greedy, GreedyRule};
 pub use grtc::Grtc;
 pub use phis::{Phis, PhisSearch};
-pub use primitives::{PrimitiveSet, candidate_actions};
+pub use primitives::{PrimitiveSet, candidate_actions, root_candidate_jobs};
 pub use transition::{Transition, judge};
 
 use std::time::{Duration, Instant};
@@ -146,6 +146,44 @@ pub fn planner_by_name(name: &str) -> Result<Box<dyn Planner>> {
             )));
         }
     })
+}
+
+/// The primitive set of a PHIS planner name (`phis`, `phis+`), for running
+/// many searches in lock-step with [`PhisSearch`].
+pub fn phis_primitives(name: &str) -> Option<PrimitiveSet> {
+    match name {
+        "phis" => Some(PrimitiveSet::Paper),
+        "phis+" => Some(PrimitiveSet::Plus),
+        _ => None,
+    }
+}
+
+/// Runs many PHIS searches in lock-step: each round, the next layer of every
+/// unfinished search goes to the simulator as one batch.
+pub fn phis_lockstep<'a>(
+    mut searches: Vec<PhisSearch<'a>>,
+    sim: &dyn Simulator,
+) -> Result<Vec<Plan>> {
+    let mut active: Vec<usize> = (0..searches.len()).collect();
+    loop {
+        let mut jobs = Vec::new();
+        let mut counts = Vec::new();
+        active.retain(|&k| {
+            let layer = searches[k].next_jobs();
+            counts.push(layer.len());
+            jobs.extend(layer);
+            *counts.last().unwrap_or(&0) > 0
+        });
+        counts.retain(|&c| c > 0);
+        if jobs.is_empty() {
+            break;
+        }
+        let mut outcomes = sim.run(&jobs)?.into_iter().map(Some);
+        for (&k, &c) in active.iter().zip(&counts) {
+            searches[k].absorb(outcomes.by_ref().take(c).collect());
+        }
+    }
+    Ok(searches.into_iter().map(PhisSearch::finish).collect())
 }
 
 /// A wall-clock deadline.

@@ -1,6 +1,6 @@
 use crate::analysis::Analysis;
 use crate::planner::action::{Action, Primitive};
-use crate::push::{Direction, paper_push, sweep, sweep_at_depth};
+use crate::push::{Direction, cluster_push, sweep, sweep_at_depth};
 use crate::scene::{Config, Scene};
 
 /// Which pushes a planner may choose among.
@@ -57,6 +57,23 @@ pub fn sweep_at(
     radius: Option<f64>,
 ) -> Option<Action> {
     let heading = analysis.region.frame.heading();
-    paper_push(scene, config, &analysis.region, radius)
+    cluster_push(scene, config, &analysis.region, &analysis.blockers, radius)
         .map(|p| Action::from_push(p, Primitive::Sweep, heading))
+}
+
+/// Every candidate push (the plus set) at the root of every scene: the
+/// workload of the simulator benchmarks and parity tests.
+pub fn root_candidate_jobs(scenes: &[Scene]) -> Vec<crate::sim::Job<'_>> {
+    let params = crate::analysis::TopologyParams::default();
+    scenes
+        .iter()
+        .flat_map(|s| {
+            let cfg = s.config();
+            let an = Analysis::new(s, &cfg, &params);
+            candidate_actions(s, &cfg, &an, PrimitiveSet::Plus)
+                .into_iter()
+                .map(|a| a.job(s, &cfg))
+                .collect::<Vec<_>>()
+        })
+        .collect()
 }

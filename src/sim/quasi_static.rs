@@ -11,6 +11,8 @@ use crate::walls::{arm_length, outside_x};
 
 /// Relaxation stops once no disc moves more than this in a pass (m).
 const RELAX_TOL: f32 = 1e-6;
+/// Slack on the contact-free distance, so f32 rounding never skips a contact.
+const GAP_SLACK: f32 = 1e-6;
 /// Most discs (target included) a GPU job holds; the kernel's workgroup array size.
 pub const MAX_DISCS: usize = 256;
 
@@ -28,6 +30,7 @@ struct Geometry {
     width: f32,
     heading: Vec2,
     arm_len: f32,
+    friction: f32,
 }
 
 impl QuasiStaticSim {
@@ -41,6 +44,7 @@ impl QuasiStaticSim {
             width: s.shelf.width as f32,
             heading: job.heading.as_vec2(),
             arm_len: arm_length(s) as f32,
+            friction: self.params.contact_friction as f32,
         };
         let out_x = outside_x(s) as f32;
         let mut pos: Vec<Vec2> = std::iter::once(&job.start.target)
@@ -60,17 +64,27 @@ impl QuasiStaticSim {
             if outside || backward || steps == 0 {
                 steps = 1;
             }
-            for k in 1..=steps {
+            let step_len = len / steps as f32;
+            let mut k = 1;
+            while k <= steps {
                 let tip = a + seg * (k as f32 / steps as f32);
                 let tail = tip - g.heading * g.arm_len;
+                let motion = seg / steps as f32;
                 substeps += 1;
                 let mut changed = false;
+                let mut gap = f32::MAX;
                 for p in pos.iter_mut() {
-                    let q = inside_walls(out_of_arm(*p, tail, tip, &g), &g);
+                    let q = inside_walls(pushed_by_arm(*p, tail, tip, motion, &g), &g);
                     changed |= q != *p;
+                    gap = gap.min(arm_gap(q, tail, tip, &g).max(0.0));
                     *p = q;
                 }
                 if !changed {
+                    // The kernel's exact skip of contact-free substeps.
+                    let free = ((gap - GAP_SLACK).max(0.0) / step_len) as u32;
+                    let jump = free.min(steps - k);
+                    substeps += jump as u64;
+                    k += 1 + jump;
                     continue;
                 }
                 for _ in 0..self.params.iterations {
@@ -85,6 +99,7 @@ impl QuasiStaticSim {
                         break;
                     }
                 }
+                k += 1;
             }
         }
         let to64 = |v: &Vec2| v.as_dvec2();
@@ -130,6 +145,10 @@ fn closest_on_segment(p: Vec2, a: Vec2, b: Vec2) -> Vec2 {
     a + ab * t
 }
 
+fn arm_gap(p: Vec2, tail: Vec2, tip: Vec2, g: &Geometry) -> f32 {
+    (p - closest_on_segment(p, tail, tip)).length() - g.reach
+}
+
 fn out_of_arm(p: Vec2, tail: Vec2, tip: Vec2, g: &Geometry) -> Vec2 {
     let q = closest_on_segment(p, tail, tip);
     let d = p - q;
@@ -141,6 +160,21 @@ fn out_of_arm(p: Vec2, tail: Vec2, tip: Vec2, g: &Geometry) -> Vec2 {
     } else {
         q + Vec2::new(-g.heading.y, g.heading.x) * g.reach
     }
+}
+
+fn pushed_by_arm(p: Vec2, tail: Vec2, tip: Vec2, motion: Vec2, g: &Geometry) -> Vec2 {
+    let out = out_of_arm(p, tail, tip, g);
+    let depth = (out - p).length();
+    if depth == 0.0 {
+        return p;
+    }
+    let n = (out - p) / depth;
+    let t = motion - n * motion.dot(n);
+    let tl = t.length();
+    if tl <= 1e-9 {
+        return out;
+    }
+    out + t * ((g.friction * depth).min(tl) / tl)
 }
 
 fn inside_walls(p: Vec2, g: &Geometry) -> Vec2 {

@@ -34,13 +34,23 @@ pub fn list_adapters() -> Vec<wgpu::AdapterInfo> {
         .collect()
 }
 
+/// Invocations per workgroup. A GPU wants a whole warp; llvmpipe runs one
+/// 8-wide SIMD vector per workgroup without switching between coroutines at
+/// every barrier, which makes the barrier-heavy kernel several times faster.
+pub fn workgroup_size(t: wgpu::DeviceType) -> u32 {
+    match t {
+        wgpu::DeviceType::Cpu => 16,
+        _ => 32,
+    }
+}
+
 fn rank(t: wgpu::DeviceType) -> u8 {
     match t {
         wgpu::DeviceType::DiscreteGpu => 0,
         wgpu::DeviceType::IntegratedGpu => 1,
         wgpu::DeviceType::VirtualGpu => 2,
         wgpu::DeviceType::Other => 3,
-        wgpu::DeviceType::Cpu => 4,
+        wgpu::DeviceType::Cpu => 16,
     }
 }
 
@@ -129,12 +139,16 @@ impl GpuSim {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
+        let constants = [("WG", workgroup_size(ai.device_type) as f64)];
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("push_sim"),
             layout: Some(&pipeline_layout),
             module: &module,
             entry_point: Some("main"),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants: &constants,
+                ..Default::default()
+            },
             cache: None,
         });
         if let Some(e) = pollster::block_on(scope.pop()) {
@@ -163,9 +177,10 @@ impl GpuSim {
         })
     }
 
-    /// True when the adapter is a software rasteriser.
-    pub fn is_software(&self) -> bool {
-        self.info.adapter.contains("Cpu")
+    /// Marks the device lost, as a driver reset would: every later batch
+    /// fails with a clear error. For fault-injection tests.
+    pub fn inject_device_loss(&self) {
+        self.lost.store(true, Ordering::SeqCst);
     }
 
     fn pack(&self, jobs: &[Job]) -> Packed {
@@ -207,7 +222,7 @@ impl GpuSim {
             .unwrap_or(64) as u64;
         let cap = limits
             .max_storage_buffer_binding_size
-            .min(limits.max_buffer_size as u64);
+            .min(limits.max_buffer_size);
         let by_memory = (cap / per_job).max(1) as usize;
         by_memory.min(MAX_GROUPS as usize * MAX_GROUPS as usize)
     }
@@ -235,6 +250,8 @@ impl GpuSim {
             iterations: self.params.iterations,
             max_step: self.params.max_step as f32,
             dispatch_x,
+            arm_friction: self.params.contact_friction as f32,
+            pad: [0; 3],
         };
         dev.queue
             .write_buffer(&b.params, 0, bytemuck::bytes_of(&params));

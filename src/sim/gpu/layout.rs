@@ -14,6 +14,10 @@ pub struct GpuParams {
     pub max_step: f32,
     /// Workgroups along x; the job index is `y · dispatch_x + x`.
     pub dispatch_x: u32,
+    /// Arm–disc friction coefficient.
+    pub arm_friction: f32,
+    /// Padding to the uniform's 16-byte size rule.
+    pub pad: [u32; 3],
 }
 
 /// `JobDesc`: where a job's discs and waypoints are, and its geometry.

@@ -1,0 +1,91 @@
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+use serde_json::json;
+
+use phpush::backend::{BackendChoice, select};
+use phpush::error::Error;
+use phpush::planner::root_candidate_jobs;
+use phpush::scene::{load_scene, scene_files};
+use phpush::sim::{Job, PhysicsParams};
+
+/// Simulator throughput on a batch of N candidate pushes drawn from the suite
+/// (every root candidate of every scene, repeated to fill the batch).
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// auto, cpu (rapier2d) or gpu (WGSL).
+    #[arg(long, value_enum, default_value = "auto")]
+    backend: BackendChoice,
+    /// Jobs per batch.
+    #[arg(long, default_value_t = 1024)]
+    batch: usize,
+    /// Where the pushes come from.
+    #[arg(long, default_value = "scenes")]
+    scenes: PathBuf,
+    /// Timed repetitions after one warm-up batch; the median is reported.
+    #[arg(long, default_value_t = 5)]
+    repeat: usize,
+    /// Print the DESIGN's JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> phpush::Result<ExitCode> {
+    if a.batch == 0 || a.repeat == 0 {
+        return Err(Error::Input(
+            "--batch and --repeat must be at least 1".into(),
+        ));
+    }
+    let scenes = scene_files(std::slice::from_ref(&a.scenes))?
+        .iter()
+        .map(|f| load_scene(f))
+        .collect::<phpush::Result<Vec<_>>>()?;
+    let pool = root_candidate_jobs(&scenes);
+    if pool.is_empty() {
+        return Err(Error::invalid(
+            &a.scenes,
+            "no scene there has a candidate push",
+        ));
+    }
+    let jobs: Vec<Job> = pool.iter().cycle().take(a.batch).cloned().collect();
+    let backend = select(a.backend, PhysicsParams::default())?;
+    eprintln!(
+        "backend: {} ({}); {}",
+        backend.info.name, backend.info.adapter, backend.info.reason
+    );
+    let warm = backend.sim.run(&jobs)?;
+    let substeps: u64 = warm.iter().map(|o| o.substeps).sum();
+    let mut times = Vec::with_capacity(a.repeat);
+    for _ in 0..a.repeat {
+        let t = Instant::now();
+        backend.sim.run(&jobs)?;
+        times.push(t.elapsed().as_secs_f64());
+    }
+    times.sort_by(f64::total_cmp);
+    let seconds = times[times.len() / 2];
+    let doc = json!({
+        "backend": backend.info.name,
+        "adapter": backend.info.adapter,
+        "jobs": a.batch,
+        "substeps": substeps,
+        "seconds": seconds,
+        "rollouts_per_s": a.batch as f64 / seconds,
+        "substeps_per_s": substeps as f64 / seconds,
+    });
+    if a.json {
+        super::print_json(&doc);
+    } else {
+        println!(
+            "{} ({}): {} jobs, {} substeps in {:.4} s: {:.0} rollouts/s, {:.3e} substeps/s",
+            backend.info.name,
+            backend.info.adapter,
+            a.batch,
+            substeps,
+            seconds,
+            a.batch as f64 / seconds,
+            substeps as f64 / seconds
+        );
+    }
+    Ok(ExitCode::SUCCESS)
+}
