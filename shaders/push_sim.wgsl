@@ -12,7 +12,7 @@ const FLAG_NON_FINITE: u32 = 1u;
 const FLAG_LEFT_SHELF: u32 = 2u;
 const FLAG_ARM_WALL: u32 = 4u;
 const FLAG_TOO_MANY: u32 = 8u;
-const RELAX_TOL: f32 = 1e-6;
+const RELAX_TOL: f32 = 1e-5;
 
 struct Params {
     n_jobs: u32,
@@ -54,6 +54,8 @@ struct JobResult {
 
 var<workgroup> pos: array<vec2<f32>, MAX_DISCS>;
 var<workgroup> corr: array<vec2<f32>, MAX_DISCS>;
+// Positions at the start of the substep, for the friction of every contact.
+var<workgroup> start: array<vec2<f32>, MAX_DISCS>;
 var<workgroup> changed: atomic<u32>;
 var<workgroup> any_changed: u32;
 // −1 when a disc moved this substep, else the smallest disc–arm gap.
@@ -95,22 +97,23 @@ fn out_of_arm(p: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading
     return q + vec2<f32>(-heading.y, heading.x) * reach;
 }
 
-// The arm's push in one substep: out of the capsule along the normal, and
-// dragged along the arm's tangential motion by at most friction × depth
-// (position-based Coulomb friction).
-fn pushed_by_arm(p: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>) -> vec2<f32> {
+// Out of the arm along the normal, then Coulomb friction: the disc's motion
+// relative to the arm since the substep began (`origin`) loses its tangential
+// part, up to friction × depth (position-based friction).
+fn pushed_by_arm(p: vec2<f32>, origin: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>) -> vec2<f32> {
     let out = out_of_arm(p, tail, tip, reach, heading);
     let depth = length(out - p);
     if (depth == 0.0) {
         return p;
     }
     let n = (out - p) / depth;
-    let t = motion - n * dot(motion, n);
+    let rel = (out - origin) - motion;
+    let t = rel - n * dot(rel, n);
     let tl = length(t);
     if (tl <= 1e-9) {
         return out;
     }
-    return out + t * (min(tl, params.arm_friction * depth) / tl);
+    return out - t * (min(params.arm_friction * depth, tl) / tl);
 }
 
 // Keeps a disc inside the S, N and back walls; past the open edge there are none.
@@ -153,7 +156,8 @@ fn arm_hits_wall(tail: vec2<f32>, tip: vec2<f32>, job: JobDesc) -> bool {
     return m < job.arm_radius;
 }
 
-// The Jacobi correction of disc i: half of every overlap, away from the other disc.
+// The Jacobi correction of disc i: half of every overlap, away from the other
+// disc, and half of the pair's tangential slip this substep, up to friction × depth.
 fn correction(i: u32, n: u32, r: f32) -> vec2<f32> {
     let p = pos[i];
     var c = vec2<f32>(0.0, 0.0);
@@ -163,7 +167,15 @@ fn correction(i: u32, n: u32, r: f32) -> vec2<f32> {
         if (q != i && l2 < 4.0 * r * r) {
             let l = sqrt(l2);
             if (l > 1e-7) {
-                c += d * ((2.0 * r - l) * 0.5 / l);
+                let depth = 2.0 * r - l;
+                let nrm = d / l;
+                c += nrm * (depth * 0.5);
+                let rel = (p - start[i]) - (pos[q] - start[q]);
+                let t = rel - nrm * dot(rel, nrm);
+                let tl = length(t);
+                if (tl > 1e-9) {
+                    c -= t * (0.5 * min(params.arm_friction * depth / tl, 1.0));
+                }
             } else if (i < q) {
                 c += vec2<f32>(0.0, -r);
             } else {
@@ -175,9 +187,9 @@ fn correction(i: u32, n: u32, r: f32) -> vec2<f32> {
 }
 
 // Applies disc i's correction, then the arm and the walls; true if it moved.
-fn apply(i: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, job: JobDesc) -> bool {
+fn apply(i: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, job: JobDesc) -> bool {
     let old = pos[i];
-    let p = inside_walls(out_of_arm(old + corr[i], tail, tip, reach, heading), job);
+    let p = inside_walls(pushed_by_arm(old + corr[i], start[i], tail, tip, reach, heading, motion), job);
     pos[i] = p;
     return length(p - old) > RELAX_TOL;
 }
@@ -241,7 +253,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             let motion = seg / f32(steps);
             substeps += 1u;
             for (var i = lid; i < n; i += WG) {
-                let p = inside_walls(pushed_by_arm(pos[i], tail, tip, reach, heading, motion), job);
+                start[i] = pos[i];
+                let p = inside_walls(pushed_by_arm(pos[i], pos[i], tail, tip, reach, heading, motion), job);
                 if (any(p != pos[i])) {
                     atomicOr(&changed, 1u);
                 }
@@ -270,7 +283,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 }
                 workgroupBarrier();
                 for (var i = lid; i < n; i += WG) {
-                    if (apply(i, tail, tip, reach, heading, job)) {
+                    if (apply(i, tail, tip, reach, heading, motion, job)) {
                         atomicOr(&changed, 1u);
                     }
                 }

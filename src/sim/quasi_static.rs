@@ -10,7 +10,7 @@ use crate::scene::Config;
 use crate::walls::{arm_length, outside_x};
 
 /// Relaxation stops once no disc moves more than this in a pass (m).
-const RELAX_TOL: f32 = 1e-6;
+const RELAX_TOL: f32 = 1e-5;
 /// Slack on the contact-free distance, so f32 rounding never skips a contact.
 const GAP_SLACK: f32 = 1e-6;
 /// Most discs (target included) a GPU job holds; the kernel's workgroup array size.
@@ -52,6 +52,7 @@ impl QuasiStaticSim {
             .map(|p| p.as_vec2())
             .collect();
         let mut corr = vec![Vec2::ZERO; pos.len()];
+        let mut start = pos.clone();
         let path: Vec<Vec2> = job.path.iter().map(|p| p.as_vec2()).collect();
         let mut substeps = 0u64;
         for w in path.windows(2) {
@@ -73,8 +74,9 @@ impl QuasiStaticSim {
                 substeps += 1;
                 let mut changed = false;
                 let mut gap = f32::MAX;
+                start.copy_from_slice(&pos);
                 for p in pos.iter_mut() {
-                    let q = inside_walls(pushed_by_arm(*p, tail, tip, motion, &g), &g);
+                    let q = inside_walls(pushed_by_arm(*p, *p, tail, tip, motion, &g), &g);
                     changed |= q != *p;
                     gap = gap.min(arm_gap(q, tail, tip, &g).max(0.0));
                     *p = q;
@@ -88,10 +90,10 @@ impl QuasiStaticSim {
                     continue;
                 }
                 for _ in 0..self.params.iterations {
-                    relax(&pos, &mut corr, g.r);
+                    relax(&pos, &start, &mut corr, g.r, g.friction);
                     let mut moved = false;
-                    for (p, c) in pos.iter_mut().zip(&corr) {
-                        let q = inside_walls(out_of_arm(*p + *c, tail, tip, &g), &g);
+                    for ((p, c), s0) in pos.iter_mut().zip(&corr).zip(&start) {
+                        let q = inside_walls(pushed_by_arm(*p + *c, *s0, tail, tip, motion, &g), &g);
                         moved |= (q - *p).length() > RELAX_TOL;
                         *p = q;
                     }
@@ -112,7 +114,7 @@ impl QuasiStaticSim {
 }
 
 /// Jacobi disc–disc corrections, in the kernel's summation order.
-fn relax(pos: &[Vec2], corr: &mut [Vec2], r: f32) {
+fn relax(pos: &[Vec2], start: &[Vec2], corr: &mut [Vec2], r: f32, mu: f32) {
     for (i, c) in corr.iter_mut().enumerate() {
         let p = pos[i];
         let mut acc = Vec2::ZERO;
@@ -122,7 +124,15 @@ fn relax(pos: &[Vec2], corr: &mut [Vec2], r: f32) {
             if q != i && l2 < 4.0 * r * r {
                 let l = l2.sqrt();
                 if l > 1e-7 {
-                    acc += d * ((2.0 * r - l) * 0.5 / l);
+                    let depth = 2.0 * r - l;
+                    let n = d / l;
+                    acc += n * (depth * 0.5);
+                    let rel = (p - start[i]) - (*other - start[q]);
+                    let t = rel - n * rel.dot(n);
+                    let tl = t.length();
+                    if tl > 1e-9 {
+                        acc -= t * (0.5 * (mu * depth / tl).min(1.0));
+                    }
                 } else if i < q {
                     acc += Vec2::new(0.0, -r);
                 } else {
@@ -162,19 +172,23 @@ fn out_of_arm(p: Vec2, tail: Vec2, tip: Vec2, g: &Geometry) -> Vec2 {
     }
 }
 
-fn pushed_by_arm(p: Vec2, tail: Vec2, tip: Vec2, motion: Vec2, g: &Geometry) -> Vec2 {
+/// Out of the arm along the normal, then Coulomb friction: the disc's motion
+/// relative to the arm since the substep began (`start`) loses its tangential
+/// part, up to friction × depth.
+fn pushed_by_arm(p: Vec2, start: Vec2, tail: Vec2, tip: Vec2, motion: Vec2, g: &Geometry) -> Vec2 {
     let out = out_of_arm(p, tail, tip, g);
     let depth = (out - p).length();
     if depth == 0.0 {
         return p;
     }
     let n = (out - p) / depth;
-    let t = motion - n * motion.dot(n);
+    let rel = (out - start) - motion;
+    let t = rel - n * rel.dot(n);
     let tl = t.length();
     if tl <= 1e-9 {
         return out;
     }
-    out + t * ((g.friction * depth).min(tl) / tl)
+    out - t * ((g.friction * depth).min(tl) / tl)
 }
 
 fn inside_walls(p: Vec2, g: &Geometry) -> Vec2 {
