@@ -1,8 +1,7 @@
 //! The WGSL kernel: validated by naga with no adapter, host structs that match
 //! it, and on a real adapter (lavapipe in CI) the same answers as the exact
-//! CPU copy of the model.
-use phpush::analysis::{Analysis, TopologyParams};
-use phpush::planner::{PrimitiveSet, candidate_actions};
+//! CPU copy of the model, agreement with rapier, planning parity end to end,
+//! backend choice and the CPU fallback on a lost device.
 use phpush::scene::{Scene, load_scene, scene_files};
 use phpush::sim::gpu::{AdapterChoice, GpuJob, GpuParams, GpuResult, PUSH_SIM_WGSL};
 use phpush::sim::{GpuSim, Job, PhysicsParams, QuasiStaticSim, Simulator};
@@ -69,7 +68,7 @@ fn gpu() -> Option<GpuSim> {
     }
 }
 
-pub fn suite() -> Vec<Scene> {
+fn suite() -> Vec<Scene> {
     scene_files(&["scenes".into()])
         .unwrap()
         .iter()
@@ -77,20 +76,8 @@ pub fn suite() -> Vec<Scene> {
         .collect()
 }
 
-/// Every candidate push (plus set) at the root of every scene.
-pub fn root_jobs(scenes: &[Scene]) -> Vec<Job<'_>> {
-    let params = TopologyParams::default();
-    scenes
-        .iter()
-        .flat_map(|s| {
-            let cfg = s.config();
-            let an = Analysis::new(s, &cfg, &params);
-            candidate_actions(s, &cfg, &an, PrimitiveSet::Plus)
-                .into_iter()
-                .map(move |a| a.job(s, &cfg))
-                .collect::<Vec<_>>()
-        })
-        .collect()
+fn root_jobs(scenes: &[Scene]) -> Vec<Job<'_>> {
+    phpush::planner::root_candidate_jobs(scenes)
 }
 
 #[test]
@@ -134,4 +121,109 @@ fn batches_larger_than_before_grow_the_buffers_and_repeat_exactly() {
     assert_eq!(small, again);
     assert_eq!(&big[..3], &small[..]);
     assert!(gpu.run(&[]).unwrap().is_empty());
+}
+
+#[test]
+fn kernel_agrees_with_rapier_on_which_obstacles_leave_the_region() {
+    let Some(gpu) = gpu() else { return };
+    let scenes = suite();
+    let jobs = root_jobs(&scenes);
+    let g = gpu.run(&jobs).unwrap();
+    let r = phpush::sim::RapierSim::default().run(&jobs).unwrap();
+    let (mut agree, mut diff, mut count) = (0usize, 0.0f64, 0usize);
+    for (job, (a, b)) in jobs.iter().zip(g.iter().zip(&r)) {
+        let region = phpush::region::path_region(job.scene, &job.start);
+        let out = |c: &phpush::scene::Config| -> Vec<bool> {
+            region
+                .obstacles
+                .iter()
+                .map(|&i| !region.contains(c.obstacles[i]))
+                .collect()
+        };
+        agree += usize::from(out(&a.end) == out(&b.end));
+        for (x, y) in a.end.obstacles.iter().zip(&b.end.obstacles) {
+            diff += x.distance(*y);
+            count += 1;
+        }
+    }
+    let rate = agree as f64 / jobs.len() as f64;
+    println!(
+        "kernel vs rapier over {} root pushes: {:.1}% agree on which obstacles end outside Π, mean position difference {:.1} mm",
+        jobs.len(),
+        100.0 * rate,
+        1e3 * diff / count as f64
+    );
+    assert!(rate >= 0.9, "agreement {rate}");
+}
+
+#[test]
+fn phis_planned_on_the_gpu_succeeds_on_rapier_like_phis_planned_on_the_cpu() {
+    use phpush::execute::{ExecuteParams, execute};
+    use phpush::planner::{PlanSettings, planner_by_name};
+    let Some(gpu) = gpu() else { return };
+    let scenes: Vec<Scene> = scene_files(&["scenes/papallas".into()])
+        .unwrap()
+        .iter()
+        .map(|f| load_scene(f).unwrap())
+        .collect();
+    let rapier = phpush::sim::RapierSim::default();
+    let successes = |sim: &dyn Simulator| {
+        let phis = planner_by_name("phis").unwrap();
+        scenes
+            .iter()
+            .filter(|s| {
+                let plan = phis.plan(s, sim, &PlanSettings::default()).unwrap();
+                execute(s, &plan.actions, &rapier, &ExecuteParams::default()).success
+            })
+            .count()
+    };
+    let (on_gpu, on_cpu) = (successes(&gpu), successes(&rapier));
+    println!(
+        "papallas, PHIS executed on rapier: planned on the GPU {on_gpu}/10, on the CPU {on_cpu}/10"
+    );
+    assert!(
+        on_gpu + 1 >= on_cpu,
+        "GPU-planned {on_gpu}/10 vs CPU-planned {on_cpu}/10"
+    );
+}
+
+#[test]
+fn backend_choice_follows_the_design() {
+    use phpush::backend::{BackendChoice, select};
+    let cpu = select(BackendChoice::Cpu, PhysicsParams::default()).unwrap();
+    assert_eq!(cpu.info.name, "cpu");
+    let auto = select(BackendChoice::Auto, PhysicsParams::default()).unwrap();
+    assert!(!auto.info.reason.is_empty());
+    let hardware = phpush::sim::gpu::list_adapters()
+        .iter()
+        .any(|a| a.device_type != wgpu::DeviceType::Cpu);
+    assert_eq!(
+        auto.is_gpu(),
+        hardware,
+        "auto chose {} because {}",
+        auto.info.name,
+        auto.info.reason
+    );
+    if gpu().is_some() {
+        let forced = select(BackendChoice::Gpu, PhysicsParams::default()).unwrap();
+        assert!(forced.is_gpu());
+    }
+}
+
+#[test]
+fn a_lost_device_falls_back_to_the_cpu_with_the_same_model() {
+    use phpush::backend::Fallback;
+    let Some(gpu) = gpu() else { return };
+    let scenes = suite();
+    let jobs = root_jobs(&scenes[..5]);
+    let want = QuasiStaticSim::default().run(&jobs).unwrap();
+    gpu.inject_device_loss();
+    assert!(gpu.run(&jobs).unwrap_err().to_string().contains("lost"));
+    let fb = Fallback::new(gpu, PhysicsParams::default());
+    let got = fb.run(&jobs).unwrap();
+    assert!(fb.fell_back());
+    assert_eq!(got.len(), want.len());
+    for (g, w) in got.iter().zip(&want) {
+        assert_eq!(g.end, w.end);
+    }
 }

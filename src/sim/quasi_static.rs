@@ -93,7 +93,8 @@ impl QuasiStaticSim {
                     relax(&pos, &start, &mut corr, g.r, g.friction);
                     let mut moved = false;
                     for ((p, c), s0) in pos.iter_mut().zip(&corr).zip(&start) {
-                        let q = inside_walls(pushed_by_arm(*p + *c, *s0, tail, tip, motion, &g), &g);
+                        let q =
+                            inside_walls(pushed_by_arm(*p + *c, *s0, tail, tip, motion, &g), &g);
                         moved |= (q - *p).length() > RELAX_TOL;
                         *p = q;
                     }
