@@ -73,6 +73,8 @@ pub struct PhisSearch<'a> {
     expanded: usize,
     budget_hit: bool,
     rejected: super::Rejections,
+    /// When the search ran out of work; in lock-step runs it finishes later.
+    done_at: Option<std::time::Duration>,
 }
 
 impl<'a> PhisSearch<'a> {
@@ -98,6 +100,7 @@ impl<'a> PhisSearch<'a> {
             expanded: 0,
             budget_hit: false,
             rejected: super::Rejections::new(),
+            done_at: None,
         }
     }
 
@@ -138,6 +141,9 @@ impl<'a> PhisSearch<'a> {
                     self.pending.push((n, a));
                 }
             }
+        }
+        if self.pending.is_empty() && self.done_at.is_none() {
+            self.done_at = Some(self.clock.elapsed());
         }
         self.pending
             .iter()
@@ -192,7 +198,7 @@ impl<'a> PhisSearch<'a> {
             status,
             actions,
             nodes_expanded: self.expanded,
-            planning_time: self.clock.elapsed(),
+            planning_time: self.done_at.unwrap_or_else(|| self.clock.elapsed()),
             rejected: self.rejected,
         }
     }

@@ -1,0 +1,38 @@
+//! Simulator throughput: batches of 1, 64, 1,024 and 8,192 root candidate
+//! pushes from the suite, on rapier2d and on the WGSL kernel (any adapter,
+//! lavapipe included; the GPU rows are skipped when wgpu finds none).
+use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
+use phpush::planner::root_candidate_jobs;
+use phpush::scene::{load_scene, scene_files};
+use phpush::sim::gpu::AdapterChoice;
+use phpush::sim::{GpuSim, Job, PhysicsParams, RapierSim, Simulator};
+
+fn sim_batch(c: &mut Criterion) {
+    let scenes: Vec<_> = scene_files(&["scenes".into()])
+        .expect("scenes/")
+        .iter()
+        .map(|f| load_scene(f).expect("valid scene"))
+        .collect();
+    let pool = root_candidate_jobs(&scenes);
+    let mut backends: Vec<(&str, Box<dyn Simulator>)> =
+        vec![("cpu", Box::new(RapierSim::new(PhysicsParams::default())))];
+    match GpuSim::new(PhysicsParams::default(), AdapterChoice::Any) {
+        Ok(g) => backends.push(("gpu", Box::new(g))),
+        Err(e) => eprintln!("no GPU rows: {e}"),
+    }
+    let mut group = c.benchmark_group("sim_batch");
+    group.sample_size(10);
+    for n in [1usize, 64, 1024, 8192] {
+        let jobs: Vec<Job> = pool.iter().cycle().take(n).cloned().collect();
+        group.throughput(Throughput::Elements(n as u64));
+        for (name, sim) in &backends {
+            group.bench_with_input(BenchmarkId::new(*name, n), &jobs, |b, jobs| {
+                b.iter(|| sim.run(jobs).expect("rollouts"))
+            });
+        }
+    }
+    group.finish();
+}
+
+criterion_group!(benches, sim_batch);
+criterion_main!(benches);
