@@ -17,6 +17,7 @@ pub mod points;
 pub mod push;
 pub mod reach;
 pub mod region;
+pub mod render;
 pub mod scene;
 pub mod sim;
 pub mod topology;

@@ -15,6 +15,7 @@ use phpush::error::Error;
 use phpush::planner::{
     PLANNER_NAMES, PhisSearch, Plan, PrimitiveSet, phis_lockstep, phis_primitives, planner_by_name,
 };
+use phpush::render::{BarChart, bar_chart};
 use phpush::scene::{load_scene, scene_files};
 use phpush::sim::PhysicsParams;
 
@@ -40,6 +41,10 @@ pub struct Args {
     jobs: Option<usize>,
     #[command(flatten)]
     opts: PlanOpts,
+    /// Also write DIR/report.md (the table) and one SVG bar chart each for
+    /// success rate, mean actions, planning time and execution time.
+    #[arg(long, value_name = "DIR")]
+    report: Option<PathBuf>,
     /// Print the table as JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -165,6 +170,9 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     result?;
     lines.extend(fresh.into_inner().unwrap_or_default());
     let table = summarise(&lines, &a.planners);
+    if let Some(dir) = &a.report {
+        write_report(dir, &table, &a.planners)?;
+    }
     if a.json {
         super::print_json(&serde_json::to_value(&table).unwrap_or(Value::Null));
     } else {
@@ -280,14 +288,18 @@ pub fn summarise(lines: &[Value], planners: &[String]) -> Vec<Row> {
 
 /// The table as Markdown.
 pub fn print_table(rows: &[Row]) {
-    println!(
-        "| folder | planner | scenes | success | mean actions | mean planning (s) | median planning (s) | mean execution (s) |"
+    print!("{}", table_markdown(rows));
+}
+
+/// The table as Markdown text.
+pub fn table_markdown(rows: &[Row]) -> String {
+    let mut out = String::from(
+        "| folder | planner | scenes | success | mean actions | mean planning (s) | median planning (s) | mean execution (s) |\n|---|---|---:|---:|---:|---:|---:|---:|\n",
     );
-    println!("|---|---|---:|---:|---:|---:|---:|---:|");
     let opt = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |x| format!("{x:.p$}"));
     for r in rows {
-        println!(
-            "| {} | {} | {} | {:.0}% | {} | {:.3} | {:.3} | {} |",
+        out += &format!(
+            "| {} | {} | {} | {:.0}% | {} | {:.3} | {:.3} | {} |\n",
             r.folder,
             r.planner,
             r.scenes,
@@ -298,4 +310,72 @@ pub fn print_table(rows: &[Row]) {
             opt(r.mean_execution_s, 1),
         );
     }
+    out
+}
+
+/// A chart's file stem, title, y label and the value it takes from a row.
+type ChartSpec = (
+    &'static str,
+    &'static str,
+    &'static str,
+    fn(&Row) -> Option<f64>,
+);
+
+/// Writes DIR/report.md and the four bar charts of the paper's Figs. 10–12.
+fn write_report(dir: &Path, rows: &[Row], planners: &[String]) -> phpush::Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut folders: Vec<String> = rows.iter().map(|r| r.folder.clone()).collect();
+    folders.dedup();
+    let series: Vec<String> = planners
+        .iter()
+        .filter(|p| rows.iter().any(|r| &r.planner == *p))
+        .cloned()
+        .collect();
+    let charts: [ChartSpec; 4] = [
+        ("success", "Success rate", "success (%)", |r| {
+            Some(100.0 * r.success_rate)
+        }),
+        ("actions", "Mean actions over successes", "pushes", |r| {
+            r.mean_actions
+        }),
+        ("planning", "Mean planning time", "planning time (s)", |r| {
+            Some(r.mean_planning_s)
+        }),
+        (
+            "execution",
+            "Mean execution time over successes",
+            "execution time (s)",
+            |r| r.mean_execution_s,
+        ),
+    ];
+    let mut md = format!("# Benchmark report\n\n{}\n", table_markdown(rows));
+    for (file, title, y_label, value) in charts {
+        let values = folders
+            .iter()
+            .map(|f| {
+                series
+                    .iter()
+                    .map(|p| {
+                        rows.iter()
+                            .find(|r| &r.folder == f && &r.planner == p)
+                            .and_then(value)
+                    })
+                    .collect()
+            })
+            .collect();
+        let chart = BarChart {
+            title: title.into(),
+            y_label: y_label.into(),
+            groups: folders.clone(),
+            series: series.clone(),
+            values,
+        };
+        let path = dir.join(format!("{file}.svg"));
+        std::fs::write(&path, bar_chart(&chart)?).map_err(|e| Error::io(&path, e))?;
+        md += &format!("\n![{title}]({file}.svg)\n");
+    }
+    let path = dir.join("report.md");
+    std::fs::write(&path, md).map_err(|e| Error::io(&path, e))?;
+    eprintln!("report: {}", path.display());
+    Ok(())
 }

@@ -5,6 +5,7 @@ mod bench_sim_cmd;
 mod gen_cmd;
 mod h0_cmd;
 mod inspect_cmd;
+mod render_cmd;
 mod solve_cmd;
 
 use std::process::ExitCode;
@@ -35,6 +36,8 @@ enum Command {
     Bench(bench_cmd::Args),
     /// Simulator throughput on a batch of candidate pushes from the suite.
     BenchSim(bench_sim_cmd::Args),
+    /// Draw a scene, its path region, clusters, persistence diagram and plan as SVG.
+    Render(render_cmd::Args),
 }
 
 /// Runs the parsed command; `Err` means bad input (exit code 2).
@@ -46,6 +49,7 @@ pub fn run(cli: Cli) -> phpush::Result<ExitCode> {
         Command::Solve(a) => solve_cmd::run(a),
         Command::Bench(a) => bench_cmd::run(a),
         Command::BenchSim(a) => bench_sim_cmd::run(a),
+        Command::Render(a) => render_cmd::run(a),
     }
 }
 

@@ -1,0 +1,100 @@
+use plotters::prelude::*;
+
+use super::{PALETTE, draw_err};
+use crate::error::Result;
+
+/// A grouped bar chart: one group per scene folder, one bar per planner.
+#[derive(Clone, Debug)]
+pub struct BarChart {
+    /// Title above the chart.
+    pub title: String,
+    /// Y axis label, with units.
+    pub y_label: String,
+    /// Group names (scene folders).
+    pub groups: Vec<String>,
+    /// Series names (planners), in legend order.
+    pub series: Vec<String>,
+    /// `values[group][series]`; `None` draws no bar.
+    pub values: Vec<Vec<Option<f64>>>,
+}
+
+/// Draws `c` as an SVG document, planners side by side within each folder,
+/// like the paper's Figs. 10–12.
+pub fn bar_chart(c: &BarChart) -> Result<String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (960, 520)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let top = c
+            .values
+            .iter()
+            .flatten()
+            .flatten()
+            .copied()
+            .fold(0.0, f64::max)
+            .max(1e-9)
+            * 1.35;
+        let slots = c.series.len() as u32 + 1;
+        let width = c.groups.len() as u32 * slots;
+        let mut chart = ChartBuilder::on(&root)
+            .caption(&c.title, ("sans-serif", 22))
+            .margin(14)
+            .x_label_area_size(40)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0..width, 0.0..top)
+            .map_err(draw_err)?;
+        let groups = c.groups.clone();
+        chart
+            .configure_mesh()
+            .disable_x_mesh()
+            .x_desc("scene folder")
+            .y_desc(&c.y_label)
+            .x_labels(width as usize + 1)
+            .x_label_formatter(&move |x: &u32| {
+                // One label per group, under its middle bar.
+                if x % slots == (slots - 1) / 2 {
+                    groups
+                        .get((x / slots) as usize)
+                        .cloned()
+                        .unwrap_or_default()
+                } else {
+                    String::new()
+                }
+            })
+            .draw()
+            .map_err(draw_err)?;
+        for (s, name) in c.series.iter().enumerate() {
+            let colour = RGBColor(
+                PALETTE[s % PALETTE.len()].0,
+                PALETTE[s % PALETTE.len()].1,
+                PALETTE[s % PALETTE.len()].2,
+            );
+            let bars: Vec<Rectangle<(u32, f64)>> = c
+                .values
+                .iter()
+                .enumerate()
+                .filter_map(|(g, row)| {
+                    let v = row.get(s).copied().flatten()?;
+                    let x = g as u32 * slots + s as u32;
+                    Some(Rectangle::new([(x, 0.0), (x + 1, v)], colour.filled()))
+                })
+                .collect();
+            chart
+                .draw_series(bars)
+                .map_err(draw_err)?
+                .label(name.as_str())
+                .legend(move |(x, y)| {
+                    Rectangle::new([(x, y - 5), (x + 14, y + 5)], colour.filled())
+                });
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::UpperRight)
+            .draw()
+            .map_err(draw_err)?;
+        root.present().map_err(draw_err)?;
+    }
+    Ok(svg)
+}
