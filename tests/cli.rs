@@ -145,7 +145,7 @@ fn bad_input_and_usage_exit_2_with_a_message() {
         &["inspect", bad_scene.to_str().unwrap()],
         "bad.json: invalid JSON",
     );
-    assert_bad(&["inspect", "missing.json"], "missing.json: no such file");
+    assert_bad(&["inspect", "missing.json"], "missing.json: No such file");
     assert_bad(
         &["gen", "--kind", "dense", "--out", "x"],
         "invalid value 'dense'",

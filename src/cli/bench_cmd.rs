@@ -39,6 +39,11 @@ pub struct Args {
     /// Pairs run in parallel (default: the number of cores).
     #[arg(long)]
     jobs: Option<usize>,
+    /// Run only shard K of N (1-based): every N-th scene × planner pair in the
+    /// fixed order scenes (sorted paths) × planners, starting at the K-th.
+    /// Combine the shards' JSONL files with `phpush merge`.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<Shard>,
     #[command(flatten)]
     opts: PlanOpts,
     /// Also write DIR/report.md (the table) and one SVG bar chart each for
@@ -76,6 +81,9 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         .iter()
         .enumerate()
         .flat_map(|(i, _)| a.planners.iter().map(move |p| (i, p)))
+        .enumerate()
+        .filter(|(k, _)| a.shard.is_none_or(|s| s.owns(*k)))
+        .map(|(_, pair)| pair)
         .filter(|(i, p)| !done.contains(&(files[*i].display().to_string(), p.to_string())))
         .collect();
     eprintln!(
@@ -154,7 +162,8 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
                 let mut f = file
                     .lock()
                     .map_err(|_| Error::Input("results file lock poisoned".into()))?;
-                writeln!(f, "{text}")
+                // One write per line, so a kill leaves at most one partial line.
+                f.write_all(format!("{text}\n").as_bytes())
                     .and_then(|_| f.flush())
                     .map_err(|e| Error::io(&a.out, e))?;
             }
@@ -322,7 +331,7 @@ type ChartSpec = (
 );
 
 /// Writes DIR/report.md and the four bar charts of the paper's Figs. 10–12.
-fn write_report(dir: &Path, rows: &[Row], planners: &[String]) -> phpush::Result<()> {
+pub fn write_report(dir: &Path, rows: &[Row], planners: &[String]) -> phpush::Result<()> {
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     let mut folders: Vec<String> = rows.iter().map(|r| r.folder.clone()).collect();
     folders.dedup();
@@ -378,4 +387,35 @@ fn write_report(dir: &Path, rows: &[Row], planners: &[String]) -> phpush::Result
     std::fs::write(&path, md).map_err(|e| Error::io(&path, e))?;
     eprintln!("report: {}", path.display());
     Ok(())
+}
+
+/// `--shard K/N`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Shard {
+    k: usize,
+    n: usize,
+}
+
+impl Shard {
+    /// True when pair number `index` (0-based, in canonical order) is this shard's.
+    pub fn owns(&self, index: usize) -> bool {
+        index % self.n == self.k - 1
+    }
+}
+
+impl std::str::FromStr for Shard {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, String> {
+        let bad = || format!("'{s}' is not K/N with 1 ≤ K ≤ N (for example 2/8)");
+        let (k, n) = s.split_once('/').ok_or_else(bad)?;
+        let (k, n): (usize, usize) = (
+            k.trim().parse().map_err(|_| bad())?,
+            n.trim().parse().map_err(|_| bad())?,
+        );
+        if k == 0 || n == 0 || k > n {
+            return Err(bad());
+        }
+        Ok(Shard { k, n })
+    }
 }

@@ -5,6 +5,7 @@ mod bench_sim_cmd;
 mod gen_cmd;
 mod h0_cmd;
 mod inspect_cmd;
+mod merge_cmd;
 mod render_cmd;
 mod solve_cmd;
 
@@ -38,6 +39,8 @@ enum Command {
     BenchSim(bench_sim_cmd::Args),
     /// Draw a scene, its path region, clusters, persistence diagram and plan as SVG.
     Render(render_cmd::Args),
+    /// Combine the JSONL files of sharded bench runs into one table.
+    Merge(merge_cmd::Args),
 }
 
 /// Runs the parsed command; `Err` means bad input (exit code 2).
@@ -50,6 +53,7 @@ pub fn run(cli: Cli) -> phpush::Result<ExitCode> {
         Command::Bench(a) => bench_cmd::run(a),
         Command::BenchSim(a) => bench_sim_cmd::run(a),
         Command::Render(a) => render_cmd::run(a),
+        Command::Merge(a) => merge_cmd::run(a),
     }
 }
 

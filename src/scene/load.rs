@@ -93,7 +93,7 @@ pub fn scene_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
         } else if p.exists() {
             out.push(p.clone());
         } else {
-            return Err(Error::invalid(p, "no such file or directory"));
+            return Err(Error::invalid(p, "No such file or directory"));
         }
     }
     Ok(out)

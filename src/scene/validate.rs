@@ -6,6 +6,9 @@ use super::Scene;
 pub(crate) const OVERLAP_TOL: f64 = 1e-6;
 /// Largest accepted magnitude of any length or coordinate, in metres.
 const MAX_LENGTH: f64 = 1000.0;
+/// Most obstacles a scene may hold. Every rollout simulates them all, so a
+/// larger scene would plan for hours; it is refused up front instead.
+pub const MAX_OBSTACLES: usize = 10_000;
 
 type Check = std::result::Result<(), String>;
 
@@ -30,6 +33,12 @@ pub(super) fn validate(s: &Scene) -> Check {
             "shelf.width {} m is narrower than the arm's corridor 2w = {} m",
             s.shelf.width,
             2.0 * w
+        ));
+    }
+    if s.obstacles.len() > MAX_OBSTACLES {
+        return Err(format!(
+            "{} obstacles is more than phpush plans for (at most {MAX_OBSTACLES})",
+            s.obstacles.len()
         ));
     }
     finite_point("target", s.target)?;

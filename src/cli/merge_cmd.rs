@@ -1,0 +1,86 @@
+use std::collections::HashSet;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use serde_json::Value;
+
+use super::bench_cmd::{print_table, read_valid, summarise, write_report};
+use phpush::error::Error;
+use phpush::planner::PLANNER_NAMES;
+
+/// Combines the JSONL files of `bench --shard` runs (or any bench runs) into
+/// one results file and one table. A pair present in several files is taken
+/// from the first; half-written lines are skipped.
+#[derive(clap::Args, Debug)]
+pub struct Args {
+    /// JSONL files written by `phpush bench`.
+    #[arg(required = true)]
+    inputs: Vec<PathBuf>,
+    /// Write the merged lines here.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Also write DIR/report.md and the bar charts.
+    #[arg(long, value_name = "DIR")]
+    report: Option<PathBuf>,
+    /// Print the table as JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+pub fn run(a: Args) -> phpush::Result<ExitCode> {
+    let mut seen = HashSet::new();
+    let mut lines: Vec<Value> = Vec::new();
+    for f in &a.inputs {
+        if !f.exists() {
+            return Err(Error::invalid(f, "No such file or directory"));
+        }
+        let valid = read_valid(f)?;
+        eprintln!("{}: {} results", f.display(), valid.len());
+        for v in valid {
+            let key = (v["scene"].to_string(), v["planner"].to_string());
+            if seen.insert(key) {
+                lines.push(v);
+            }
+        }
+    }
+    // Sorted by scene, then planner, so merged output does not depend on
+    // which shard finished first.
+    let rank = |p: &str| {
+        PLANNER_NAMES
+            .iter()
+            .position(|x| *x == p)
+            .unwrap_or(usize::MAX)
+    };
+    lines.sort_by(|x, y| {
+        let key = |v: &Value| {
+            (
+                v["scene"].as_str().unwrap_or("").to_string(),
+                rank(v["planner"].as_str().unwrap_or("")),
+            )
+        };
+        key(x).cmp(&key(y))
+    });
+    if let Some(out) = &a.out {
+        let text: String = lines.iter().map(|l| format!("{l}\n")).collect();
+        std::fs::write(out, text).map_err(|e| Error::io(out, e))?;
+    }
+    let mut planners: Vec<String> = PLANNER_NAMES.iter().map(|s| s.to_string()).collect();
+    for l in &lines {
+        if let Some(p) = l["planner"]
+            .as_str()
+            .filter(|p| !planners.iter().any(|x| x == p))
+        {
+            planners.push(p.to_string());
+        }
+    }
+    let table = summarise(&lines, &planners);
+    if let Some(dir) = &a.report {
+        write_report(dir, &table, &planners)?;
+    }
+    if a.json {
+        super::print_json(&serde_json::to_value(&table).unwrap_or(Value::Null));
+    } else {
+        print_table(&table);
+    }
+    Ok(ExitCode::SUCCESS)
+}
