@@ -120,6 +120,14 @@ impl Simulator for Fallback {
         self.gpu.info()
     }
 
+    fn run_within(
+        &self,
+        jobs: &[Job],
+        deadline: std::time::Instant,
+    ) -> Result<Vec<Option<Outcome>>> {
+        crate::sim::whole_batch_within(self, jobs, deadline)
+    }
+
     fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>> {
         if !self.fell_back() {
             match self.gpu.run(jobs) {

@@ -227,3 +227,14 @@ fn a_lost_device_falls_back_to_the_cpu_with_the_same_model() {
         assert_eq!(g.end, w.end);
     }
 }
+
+#[test]
+fn batches_beyond_a_dispatch_are_split_with_the_same_results() {
+    let Some(gpu) = gpu() else { return };
+    let scenes = suite();
+    let jobs = root_jobs(&scenes);
+    let whole = gpu.run(&jobs).unwrap();
+    gpu.limit_jobs_per_dispatch(7);
+    let split = gpu.run(&jobs).unwrap();
+    assert_eq!(whole, split);
+}

@@ -26,6 +26,14 @@ impl Simulator for Counting {
         self.batches.lock().unwrap().push(jobs.len());
         self.inner.run(jobs)
     }
+    // Like the GPU backend: the whole layer in one call.
+    fn run_within(
+        &self,
+        jobs: &[Job],
+        deadline: std::time::Instant,
+    ) -> phpush::Result<Vec<Option<Outcome>>> {
+        phpush::sim::whole_batch_within(self, jobs, deadline)
+    }
 }
 
 /// A simulator in which no push ever moves anything.

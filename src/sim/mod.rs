@@ -161,6 +161,19 @@ fn arm_hits_wall(job: &Job) -> bool {
         .any(|&p| arm_clearance(job.scene, p, job.heading) < 0.0)
 }
 
+/// `run_within` for backends whose batch is one fast dispatch: the whole batch
+/// runs unless the deadline has already passed.
+pub fn whole_batch_within<S: Simulator + ?Sized>(
+    sim: &S,
+    jobs: &[Job],
+    deadline: Instant,
+) -> Result<Vec<Option<Outcome>>> {
+    if Instant::now() >= deadline {
+        return Ok(vec![None; jobs.len()]);
+    }
+    Ok(sim.run(jobs)?.into_iter().map(Some).collect())
+}
+
 /// Which backend runs, on which adapter, and why it was chosen.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BackendInfo {
@@ -179,12 +192,20 @@ pub trait Simulator: Send + Sync {
     /// Runs every job; the outcomes are in job order.
     fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>>;
 
-    /// Runs the batch as one call, but jobs not started by `deadline` come
-    /// back as `None`, so a time limit holds inside a wide batch.
+    /// Runs the batch, but jobs not started by `deadline` come back as `None`,
+    /// so a time limit holds inside a wide batch. By default the batch goes
+    /// in chunks with the deadline checked between them; a backend whose
+    /// whole batch is one fast dispatch overrides this to run it at once.
     fn run_within(&self, jobs: &[Job], deadline: Instant) -> Result<Vec<Option<Outcome>>> {
-        if Instant::now() >= deadline {
-            return Ok(vec![None; jobs.len()]);
+        let chunk = 2 * rayon::current_num_threads().max(1);
+        let mut out = Vec::with_capacity(jobs.len());
+        for part in jobs.chunks(chunk) {
+            if Instant::now() >= deadline {
+                out.resize(jobs.len(), None);
+                break;
+            }
+            out.extend(self.run(part)?.into_iter().map(Some));
         }
-        Ok(self.run(jobs)?.into_iter().map(Some).collect())
+        Ok(out)
     }
 }

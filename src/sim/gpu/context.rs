@@ -84,6 +84,8 @@ pub struct GpuSim {
     params: PhysicsParams,
     info: BackendInfo,
     lost: Arc<AtomicBool>,
+    /// Caps the jobs per dispatch below what the device allows (tests of the split).
+    max_jobs: std::sync::atomic::AtomicUsize,
     device: Mutex<Device>,
 }
 
@@ -166,6 +168,7 @@ impl GpuSim {
             params,
             info,
             lost,
+            max_jobs: std::sync::atomic::AtomicUsize::new(usize::MAX),
             device: Mutex::new(Device {
                 device,
                 queue,
@@ -175,6 +178,12 @@ impl GpuSim {
                 buffers: None,
             }),
         })
+    }
+
+    /// Splits batches into dispatches of at most `n` jobs, as a device with
+    /// smaller buffer limits would. For tests of the split.
+    pub fn limit_jobs_per_dispatch(&self, n: usize) {
+        self.max_jobs.store(n.max(1), Ordering::SeqCst);
     }
 
     /// Marks the device lost, as a driver reset would: every later batch
@@ -224,7 +233,9 @@ impl GpuSim {
             .max_storage_buffer_binding_size
             .min(limits.max_buffer_size);
         let by_memory = (cap / per_job).max(1) as usize;
-        by_memory.min(MAX_GROUPS as usize * MAX_GROUPS as usize)
+        by_memory
+            .min(MAX_GROUPS as usize * MAX_GROUPS as usize)
+            .min(self.max_jobs.load(Ordering::SeqCst))
     }
 
     fn run_chunk(&self, dev: &mut Device, jobs: &[Job]) -> Result<Vec<Outcome>> {
@@ -314,6 +325,15 @@ impl GpuSim {
 impl Simulator for GpuSim {
     fn info(&self) -> BackendInfo {
         self.info.clone()
+    }
+
+    /// A PHIS layer stays one dispatch.
+    fn run_within(
+        &self,
+        jobs: &[Job],
+        deadline: std::time::Instant,
+    ) -> Result<Vec<Option<Outcome>>> {
+        crate::sim::whole_batch_within(self, jobs, deadline)
     }
 
     /// Jobs with more discs than a workgroup holds run on the CPU copy of

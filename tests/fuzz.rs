@@ -1,0 +1,99 @@
+//! Property tests: no bytes and no JSON value make the scene or CSV parsers
+//! panic, and whatever they accept is a valid scene. Bounded to run in CI.
+use std::path::Path;
+
+use phpush::points::parse_points_csv;
+use phpush::scene::parse_scene;
+use proptest::prelude::*;
+use serde_json::{Value, json};
+
+fn json_value() -> impl Strategy<Value = Value> {
+    let leaf = prop_oneof![
+        Just(Value::Null),
+        any::<bool>().prop_map(Value::from),
+        any::<f64>()
+            .prop_map(|f| serde_json::Number::from_f64(f).map_or(Value::Null, Value::Number)),
+        (-1e3..1e3f64).prop_map(|f| json!(f)),
+        any::<i64>().prop_map(Value::from),
+        "[a-z_]{0,12}".prop_map(Value::from),
+        Just(json!("m")),
+    ];
+    leaf.prop_recursive(4, 64, 8, |inner| {
+        prop_oneof![
+            prop::collection::vec(inner.clone(), 0..8).prop_map(Value::Array),
+            prop::collection::btree_map(
+                prop_oneof![
+                    Just("units".to_string()),
+                    Just("shelf".to_string()),
+                    Just("depth".to_string()),
+                    Just("width".to_string()),
+                    Just("object_radius".to_string()),
+                    Just("target".to_string()),
+                    Just("obstacles".to_string()),
+                    Just("arm".to_string()),
+                    "[a-z]{1,8}"
+                ],
+                inner,
+                0..8
+            )
+            .prop_map(|m| Value::Object(m.into_iter().collect())),
+        ]
+    })
+}
+
+/// Scenes that are almost valid: the good one with a few fields replaced.
+fn near_scene() -> impl Strategy<Value = Value> {
+    (
+        json_value(),
+        json_value(),
+        prop::sample::select(vec![
+            "units",
+            "shelf",
+            "object_radius",
+            "target",
+            "obstacles",
+            "arm",
+            "name",
+        ]),
+    )
+        .prop_map(|(v, w, key)| {
+            let mut s = json!({
+                "units": "m", "shelf": {"depth": 0.6, "width": 0.6}, "object_radius": 0.03,
+                "target": [0.5, 0.3], "obstacles": [[0.1, 0.1], [0.2, 0.2]]
+            });
+            s[key] = v;
+            if let Some(o) = s["obstacles"].as_array_mut() {
+                o.push(w);
+            }
+            s
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 1500, ..ProptestConfig::default() })]
+
+    #[test]
+    fn arbitrary_bytes_never_panic(bytes in prop::collection::vec(any::<u8>(), 0..512)) {
+        let _ = parse_scene(&bytes, Path::new("fuzz.json"));
+        let _ = parse_points_csv(&bytes, Path::new("fuzz.csv"));
+    }
+
+    #[test]
+    fn arbitrary_json_never_panics(v in json_value()) {
+        let text = serde_json::to_vec(&v).unwrap();
+        let _ = parse_scene(&text, Path::new("fuzz.json"));
+    }
+
+    #[test]
+    fn near_valid_scenes_are_either_refused_or_analysable(v in near_scene()) {
+        let text = serde_json::to_vec(&v).unwrap();
+        match parse_scene(&text, Path::new("fuzz.json")) {
+            Err(e) => prop_assert!(e.to_string().starts_with("fuzz.json: ")),
+            Ok(s) => {
+                let cfg = s.config();
+                let an = phpush::analysis::Analysis::new(&s, &cfg, &Default::default());
+                let _ = an.pushes(&s, &cfg);
+            }
+        }
+    }
+}

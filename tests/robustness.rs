@@ -1,0 +1,307 @@
+//! Faults, limits, determinism, interrupted runs and shards, on the real binary
+//! where the behaviour is the binary's.
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+use std::thread::sleep;
+use std::time::{Duration, Instant};
+
+use glam::DVec2;
+use phpush::planner::{Budget, PlanSettings, Status, planner_by_name};
+use phpush::scene::{Config, load_scene};
+use phpush::sim::{BackendInfo, Job, Outcome, RapierSim, Simulator};
+use serde_json::Value;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_phpush"))
+}
+
+fn run(args: &[&str]) -> Output {
+    bin().args(args).output().expect("binary runs")
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("robustness");
+    std::fs::create_dir_all(&d).unwrap();
+    let p = d.join(name);
+    let _ = std::fs::remove_file(&p);
+    p
+}
+
+/// The JSONL lines by (scene, planner), with the wall-clock fields removed.
+fn results(path: &Path) -> BTreeMap<(String, String), Value> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| {
+            let mut v: Value = serde_json::from_str(l).expect("every line is valid JSON");
+            let key = (
+                v["scene"].as_str().unwrap().to_string(),
+                v["planner"].as_str().unwrap().to_string(),
+            );
+            let o = v.as_object_mut().unwrap();
+            o.remove("planning_time_s");
+            o.remove("backend");
+            (key, v)
+        })
+        .collect()
+}
+
+/// Moves one obstacle by a millimetre per push, slowly, forever: a search
+/// that can only end on its budget.
+struct Treadmill;
+
+impl Simulator for Treadmill {
+    fn info(&self) -> BackendInfo {
+        RapierSim::default().info()
+    }
+    fn run(&self, jobs: &[Job]) -> phpush::Result<Vec<Outcome>> {
+        sleep(Duration::from_millis(4) * jobs.len() as u32);
+        Ok(jobs
+            .iter()
+            .map(|j| {
+                let mut end = j.start.clone();
+                end.obstacles[0] += DVec2::new(0.0, 0.001);
+                Outcome::from_states(j, end, 1)
+            })
+            .collect())
+    }
+}
+
+/// Explodes: every state it returns is NaN.
+struct Exploding;
+
+impl Simulator for Exploding {
+    fn info(&self) -> BackendInfo {
+        RapierSim::default().info()
+    }
+    fn run(&self, jobs: &[Job]) -> phpush::Result<Vec<Outcome>> {
+        Ok(jobs
+            .iter()
+            .map(|j| {
+                let end = Config {
+                    obstacles: vec![DVec2::NAN; j.start.obstacles.len()],
+                    target: DVec2::NAN,
+                };
+                Outcome::from_states(j, end, 1)
+            })
+            .collect())
+    }
+}
+
+#[test]
+fn time_limits_hold_within_ten_percent_and_report_budget() {
+    let scene = load_scene("scenes/fig1/fig1.json".as_ref()).unwrap();
+    let limit = Duration::from_millis(400);
+    let settings = PlanSettings {
+        budget: Budget {
+            time: limit,
+            max_nodes: usize::MAX,
+            max_depth: usize::MAX,
+        },
+        ..PlanSettings::default()
+    };
+    // GRTC gives up on a blocker that stays in Π(X), so it ends infeasible here;
+    // its time limit is tested with a zero budget in tests/planners.rs.
+    for name in ["phia", "phia+", "phis", "phis+", "ooa", "random"] {
+        let t = Instant::now();
+        let plan = planner_by_name(name)
+            .unwrap()
+            .plan(&scene, &Treadmill, &settings)
+            .unwrap();
+        let took = t.elapsed();
+        assert_eq!(plan.status, Status::Budget, "{name}");
+        assert!(
+            took <= limit.mul_f64(1.1),
+            "{name} took {took:?} for a {limit:?} limit"
+        );
+        assert!(
+            plan.planning_time >= limit.mul_f64(0.9),
+            "{name} stopped early"
+        );
+    }
+}
+
+#[test]
+fn exploding_states_fail_the_push_and_never_reach_the_planner() {
+    let scene = load_scene("scenes/fig1/fig1.json".as_ref()).unwrap();
+    let job = Job {
+        scene: &scene,
+        start: scene.config(),
+        path: vec![DVec2::new(-0.05, 0.3)],
+        heading: DVec2::X,
+    };
+    let out = Exploding.run(std::slice::from_ref(&job)).unwrap().remove(0);
+    assert!(out.non_finite && out.broke_rule());
+    assert!(out.end.target.is_finite() && out.end.obstacles.iter().all(|p| p.is_finite()));
+    for name in ["phia", "phis", "phis+", "ooa", "grtc"] {
+        let plan = planner_by_name(name)
+            .unwrap()
+            .plan(&scene, &Exploding, &PlanSettings::default())
+            .unwrap();
+        assert_eq!(plan.status, Status::Infeasible, "{name}");
+        assert!(
+            plan.rejected.contains_key("non-finite state"),
+            "{name}: {:?}",
+            plan.rejected
+        );
+    }
+}
+
+#[test]
+fn solve_and_bench_repeat_exactly_across_runs_and_thread_counts() {
+    let args = |out: &str, jobs: &str| -> Vec<String> {
+        [
+            "bench",
+            "scenes/papallas",
+            "scenes/fig1",
+            "--planners",
+            "phia,phis,phis+,grtc,random",
+            "--backend",
+            "cpu",
+            "--seed",
+            "3",
+            "--out",
+            out,
+            "--jobs",
+            jobs,
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .collect()
+    };
+    let (a, b, c) = (tmp("det_a.jsonl"), tmp("det_b.jsonl"), tmp("det_c.jsonl"));
+    for (p, jobs) in [(&a, "1"), (&b, "2"), (&c, "2")] {
+        let out = bin()
+            .args(args(p.to_str().unwrap(), jobs))
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+    }
+    let (ra, rb, rc) = (results(&a), results(&b), results(&c));
+    assert_eq!(ra.len(), 55);
+    assert_eq!(ra, rb, "1 thread vs 2 threads");
+    assert_eq!(rb, rc, "two runs on 2 threads");
+    let solve = |threads: &str| {
+        let out = bin()
+            .args([
+                "solve",
+                "scenes/random/random-004.json",
+                "--planner",
+                "phis+",
+                "--backend",
+                "cpu",
+                "--json",
+            ])
+            .env("RAYON_NUM_THREADS", threads)
+            .output()
+            .unwrap();
+        let mut v: Value = serde_json::from_slice(&out.stdout).unwrap();
+        v.as_object_mut().unwrap().remove("planning_time_s");
+        v.as_object_mut().unwrap().remove("backend");
+        v
+    };
+    assert_eq!(solve("1"), solve("2"));
+}
+
+#[test]
+fn a_killed_bench_resumes_to_exactly_one_line_per_pair() {
+    let out = tmp("killed.jsonl");
+    let o = out.to_str().unwrap();
+    let args = [
+        "bench",
+        "scenes",
+        "--backend",
+        "cpu",
+        "--out",
+        o,
+        "--jobs",
+        "2",
+    ];
+    let mut child = bin()
+        .args(args)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    // Kill (SIGKILL) once some, but not all, pairs are written.
+    let start = Instant::now();
+    loop {
+        sleep(Duration::from_millis(50));
+        let n = std::fs::read_to_string(&out).map_or(0, |t| t.lines().count());
+        if n >= 100 || start.elapsed() > Duration::from_secs(60) {
+            break;
+        }
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let before = std::fs::read_to_string(&out).unwrap();
+    let written = before.lines().count();
+    assert!(written > 0 && written < 847, "killed after {written} lines");
+    // And a half-written line, as a kill inside a write leaves.
+    let mut text = before.clone();
+    text.push_str(&before.lines().next().unwrap()[..60]);
+    std::fs::write(&out, text).unwrap();
+    let mut resume = args.to_vec();
+    resume.push("--resume");
+    let again = run(&resume);
+    assert!(again.status.success());
+    let lines: Vec<Value> = std::fs::read_to_string(&out)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("only valid lines remain"))
+        .collect();
+    assert_eq!(lines.len(), 847);
+    let mut keys: Vec<(String, String)> = lines
+        .iter()
+        .map(|l| {
+            (
+                l["scene"].as_str().unwrap().into(),
+                l["planner"].as_str().unwrap().into(),
+            )
+        })
+        .collect();
+    keys.sort();
+    keys.dedup();
+    assert_eq!(keys.len(), 847, "duplicate pairs after resume");
+}
+
+#[test]
+fn merged_shards_equal_an_unsharded_run() {
+    let common = [
+        "bench",
+        "scenes/simple",
+        "scenes/fig1",
+        "scenes/papallas",
+        "--planners",
+        "phia,ooa,grtc,random",
+        "--backend",
+        "cpu",
+    ];
+    let whole = tmp("whole.jsonl");
+    let mut args = common.to_vec();
+    args.extend(["--out", whole.to_str().unwrap()]);
+    assert!(run(&args).status.success());
+    let mut shards = Vec::new();
+    for k in 1..=3 {
+        let p = tmp(&format!("shard{k}.jsonl"));
+        let shard = format!("{k}/3");
+        let mut args = common.to_vec();
+        args.extend(["--out", p.to_str().unwrap(), "--shard", &shard]);
+        assert!(run(&args).status.success());
+        let n = std::fs::read_to_string(&p).unwrap().lines().count();
+        assert!((28..=29).contains(&n), "shard {k} has {n} of 84 pairs");
+        shards.push(p);
+    }
+    let merged = tmp("merged.jsonl");
+    let mut args: Vec<&str> = vec!["merge"];
+    args.extend(shards.iter().map(|p| p.to_str().unwrap()));
+    args.extend(["--out", merged.to_str().unwrap(), "--json"]);
+    let m = run(&args);
+    assert!(m.status.success(), "{}", String::from_utf8_lossy(&m.stderr));
+    assert_eq!(results(&merged), results(&whole));
+    let table: Value = serde_json::from_slice(&m.stdout).unwrap();
+    assert_eq!(table.as_array().unwrap().len(), 3 * 4);
+    let bad = run(&["bench", "scenes/fig1", "--shard", "4/3"]);
+    assert_eq!(bad.status.code(), Some(2));
+}
