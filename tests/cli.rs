@@ -276,3 +276,18 @@ fn bench_writes_one_line_per_pair_and_resume_skips_done_pairs() {
     keys.dedup();
     assert_eq!(keys.len(), 20);
 }
+
+#[test]
+fn inspect_covers_every_scene_of_the_suite() {
+    let v = json(&phpush(&["inspect", "--json", "scenes"]));
+    let docs = v.as_array().unwrap();
+    assert_eq!(docs.len(), 121);
+    for d in docs {
+        let blockers = d["path_region"]["obstacles"].as_array().unwrap().len();
+        assert!(d["path_region"]["angle"].as_f64().unwrap().is_finite());
+        // Pushes: one per candidate radius, or one for the whole region.
+        let want = if blockers == 0 { 0 } else { d["candidate_radii"].as_array().unwrap().len().max(1) };
+        assert_eq!(d["pushes"].as_array().unwrap().len(), want, "{}", d["scene"]);
+        assert!(d["h0_deaths"].as_array().unwrap().len() < blockers.max(1));
+    }
+}
