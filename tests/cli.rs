@@ -286,8 +286,17 @@ fn inspect_covers_every_scene_of_the_suite() {
         let blockers = d["path_region"]["obstacles"].as_array().unwrap().len();
         assert!(d["path_region"]["angle"].as_f64().unwrap().is_finite());
         // Pushes: one per candidate radius, or one for the whole region.
-        let want = if blockers == 0 { 0 } else { d["candidate_radii"].as_array().unwrap().len().max(1) };
-        assert_eq!(d["pushes"].as_array().unwrap().len(), want, "{}", d["scene"]);
+        let want = if blockers == 0 {
+            0
+        } else {
+            d["candidate_radii"].as_array().unwrap().len().max(1)
+        };
+        assert_eq!(
+            d["pushes"].as_array().unwrap().len(),
+            want,
+            "{}",
+            d["scene"]
+        );
         assert!(d["h0_deaths"].as_array().unwrap().len() < blockers.max(1));
     }
 }

@@ -1,14 +1,14 @@
 use glam::DVec2;
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
+use super::episode::Episode;
 use super::primitives::sweep_at;
-use super::{Action, Clock, Plan, PlanSettings, Planner, Primitive, PrimitiveSet, Status, judge};
+use super::{Action, Plan, PlanSettings, Planner, Primitive, PrimitiveSet, Status, judge};
 use crate::analysis::Analysis;
 use crate::error::Result;
 use crate::planner::candidate_actions;
 use crate::push::{Direction, cluster_push, sweep};
-use crate::reach::is_goal;
 use crate::region::path_region;
 use crate::scene::{Config, Scene};
 use crate::sim::Simulator;
@@ -92,51 +92,32 @@ impl Planner for Greedy {
     }
 
     fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan> {
-        let clock = Clock::start(settings.budget.time);
-        let mut rng = ChaCha8Rng::seed_from_u64(super::scene_seed(scene, settings.seed));
-        let mut cfg = scene.config();
-        let mut actions = Vec::new();
-        let mut nodes = 0;
-        let mut rejected = super::Rejections::new();
-        let finish = |status, actions, nodes, rejected| Plan {
-            status,
-            actions,
-            nodes_expanded: nodes,
-            planning_time: clock.elapsed(),
-            rejected,
-        };
+        let mut ep = Episode::new(scene, settings);
         loop {
-            if is_goal(scene, &cfg) {
-                return Ok(finish(Status::Solved, actions, nodes, rejected));
+            if let Some(status) = ep.stop() {
+                return Ok(ep.finish(status));
             }
-            let b = &settings.budget;
-            if clock.expired() || nodes >= b.max_nodes || actions.len() >= b.max_depth {
-                return Ok(finish(Status::Budget, actions, nodes, rejected));
-            }
-            nodes += 1;
-            let an = Analysis::new(scene, &cfg, &settings.topology);
+            let an = Analysis::new(scene, &ep.cfg, &settings.topology);
             if an.blockers.is_empty() {
                 // Nothing to push, yet the reach is not clear (a wall): no push helps.
-                return Ok(finish(Status::Infeasible, actions, nodes, rejected));
+                return Ok(ep.finish(Status::Infeasible));
             }
-            let tries = self.choices(scene, &cfg, &an, &mut rng);
-            let jobs: Vec<_> = tries.iter().map(|a| a.job(scene, &cfg)).collect();
+            let tries = self.choices(scene, &ep.cfg, &an, &mut ep.rng);
+            let jobs: Vec<_> = tries.iter().map(|a| a.job(scene, &ep.cfg)).collect();
             let outcomes = sim.run(&jobs)?;
             // The paper versions try one push; PHIA+ keeps the candidate that
             // leaves the fewest blockers (the first such in candidate order).
+            let rejected = &mut ep.rejected;
             let next = tries
                 .into_iter()
                 .zip(outcomes)
                 .filter_map(|(a, out)| {
-                    super::note(&mut rejected, judge(scene, settings, &out)).map(|c| (a, c))
+                    super::note(rejected, judge(scene, settings, &out)).map(|c| (a, c))
                 })
                 .min_by_key(|(_, c)| path_region(scene, c).obstacles.len());
             match next {
-                Some((a, c)) => {
-                    actions.push(a);
-                    cfg = c;
-                }
-                None => return Ok(finish(Status::Infeasible, actions, nodes, rejected)),
+                Some((a, c)) => ep.advance(a, c),
+                None => return Ok(ep.finish(Status::Infeasible)),
             }
         }
     }

@@ -1,11 +1,11 @@
 use glam::DVec2;
-use rand::{Rng, SeedableRng};
+use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{Action, Clock, Plan, PlanSettings, Planner, Primitive, Status, judge};
+use super::episode::Episode;
+use super::{Action, Plan, PlanSettings, Planner, Primitive, Status, judge};
 use crate::error::Result;
 use crate::push::LANE_MARGIN;
-use crate::reach::is_goal;
 use crate::region::{PathRegion, path_region};
 use crate::scene::{Config, Scene};
 use crate::sim::Simulator;
@@ -36,38 +36,22 @@ impl Planner for Grtc {
     }
 
     fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan> {
-        let clock = Clock::start(settings.budget.time);
-        let mut rng = ChaCha8Rng::seed_from_u64(super::scene_seed(scene, settings.seed));
-        let mut cfg = scene.config();
-        let mut actions = Vec::new();
-        let mut nodes = 0;
-        let mut rejected = super::Rejections::new();
-        let finish = |status, actions, nodes, rejected| Plan {
-            status,
-            actions,
-            nodes_expanded: nodes,
-            planning_time: clock.elapsed(),
-            rejected,
-        };
+        let mut ep = Episode::new(scene, settings);
         'push: loop {
-            if is_goal(scene, &cfg) {
-                return Ok(finish(Status::Solved, actions, nodes, rejected));
+            if let Some(status) = ep.stop() {
+                return Ok(ep.finish(status));
             }
-            let b = &settings.budget;
-            if clock.expired() || nodes >= b.max_nodes || actions.len() >= b.max_depth {
-                return Ok(finish(Status::Budget, actions, nodes, rejected));
-            }
-            nodes += 1;
+            let cfg = ep.cfg.clone();
             let region = path_region(scene, &cfg);
             let Some(&blocker) = region.obstacles.iter().min_by(|&&i, &&j| {
                 let u = |k: usize| region.frame.to_local(cfg.obstacles[k]).x;
                 u(i).total_cmp(&u(j))
             }) else {
-                return Ok(finish(Status::Infeasible, actions, nodes, rejected));
+                return Ok(ep.finish(Status::Infeasible));
             };
             for _ in 0..self.rounds {
                 let tries: Vec<Action> = (0..self.samples)
-                    .filter_map(|_| straight_push(scene, &cfg, &region, blocker, &mut rng))
+                    .filter_map(|_| straight_push(scene, &cfg, &region, blocker, &mut ep.rng))
                     .collect();
                 let jobs: Vec<_> = tries.iter().map(|a| a.job(scene, &cfg)).collect();
                 let outcomes = sim.run(&jobs)?;
@@ -75,9 +59,9 @@ impl Planner for Grtc {
                     .into_iter()
                     .zip(outcomes)
                     .filter_map(|(a, out)| {
-                        let c = super::note(&mut rejected, judge(scene, settings, &out))?;
+                        let c = super::note(&mut ep.rejected, judge(scene, settings, &out))?;
                         if region_of(scene, &c).contains(c.obstacles[blocker]) {
-                            *rejected
+                            *ep.rejected
                                 .entry("the blocker stayed in the path region")
                                 .or_default() += 1;
                             return None;
@@ -86,12 +70,11 @@ impl Planner for Grtc {
                     })
                     .min_by(|x, y| x.0.total_cmp(&y.0));
                 if let Some((_, a, c)) = best {
-                    actions.push(a);
-                    cfg = c;
+                    ep.advance(a, c);
                     continue 'push;
                 }
             }
-            return Ok(finish(Status::Infeasible, actions, nodes, rejected));
+            return Ok(ep.finish(Status::Infeasible));
         }
     }
 }

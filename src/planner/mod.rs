@@ -5,6 +5,7 @@
 //! solve and a [`Status`] for outcomes that are not errors.
 
 mod action;
+mod episode;
 mod greedy;
 mod grtc;
 mod phis;
