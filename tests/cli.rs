@@ -300,3 +300,34 @@ fn inspect_covers_every_scene_of_the_suite() {
         assert!(d["h0_deaths"].as_array().unwrap().len() < blockers.max(1));
     }
 }
+
+#[test]
+fn a_fresh_bench_keeps_earlier_results_aside() {
+    let out = tmp("again.jsonl");
+    let _ = std::fs::remove_file(&out);
+    let o = out.to_str().unwrap();
+    let args = [
+        "bench",
+        "scenes/fig1",
+        "--planners",
+        "phia",
+        "--backend",
+        "cpu",
+        "--out",
+        o,
+    ];
+    assert!(phpush(&args).status.success());
+    let first = std::fs::read_to_string(&out).unwrap();
+    let second = phpush(&args);
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(err.contains("kept them as"), "{err}");
+    let backup = err
+        .split("kept them as ")
+        .nth(1)
+        .unwrap()
+        .split(" (use")
+        .next()
+        .unwrap();
+    assert_eq!(std::fs::read_to_string(backup).unwrap(), first);
+    std::fs::remove_file(backup).unwrap();
+}

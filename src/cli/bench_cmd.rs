@@ -70,6 +70,9 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         "backend: {} ({}); {}",
         backend.info.name, backend.info.adapter, backend.info.reason
     );
+    if !a.resume {
+        keep_old_results(&a.out)?;
+    }
     let mut lines = if a.resume {
         read_valid(&a.out)?
     } else {
@@ -218,6 +221,27 @@ pub fn read_valid(path: &Path) -> phpush::Result<Vec<Value>> {
         .filter_map(|l| serde_json::from_str::<Value>(l).ok())
         .filter(|v| key(v).is_some_and(|k| seen.insert(k)))
         .collect())
+}
+
+/// A fresh run never overwrites earlier results: a non-empty `path` is moved
+/// aside to `path.<unix seconds>.bak` first.
+fn keep_old_results(path: &Path) -> phpush::Result<()> {
+    let has_results = std::fs::metadata(path).is_ok_and(|m| m.len() > 0);
+    if !has_results {
+        return Ok(());
+    }
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let mut backup = path.as_os_str().to_owned();
+    backup.push(format!(".{secs}.bak"));
+    std::fs::rename(path, &backup).map_err(|e| Error::io(path, e))?;
+    eprintln!(
+        "{} had results from an earlier run; kept them as {} (use --resume to continue a run)",
+        path.display(),
+        std::path::Path::new(&backup).display()
+    );
+    Ok(())
 }
 
 /// Writes `lines` to `path` through a temporary file, so a kill never leaves
