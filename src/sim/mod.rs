@@ -58,7 +58,7 @@ impl Default for PhysicsParams {
             dt: 1.0 / 60.0,
             settle_time: 0.5,
             max_step: 0.002,
-            iterations: 4,
+            iterations: 2,
         }
     }
 }
