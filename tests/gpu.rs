@@ -238,3 +238,30 @@ fn batches_beyond_a_dispatch_are_split_with_the_same_results() {
     let split = gpu.run(&jobs).unwrap();
     assert_eq!(whole, split);
 }
+
+#[test]
+fn more_than_65535_jobs_use_a_2d_dispatch_and_keep_their_order() {
+    use glam::DVec2;
+    let Some(gpu) = gpu() else { return };
+    let scene = load_scene("scenes/fig1/fig1.json".as_ref()).unwrap();
+    // A one-waypoint path moves nothing, so job k must come back exactly as sent.
+    let jobs: Vec<Job> = (0..70_000)
+        .map(|k| {
+            let mut start = scene.config();
+            start.target.x = 0.3 + (k % 1000) as f64 * 1e-4;
+            start.obstacles[0].y = 0.2 + (k / 1000) as f64 * 1e-3;
+            Job {
+                scene: &scene,
+                start,
+                path: vec![DVec2::new(-0.05, 0.29)],
+                heading: DVec2::X,
+            }
+        })
+        .collect();
+    let out = gpu.run(&jobs).unwrap();
+    assert_eq!(out.len(), jobs.len());
+    for (j, o) in jobs.iter().zip(&out) {
+        assert!((o.end.target - j.start.target).length() < 1e-6);
+        assert!((o.end.obstacles[0] - j.start.obstacles[0]).length() < 1e-6);
+    }
+}
