@@ -60,7 +60,7 @@ impl Planner for Grtc {
                     .zip(outcomes)
                     .filter_map(|(a, out)| {
                         let c = super::note(&mut ep.rejected, judge(scene, settings, &out))?;
-                        if region_of(scene, &c).contains(c.obstacles[blocker]) {
+                        if path_region(scene, &c).contains(c.obstacles[blocker]) {
                             *ep.rejected
                                 .entry("the blocker stayed in the path region")
                                 .or_default() += 1;
@@ -77,10 +77,6 @@ impl Planner for Grtc {
             return Ok(ep.finish(Status::Infeasible));
         }
     }
-}
-
-fn region_of(scene: &Scene, cfg: &Config) -> PathRegion {
-    path_region(scene, cfg)
 }
 
 /// A straight push of `blocker` to a random free goal outside Π(X); `None`

@@ -92,7 +92,7 @@ fn inside_walls(name: &str, p: [f64; 2], s: &Scene) -> Check {
     Ok(())
 }
 
-/// Finds the first overlapping pair with a uniform grid, so 10⁵ obstacles stay fast.
+/// Finds the first overlapping pair (by index) with a uniform grid, so 10⁵ obstacles stay fast.
 fn no_overlaps(s: &Scene) -> Check {
     let r = s.object_radius;
     let cell = 2.0 * r;
@@ -105,7 +105,7 @@ fn no_overlaps(s: &Scene) -> Check {
     for (i, p) in points.iter().enumerate() {
         grid.entry(key(*p)).or_default().push(i);
     }
-    let mut worst: Option<(usize, usize, f64)> = None;
+    let mut first: Option<(usize, usize, f64)> = None;
     for (i, p) in points.iter().enumerate() {
         let (cx, cy) = key(*p);
         for dx in -1..=1 {
@@ -116,14 +116,14 @@ fn no_overlaps(s: &Scene) -> Check {
                     }
                     let d = ((p[0] - points[j][0]).powi(2) + (p[1] - points[j][1]).powi(2)).sqrt();
                     let depth = 2.0 * r - d;
-                    if depth > OVERLAP_TOL && worst.is_none_or(|(a, b, _)| (i, j) < (a, b)) {
-                        worst = Some((i, j, depth));
+                    if depth > OVERLAP_TOL && first.is_none_or(|(a, b, _)| (i, j) < (a, b)) {
+                        first = Some((i, j, depth));
                     }
                 }
             }
         }
     }
-    match worst {
+    match first {
         None => Ok(()),
         Some((i, j, depth)) => {
             let name = |k: usize| {
