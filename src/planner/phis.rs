@@ -129,7 +129,9 @@ impl<'a> PhisSearch<'a> {
                 }
                 continue;
             }
-            if node.depth >= budget.max_depth || self.expanded >= budget.max_nodes {
+            // The clock is checked per node too, so a wide layer cannot overrun it.
+            let out_of_time = self.clock.expired();
+            if out_of_time || node.depth >= budget.max_depth || self.expanded >= budget.max_nodes {
                 self.budget_hit = true;
                 continue;
             }
