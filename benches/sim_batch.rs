@@ -2,7 +2,7 @@
 //! pushes from the suite, on rapier2d and on the WGSL kernel (any adapter,
 //! lavapipe included; the GPU rows are skipped when wgpu finds none).
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use phpush::planner::root_candidate_jobs;
+use phpush::planner::root_candidates;
 use phpush::scene::{load_scene, scene_files};
 use phpush::sim::gpu::AdapterChoice;
 use phpush::sim::{GpuSim, Job, PhysicsParams, RapierSim, Simulator};
@@ -13,7 +13,7 @@ fn sim_batch(c: &mut Criterion) {
         .iter()
         .map(|f| load_scene(f).expect("valid scene"))
         .collect();
-    let pool = root_candidate_jobs(&scenes);
+    let pool = root_candidates(&scenes);
     let mut backends: Vec<(&str, Box<dyn Simulator>)> =
         vec![("cpu", Box::new(RapierSim::new(PhysicsParams::default())))];
     match GpuSim::new(PhysicsParams::default(), AdapterChoice::Any) {
@@ -23,7 +23,7 @@ fn sim_batch(c: &mut Criterion) {
     let mut group = c.benchmark_group("sim_batch");
     group.sample_size(10);
     for n in [1usize, 64, 1024, 8192] {
-        let jobs: Vec<Job> = pool.iter().cycle().take(n).cloned().collect();
+        let jobs: Vec<Job> = pool.iter().cycle().take(n).map(|c| c.job()).collect();
         group.throughput(Throughput::Elements(n as u64));
         for (name, sim) in &backends {
             group.bench_with_input(BenchmarkId::new(*name, n), &jobs, |b, jobs| {

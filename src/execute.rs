@@ -71,8 +71,8 @@ pub fn execute(scene: &Scene, actions: &[Action], sim: &RapierSim, p: &ExecutePa
         jitter(&mut rng, p.actuation_noise, inside);
         let job = Job {
             scene,
-            start: cfg.clone(),
-            path,
+            start: &cfg,
+            path: &path,
             heading: a.heading,
         };
         let out = sim.rollout(&job);

@@ -76,15 +76,16 @@ fn suite() -> Vec<Scene> {
         .collect()
 }
 
-fn root_jobs(scenes: &[Scene]) -> Vec<Job<'_>> {
-    phpush::planner::root_candidate_jobs(scenes)
+fn jobs_of<'a>(candidates: &'a [phpush::planner::Candidate]) -> Vec<Job<'a>> {
+    candidates.iter().map(|c| c.job()).collect()
 }
 
 #[test]
 fn kernel_matches_the_exact_cpu_copy_within_0_1_mm() {
     let Some(gpu) = gpu() else { return };
     let scenes = suite();
-    let jobs = root_jobs(&scenes);
+    let candidates = phpush::planner::root_candidates(&scenes);
+    let jobs = jobs_of(&candidates);
     let want = QuasiStaticSim::default().run(&jobs).unwrap();
     let got = gpu.run(&jobs).unwrap();
     assert_eq!(got.len(), jobs.len());
@@ -114,7 +115,8 @@ fn kernel_matches_the_exact_cpu_copy_within_0_1_mm() {
 fn batches_larger_than_before_grow_the_buffers_and_repeat_exactly() {
     let Some(gpu) = gpu() else { return };
     let scenes = suite();
-    let jobs = root_jobs(&scenes);
+    let candidates = phpush::planner::root_candidates(&scenes);
+    let jobs = jobs_of(&candidates);
     let small = gpu.run(&jobs[..3]).unwrap();
     let big = gpu.run(&jobs).unwrap();
     let again = gpu.run(&jobs[..3]).unwrap();
@@ -127,12 +129,13 @@ fn batches_larger_than_before_grow_the_buffers_and_repeat_exactly() {
 fn kernel_agrees_with_rapier_on_which_obstacles_leave_the_region() {
     let Some(gpu) = gpu() else { return };
     let scenes = suite();
-    let jobs = root_jobs(&scenes);
+    let candidates = phpush::planner::root_candidates(&scenes);
+    let jobs = jobs_of(&candidates);
     let g = gpu.run(&jobs).unwrap();
     let r = phpush::sim::RapierSim::default().run(&jobs).unwrap();
     let (mut agree, mut diff, mut count) = (0usize, 0.0f64, 0usize);
     for (job, (a, b)) in jobs.iter().zip(g.iter().zip(&r)) {
-        let region = phpush::region::path_region(job.scene, &job.start);
+        let region = phpush::region::path_region(job.scene, job.start);
         let out = |c: &phpush::scene::Config| -> Vec<bool> {
             region
                 .obstacles
@@ -215,7 +218,8 @@ fn a_lost_device_falls_back_to_the_cpu_with_the_same_model() {
     use phpush::backend::Fallback;
     let Some(gpu) = gpu() else { return };
     let scenes = suite();
-    let jobs = root_jobs(&scenes[..5]);
+    let candidates = phpush::planner::root_candidates(&scenes[..5]);
+    let jobs = jobs_of(&candidates);
     let want = QuasiStaticSim::default().run(&jobs).unwrap();
     gpu.inject_device_loss();
     assert!(gpu.run(&jobs).unwrap_err().to_string().contains("lost"));
@@ -232,7 +236,8 @@ fn a_lost_device_falls_back_to_the_cpu_with_the_same_model() {
 fn batches_beyond_a_dispatch_are_split_with_the_same_results() {
     let Some(gpu) = gpu() else { return };
     let scenes = suite();
-    let jobs = root_jobs(&scenes);
+    let candidates = phpush::planner::root_candidates(&scenes);
+    let jobs = jobs_of(&candidates);
     let whole = gpu.run(&jobs).unwrap();
     gpu.limit_jobs_per_dispatch(7);
     let split = gpu.run(&jobs).unwrap();
@@ -245,17 +250,22 @@ fn more_than_65535_jobs_use_a_2d_dispatch_and_keep_their_order() {
     let Some(gpu) = gpu() else { return };
     let scene = load_scene("scenes/fig1/fig1.json".as_ref()).unwrap();
     // A one-waypoint path moves nothing, so job k must come back exactly as sent.
-    let jobs: Vec<Job> = (0..70_000)
+    let starts: Vec<_> = (0..70_000)
         .map(|k| {
             let mut start = scene.config();
             start.target.x = 0.3 + (k % 1000) as f64 * 1e-4;
             start.obstacles[0].y = 0.2 + (k / 1000) as f64 * 1e-3;
-            Job {
-                scene: &scene,
-                start,
-                path: vec![DVec2::new(-0.05, 0.29)],
-                heading: DVec2::X,
-            }
+            start
+        })
+        .collect();
+    let path = [DVec2::new(-0.05, 0.29)];
+    let jobs: Vec<Job> = starts
+        .iter()
+        .map(|start| Job {
+            scene: &scene,
+            start,
+            path: &path,
+            heading: DVec2::X,
         })
         .collect();
     let out = gpu.run(&jobs).unwrap();

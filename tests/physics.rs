@@ -6,23 +6,45 @@ use common::scene;
 use glam::DVec2;
 use phpush::push::paper_push;
 use phpush::region::path_region;
-use phpush::scene::{Scene, load_scene, scene_files};
+use phpush::scene::{Config, Scene, load_scene, scene_files};
 use phpush::sim::{Job, Outcome, RapierSim, Simulator};
 
-fn paper_job(s: &Scene) -> Job<'_> {
-    let cfg = s.config();
-    let region = path_region(s, &cfg);
-    let push = paper_push(s, &cfg, &region, None).expect("a blocker");
-    Job {
+/// The paper push of a scene's root: its start, waypoints and heading.
+struct Case<'a> {
+    scene: &'a Scene,
+    start: Config,
+    path: Vec<DVec2>,
+    heading: DVec2,
+}
+
+fn paper_case(s: &Scene) -> Case<'_> {
+    let start = s.config();
+    let region = path_region(s, &start);
+    let push = paper_push(s, &start, &region, None).expect("a blocker");
+    Case {
         scene: s,
-        start: cfg,
+        start,
         path: push.waypoints,
         heading: region.frame.heading(),
     }
 }
 
+impl Case<'_> {
+    fn job(&self) -> Job<'_> {
+        Job {
+            scene: self.scene,
+            start: &self.start,
+            path: &self.path,
+            heading: self.heading,
+        }
+    }
+}
+
 fn run(s: &Scene) -> Outcome {
-    RapierSim::default().run(&[paper_job(s)]).unwrap().remove(0)
+    RapierSim::default()
+        .run(&[paper_case(s).job()])
+        .unwrap()
+        .remove(0)
 }
 
 #[test]
@@ -72,7 +94,8 @@ fn walls_hold_on_every_paper_push_of_the_suite() {
         .iter()
         .map(|f| load_scene(f).unwrap())
         .collect();
-    let jobs: Vec<Job> = scenes.iter().map(paper_job).collect();
+    let cases: Vec<Case> = scenes.iter().map(paper_case).collect();
+    let jobs: Vec<Job> = cases.iter().map(Case::job).collect();
     for (job, out) in jobs.iter().zip(sim.run(&jobs).unwrap()) {
         assert!(!out.arm_hit_wall && !out.non_finite);
         let (r, s) = (job.scene.object_radius, job.scene);
@@ -97,7 +120,8 @@ fn identical_for_one_and_two_threads() {
         .take(8)
         .map(|f| load_scene(f).unwrap())
         .collect();
-    let jobs: Vec<Job> = scenes.iter().map(paper_job).collect();
+    let cases: Vec<Case> = scenes.iter().map(paper_case).collect();
+    let jobs: Vec<Job> = cases.iter().map(Case::job).collect();
     let sim = RapierSim::default();
     let with = |n| {
         rayon::ThreadPoolBuilder::new()

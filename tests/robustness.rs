@@ -125,10 +125,11 @@ fn time_limits_hold_within_ten_percent_and_report_budget() {
 #[test]
 fn exploding_states_fail_the_push_and_never_reach_the_planner() {
     let scene = load_scene("scenes/fig1/fig1.json".as_ref()).unwrap();
+    let start = scene.config();
     let job = Job {
         scene: &scene,
-        start: scene.config(),
-        path: vec![DVec2::new(-0.05, 0.3)],
+        start: &start,
+        path: &[DVec2::new(-0.05, 0.3)],
         heading: DVec2::X,
     };
     let out = Exploding.run(std::slice::from_ref(&job)).unwrap().remove(0);

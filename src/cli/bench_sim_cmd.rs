@@ -6,7 +6,7 @@ use serde_json::json;
 
 use phpush::backend::{BackendChoice, select};
 use phpush::error::Error;
-use phpush::planner::root_candidate_jobs;
+use phpush::planner::root_candidates;
 use phpush::scene::{load_scene, scene_files};
 use phpush::sim::{Job, PhysicsParams};
 
@@ -41,14 +41,14 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         .iter()
         .map(|f| load_scene(f))
         .collect::<phpush::Result<Vec<_>>>()?;
-    let pool = root_candidate_jobs(&scenes);
+    let pool = root_candidates(&scenes);
     if pool.is_empty() {
         return Err(Error::invalid(
             &a.scenes,
             "no scene there has a candidate push",
         ));
     }
-    let jobs: Vec<Job> = pool.iter().cycle().take(a.batch).cloned().collect();
+    let jobs: Vec<Job> = pool.iter().cycle().take(a.batch).map(|c| c.job()).collect();
     let backend = select(a.backend, PhysicsParams::default())?;
     eprintln!(
         "backend: {} ({}); {}",

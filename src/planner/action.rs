@@ -63,11 +63,11 @@ impl Action {
     }
 
     /// The simulator job of this action from `start`.
-    pub fn job<'a>(&self, scene: &'a Scene, start: &Config) -> Job<'a> {
+    pub fn job<'a>(&'a self, scene: &'a Scene, start: &'a Config) -> Job<'a> {
         Job {
             scene,
-            start: start.clone(),
-            path: self.waypoints.clone(),
+            start,
+            path: &self.waypoints,
             heading: self.heading,
         }
     }

@@ -17,7 +17,7 @@ pub(crate) use greedy::home as home_of;
 pub use greedy::{Greedy, GreedyRule};
 pub use grtc::Grtc;
 pub use phis::{Phis, PhisSearch};
-pub use primitives::{PrimitiveSet, candidate_actions, root_candidate_jobs};
+pub use primitives::{Candidate, PrimitiveSet, candidate_actions, root_candidates};
 pub use transition::{Transition, judge};
 
 use std::time::{Duration, Instant};
@@ -169,17 +169,18 @@ pub fn phis_lockstep<'a>(
     loop {
         let mut jobs = Vec::new();
         let mut counts = Vec::new();
-        active.retain(|&k| {
-            let layer = searches[k].next_jobs();
+        active.retain(|&k| searches[k].expand() > 0);
+        for &k in &active {
+            let layer = searches[k].jobs();
             counts.push(layer.len());
             jobs.extend(layer);
-            *counts.last().unwrap_or(&0) > 0
-        });
-        counts.retain(|&c| c > 0);
+        }
         if jobs.is_empty() {
             break;
         }
-        let mut outcomes = sim.run(&jobs)?.into_iter().map(Some);
+        let outcomes = sim.run(&jobs)?;
+        drop(jobs);
+        let mut outcomes = outcomes.into_iter().map(Some);
         for (&k, &c) in active.iter().zip(&counts) {
             searches[k].absorb(outcomes.by_ref().take(c).collect());
         }

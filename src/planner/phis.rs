@@ -34,12 +34,8 @@ impl Planner for Phis {
 
     fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan> {
         let mut search = PhisSearch::new(scene, *settings, self.set);
-        loop {
-            let jobs = search.next_jobs();
-            if jobs.is_empty() {
-                break;
-            }
-            let outcomes = sim.run_within(&jobs, search.clock.deadline())?;
+        while search.expand() > 0 {
+            let outcomes = sim.run_within(&search.jobs(), search.clock.deadline())?;
             search.absorb(outcomes);
         }
         Ok(search.finish())
@@ -59,8 +55,9 @@ struct Node {
 }
 
 /// One PHIS search as a state machine, so a bench can put the layers of many
-/// scenes into one simulator batch: call [`PhisSearch::next_jobs`], run the jobs,
-/// hand the outcomes to [`PhisSearch::absorb`], until no jobs come.
+/// scenes into one simulator batch: call [`PhisSearch::expand`], run its
+/// [`PhisSearch::jobs`], hand the outcomes to [`PhisSearch::absorb`], until
+/// `expand` finds no more work.
 pub struct PhisSearch<'a> {
     scene: &'a Scene,
     settings: PlanSettings,
@@ -108,9 +105,9 @@ impl<'a> PhisSearch<'a> {
         self.best.is_some_and(|(b, _)| cost >= b)
     }
 
-    /// Goal-tests the current layer, expands what is left of it, and returns
-    /// the simulator jobs of every child; empty when the search is over.
-    pub fn next_jobs(&mut self) -> Vec<Job<'a>> {
+    /// Goal-tests the current layer and expands what is left of it; returns
+    /// the number of children to simulate, 0 when the search is over.
+    pub fn expand(&mut self) -> usize {
         if self.clock.expired() {
             self.budget_hit |= !self.layer.is_empty();
             self.layer.clear();
@@ -147,13 +144,19 @@ impl<'a> PhisSearch<'a> {
         if self.pending.is_empty() && self.done_at.is_none() {
             self.done_at = Some(self.clock.elapsed());
         }
+        self.pending.len()
+    }
+
+    /// The simulator jobs of the children [`PhisSearch::expand`] found; they
+    /// borrow their parents' configurations.
+    pub fn jobs(&self) -> Vec<Job<'_>> {
         self.pending
             .iter()
             .map(|(n, a)| a.job(self.scene, &self.nodes[*n].config))
             .collect()
     }
 
-    /// Takes the outcomes of the last [`PhisSearch::next_jobs`], in job order;
+    /// Takes the outcomes of the last [`PhisSearch::jobs`], in job order;
     /// `None` (or a missing outcome) is a job the time limit cut off.
     pub fn absorb(&mut self, outcomes: Vec<Option<Outcome>>) {
         let pending = std::mem::take(&mut self.pending);

@@ -61,18 +61,40 @@ pub fn sweep_at(
         .map(|p| Action::from_push(p, Primitive::Sweep, heading))
 }
 
+/// One candidate push from a scene's initial configuration.
+#[derive(Clone, Debug)]
+pub struct Candidate<'a> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// Its initial configuration.
+    pub start: Config,
+    /// The push.
+    pub action: Action,
+}
+
+impl Candidate<'_> {
+    /// The simulator job of this push.
+    pub fn job(&self) -> crate::sim::Job<'_> {
+        self.action.job(self.scene, &self.start)
+    }
+}
+
 /// Every candidate push (the plus set) at the root of every scene: the
 /// workload of the simulator benchmarks and parity tests.
-pub fn root_candidate_jobs(scenes: &[Scene]) -> Vec<crate::sim::Job<'_>> {
+pub fn root_candidates(scenes: &[Scene]) -> Vec<Candidate<'_>> {
     let params = crate::analysis::TopologyParams::default();
     scenes
         .iter()
-        .flat_map(|s| {
-            let cfg = s.config();
-            let an = Analysis::new(s, &cfg, &params);
-            candidate_actions(s, &cfg, &an, PrimitiveSet::Plus)
+        .flat_map(|scene| {
+            let start = scene.config();
+            let an = Analysis::new(scene, &start, &params);
+            candidate_actions(scene, &start, &an, PrimitiveSet::Plus)
                 .into_iter()
-                .map(|a| a.job(s, &cfg))
+                .map(|action| Candidate {
+                    scene,
+                    start: start.clone(),
+                    action,
+                })
                 .collect::<Vec<_>>()
         })
         .collect()

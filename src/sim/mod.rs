@@ -64,15 +64,16 @@ impl Default for PhysicsParams {
 }
 
 /// One rollout: the arm follows `path` (tip waypoints, shelf frame) with its
-/// link pointing back along `heading`, starting from `start`.
-#[derive(Clone, Debug)]
+/// link pointing back along `heading`, starting from `start`. A job borrows
+/// its configuration and path, so the candidates of one node share them.
+#[derive(Clone, Copy, Debug)]
 pub struct Job<'a> {
     /// The scene (shelf, radii, arm).
     pub scene: &'a Scene,
     /// Where every cylinder is before the push.
-    pub start: Config,
+    pub start: &'a Config,
     /// Tip waypoints.
-    pub path: Vec<DVec2>,
+    pub path: &'a [DVec2],
     /// Unit heading of the arm link (tip minus tail direction).
     pub heading: DVec2,
 }

@@ -33,7 +33,7 @@ impl RapierSim {
         let mut world = World::new(job, &self.params);
         let step = job.scene.arm.speed * self.params.dt;
         let mut substeps = 0u64;
-        let sampler = PathSampler::new(&job.path, step, outside_x(job.scene));
+        let sampler = PathSampler::new(job.path, step, outside_x(job.scene));
         if let Some(p) = sampler.start() {
             world.place_arm(p);
         }

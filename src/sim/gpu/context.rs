@@ -346,8 +346,9 @@ impl Simulator for GpuSim {
         let (small, big): (Vec<usize>, Vec<usize>) =
             (0..jobs.len()).partition(|&i| jobs[i].start.obstacles.len() < MAX_DISCS);
         let mut out: Vec<Option<Outcome>> = vec![None; jobs.len()];
-        let picked: Vec<Job> = small.iter().map(|&i| jobs[i].clone()).collect();
-        let chunk = self.chunk_len(&picked, &dev.limits.clone());
+        // Jobs are a few references each, so picking them copies no state.
+        let picked: Vec<Job> = small.iter().map(|&i| jobs[i]).collect();
+        let chunk = self.chunk_len(&picked, &dev.limits);
         let mut k = 0;
         for part in picked.chunks(chunk.max(1)) {
             for o in self.run_chunk(&mut dev, part)? {
