@@ -64,8 +64,8 @@ fn to_json(file: &std::path::Path, an: &Analysis, pushes: &[Push]) -> Value {
     })
 }
 
-/// The JSON of one push, shared by `inspect` and `solve`.
-pub fn push_json(p: &Push) -> Value {
+/// The JSON of one candidate push.
+fn push_json(p: &Push) -> Value {
     json!({
         "radius": p.radius,
         "objects": p.objects,
