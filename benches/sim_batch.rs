@@ -5,7 +5,7 @@ use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_m
 use phpush::planner::root_candidates;
 use phpush::scene::{load_scene, scene_files};
 use phpush::sim::gpu::AdapterChoice;
-use phpush::sim::{GpuSim, Job, PhysicsParams, RapierSim, Simulator};
+use phpush::sim::{GpuSim, Job, Outcome, PhysicsParams, QuasiStaticSim, RapierSim, Simulator};
 
 fn sim_batch(c: &mut Criterion) {
     let scenes: Vec<_> = scene_files(&["scenes".into()])
@@ -34,5 +34,37 @@ fn sim_batch(c: &mut Criterion) {
     group.finish();
 }
 
-criterion_group!(benches, sim_batch);
+/// The host's check of a batch's end states (`Outcome::from_states`, f64),
+/// which the GPU backend runs on every kernel result: on a fast GPU it costs
+/// about as much per rollout as the kernel does.
+fn host_check(c: &mut Criterion) {
+    let scenes: Vec<_> = scene_files(&["scenes".into()])
+        .expect("scenes/")
+        .iter()
+        .map(|f| load_scene(f).expect("valid scene"))
+        .collect();
+    let pool = root_candidates(&scenes);
+    let n = 8192;
+    let jobs: Vec<Job> = pool.iter().cycle().take(n).map(|c| c.job()).collect();
+    let ends: Vec<_> = QuasiStaticSim::default()
+        .run(&jobs[..pool.len()])
+        .expect("rollouts")
+        .into_iter()
+        .map(|o| o.end)
+        .collect();
+    let mut group = c.benchmark_group("host_check");
+    group.throughput(Throughput::Elements(n as u64));
+    group.bench_function("from_states_8192", |b| {
+        b.iter(|| {
+            jobs.iter()
+                .zip(ends.iter().cycle())
+                .map(|(j, e)| Outcome::from_states(j, e.clone(), 0))
+                .filter(|o| o.broke_rule())
+                .count()
+        })
+    });
+    group.finish();
+}
+
+criterion_group!(benches, sim_batch, host_check);
 criterion_main!(benches);

@@ -11,14 +11,14 @@ use phpush::planner::{Budget, PlanSettings, Primitive, Status, planner_by_name};
 use phpush::scene::{Scene, load_scene};
 use phpush::sim::{BackendInfo, Job, Outcome, RapierSim, Simulator};
 
-/// Rapier, recording the size of every batch it is given.
+/// A simulator (rapier unless named), recording the size of every batch it is given.
 #[derive(Default)]
-struct Counting {
-    inner: RapierSim,
+struct Counting<S = RapierSim> {
+    inner: S,
     batches: Mutex<Vec<usize>>,
 }
 
-impl Simulator for Counting {
+impl<S: Simulator> Simulator for Counting<S> {
     fn info(&self) -> BackendInfo {
         self.inner.info()
     }
@@ -69,7 +69,7 @@ fn plan(
 
 #[test]
 fn phis_expands_each_layer_as_one_batch() {
-    let sim = Counting::default();
+    let sim = Counting::<RapierSim>::default();
     let p = plan("phis+", &fig1(), &sim, &PlanSettings::default());
     assert_eq!(p.status, Status::Solved);
     let batches = sim.batches.lock().unwrap();
@@ -217,5 +217,45 @@ fn empty_scene_is_solved_with_zero_pushes() {
         let p = plan(name, &s, &RapierSim::default(), &PlanSettings::default());
         assert_eq!(p.status, Status::Solved, "{name}");
         assert!(p.actions.is_empty());
+    }
+}
+
+#[test]
+fn lockstep_searches_plan_what_each_search_plans_alone_in_one_batch_per_layer() {
+    use phpush::planner::{PhisSearch, PrimitiveSet, phis_lockstep};
+    use phpush::sim::QuasiStaticSim;
+    let files =
+        phpush::scene::scene_files(&["scenes/papallas".into(), "scenes/fig1".into()]).unwrap();
+    let scenes: Vec<Scene> = files.iter().map(|f| load_scene(f).unwrap()).collect();
+    let settings = PlanSettings::default();
+    let exact = QuasiStaticSim::default();
+    let sim = Counting::<QuasiStaticSim>::default();
+    for set in [PrimitiveSet::Paper, PrimitiveSet::Plus] {
+        let name = if set == PrimitiveSet::Paper {
+            "phis"
+        } else {
+            "phis+"
+        };
+        let searches = scenes
+            .iter()
+            .map(|s| PhisSearch::new(s, settings, set))
+            .collect();
+        let (together, stats) = phis_lockstep(searches, &exact).unwrap();
+        let mut deepest = 0;
+        for (s, got) in scenes.iter().zip(&together) {
+            sim.batches.lock().unwrap().clear();
+            let alone = plan(name, s, &exact, &settings);
+            assert_eq!(
+                (got.status, &got.actions, got.nodes_expanded),
+                (alone.status, &alone.actions, alone.nodes_expanded),
+                "{name} on {}",
+                s.name
+            );
+            // Layers simulated alone: one batch each on a whole-layer backend.
+            plan(name, s, &sim, &settings);
+            deepest = deepest.max(sim.batches.lock().unwrap().len());
+        }
+        assert!(stats.rollouts > 0);
+        assert_eq!(stats.batches, deepest, "{name}: one batch per layer");
     }
 }

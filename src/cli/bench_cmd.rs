@@ -4,6 +4,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
@@ -13,7 +14,8 @@ use super::solve_cmd::{PlanOpts, report, solve_one};
 use phpush::backend::select;
 use phpush::error::Error;
 use phpush::planner::{
-    PLANNER_NAMES, PhisSearch, Plan, PrimitiveSet, phis_lockstep, phis_primitives, planner_by_name,
+    LockstepStats, PLANNER_NAMES, PhisSearch, Plan, PrimitiveSet, phis_lockstep, phis_primitives,
+    planner_by_name,
 };
 use phpush::render::{BarChart, bar_chart};
 use phpush::scene::{load_scene, scene_files};
@@ -56,6 +58,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
+    let started = Instant::now();
     let settings = a.opts.settings()?;
     for p in &a.planners {
         planner_by_name(p)?;
@@ -66,6 +69,10 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         .map(|f| load_scene(f).map(|s| (f.clone(), s)))
         .collect::<phpush::Result<Vec<_>>>()?;
     let backend = select(a.opts.backend, PhysicsParams::default())?;
+    let mut stages = Stages {
+        backend: started.elapsed(),
+        ..Stages::default()
+    };
     eprintln!(
         "backend: {} ({}); {}",
         backend.info.name, backend.info.adapter, backend.info.reason
@@ -117,6 +124,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         .iter()
         .partition(|(_, p)| backend.is_gpu() && phis_primitives(p).is_some());
     let mut planned: Vec<Option<Plan>> = vec![None; lockstep.len()];
+    let lockstep_start = Instant::now();
     if !lockstep.is_empty() {
         eprintln!(
             "planning {} PHIS searches in lock-step on the GPU",
@@ -129,11 +137,12 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
                 PhisSearch::new(&scenes[i].1, settings, set)
             })
             .collect();
-        planned = phis_lockstep(searches, backend.sim.as_ref())?
-            .into_iter()
-            .map(Some)
-            .collect();
+        let (plans, stats) = phis_lockstep(searches, backend.sim.as_ref())?;
+        stages.lockstep_sim = Some(stats);
+        planned = plans.into_iter().map(Some).collect();
     }
+    stages.lockstep = lockstep_start.elapsed();
+    let pairs_start = Instant::now();
     let work: Vec<(usize, &String, Option<Plan>)> = lockstep
         .iter()
         .zip(planned)
@@ -179,6 +188,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         })
     });
     bar.finish_and_clear();
+    stages.pairs = pairs_start.elapsed();
     result?;
     lines.extend(fresh.into_inner().unwrap_or_default());
     let table = summarise(&lines, &a.planners);
@@ -190,8 +200,47 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     } else {
         print_table(&table);
     }
+    stages.total = started.elapsed();
+    eprintln!("{stages}");
     eprintln!("results: {}", a.out.display());
     Ok(ExitCode::SUCCESS)
+}
+
+/// Where a bench's wall time went, so a GPU run shows what the kernel could
+/// not speed up (start-up, the CPU side of the searches, execution on rapier).
+#[derive(Default)]
+struct Stages {
+    backend: Duration,
+    lockstep: Duration,
+    lockstep_sim: Option<LockstepStats>,
+    pairs: Duration,
+    total: Duration,
+}
+
+impl std::fmt::Display for Stages {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "wall time: {:.3} s = loading and backend start {:.3} s + lock-step PHIS planning {:.3} s + other planning and execution on rapier {:.3} s (+ table {:.3} s)",
+            self.total.as_secs_f64(),
+            self.backend.as_secs_f64(),
+            self.lockstep.as_secs_f64(),
+            self.pairs.as_secs_f64(),
+            self.total
+                .saturating_sub(self.backend + self.lockstep + self.pairs)
+                .as_secs_f64(),
+        )?;
+        if let Some(s) = &self.lockstep_sim {
+            write!(
+                f,
+                "; lock-step: {} batches, {} rollouts, {:.3} s in the simulator",
+                s.batches,
+                s.rollouts,
+                s.simulator_time.as_secs_f64()
+            )?;
+        }
+        Ok(())
+    }
 }
 
 fn folder_of(path: &Path) -> String {

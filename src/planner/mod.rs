@@ -22,12 +22,13 @@ pub use transition::{Transition, judge};
 
 use std::time::{Duration, Instant};
 
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::analysis::TopologyParams;
 use crate::error::{Error, Result};
 use crate::scene::Scene;
-use crate::sim::Simulator;
+use crate::sim::{Job, Outcome, Simulator};
 
 /// Limits that stop a solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -159,33 +160,51 @@ pub fn phis_primitives(name: &str) -> Option<PrimitiveSet> {
     }
 }
 
+/// What a lock-step run did: how many layers and rollouts, and how long the
+/// simulator took of it (the rest is the searches' own CPU work).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct LockstepStats {
+    /// Simulator batches, one per layer across all searches.
+    pub batches: usize,
+    /// Candidate pushes simulated.
+    pub rollouts: usize,
+    /// Time spent inside [`Simulator::run`].
+    pub simulator_time: Duration,
+}
+
 /// Runs many PHIS searches in lock-step: each round, the next layer of every
-/// unfinished search goes to the simulator as one batch.
+/// unfinished search goes to the simulator as one batch. The searches expand
+/// and absorb their layers in parallel, so the CPU side keeps up with a GPU.
 pub fn phis_lockstep<'a>(
     mut searches: Vec<PhisSearch<'a>>,
     sim: &dyn Simulator,
-) -> Result<Vec<Plan>> {
-    let mut active: Vec<usize> = (0..searches.len()).collect();
+) -> Result<(Vec<Plan>, LockstepStats)> {
+    let mut stats = LockstepStats::default();
     loop {
-        let mut jobs = Vec::new();
-        let mut counts = Vec::new();
-        active.retain(|&k| searches[k].expand() > 0);
-        for &k in &active {
-            let layer = searches[k].jobs();
-            counts.push(layer.len());
-            jobs.extend(layer);
-        }
+        let counts: Vec<usize> = searches.par_iter_mut().map(PhisSearch::expand).collect();
+        let jobs: Vec<Job<'_>> = searches.iter().flat_map(PhisSearch::jobs).collect();
         if jobs.is_empty() {
             break;
         }
+        let started = Instant::now();
         let outcomes = sim.run(&jobs)?;
+        stats.simulator_time += started.elapsed();
+        stats.batches += 1;
+        stats.rollouts += jobs.len();
         drop(jobs);
         let mut outcomes = outcomes.into_iter().map(Some);
-        for (&k, &c) in active.iter().zip(&counts) {
-            searches[k].absorb(outcomes.by_ref().take(c).collect());
-        }
+        let layers: Vec<Vec<Option<Outcome>>> = counts
+            .iter()
+            .map(|&c| outcomes.by_ref().take(c).collect())
+            .collect();
+        searches
+            .par_iter_mut()
+            .zip(layers)
+            .filter(|(_, layer)| !layer.is_empty())
+            .for_each(|(search, layer)| search.absorb(layer));
     }
-    Ok(searches.into_iter().map(PhisSearch::finish).collect())
+    let plans = searches.into_iter().map(PhisSearch::finish).collect();
+    Ok((plans, stats))
 }
 
 /// A wall-clock deadline.

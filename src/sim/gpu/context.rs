@@ -3,6 +3,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::DVec2;
+use rayon::prelude::*;
 use wgpu::util::DeviceExt;
 
 use super::layout::{GpuJob, GpuParams, GpuResult, flags};
@@ -303,8 +304,11 @@ impl GpuSim {
                 self.info.adapter
             )));
         }
+        // At the kernel's goal of 3e8 substeps/s a rollout takes about 1 µs
+        // of GPU; checking its end state takes a third of that on one core
+        // (benches/sim_batch.rs, host_check), so the check runs on every core.
         Ok(jobs
-            .iter()
+            .par_iter()
             .zip(&packed.jobs)
             .zip(&results)
             .map(|((job, gj), res)| {
