@@ -3,16 +3,20 @@
 //! lavapipe included; the GPU rows are skipped when wgpu finds none).
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use phpush::planner::root_candidates;
-use phpush::scene::{load_scene, scene_files};
+use phpush::scene::{Scene, load_scene, scene_files};
 use phpush::sim::gpu::AdapterChoice;
 use phpush::sim::{GpuSim, Job, Outcome, PhysicsParams, QuasiStaticSim, RapierSim, Simulator};
 
-fn sim_batch(c: &mut Criterion) {
-    let scenes: Vec<_> = scene_files(&["scenes".into()])
+fn suite() -> Vec<Scene> {
+    scene_files(&["scenes".into()])
         .expect("scenes/")
         .iter()
         .map(|f| load_scene(f).expect("valid scene"))
-        .collect();
+        .collect()
+}
+
+fn sim_batch(c: &mut Criterion) {
+    let scenes = suite();
     let pool = root_candidates(&scenes);
     let mut backends: Vec<(&str, Box<dyn Simulator>)> =
         vec![("cpu", Box::new(RapierSim::new(PhysicsParams::default())))];
@@ -38,11 +42,7 @@ fn sim_batch(c: &mut Criterion) {
 /// which the GPU backend runs on every kernel result: on a fast GPU it costs
 /// about as much per rollout as the kernel does.
 fn host_check(c: &mut Criterion) {
-    let scenes: Vec<_> = scene_files(&["scenes".into()])
-        .expect("scenes/")
-        .iter()
-        .map(|f| load_scene(f).expect("valid scene"))
-        .collect();
+    let scenes = suite();
     let pool = root_candidates(&scenes);
     let n = 8192;
     let jobs: Vec<Job> = pool.iter().cycle().take(n).map(|c| c.job()).collect();

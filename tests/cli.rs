@@ -331,3 +331,64 @@ fn a_fresh_bench_keeps_earlier_results_aside() {
     assert_eq!(std::fs::read_to_string(backup).unwrap(), first);
     std::fs::remove_file(backup).unwrap();
 }
+
+/// The numbers of `bench`'s "wall time:" line on stderr, in order.
+fn wall_time_figures(out: &Output) -> Vec<f64> {
+    let err = String::from_utf8_lossy(&out.stderr);
+    let line = err
+        .lines()
+        .find(|l| l.starts_with("wall time:"))
+        .unwrap_or_else(|| panic!("no wall time line in {err}"));
+    line.split(|c: char| !(c.is_ascii_digit() || c == '.'))
+        .filter_map(|w| w.parse().ok())
+        .collect()
+}
+
+#[test]
+fn bench_says_where_its_wall_time_went() {
+    let out = tmp("stages.jsonl");
+    let o = out.to_str().unwrap();
+    let cpu = phpush(&[
+        "bench",
+        "scenes/papallas",
+        "--planners",
+        "phis",
+        "--backend",
+        "cpu",
+        "--out",
+        o,
+    ]);
+    assert!(cpu.status.success());
+    // total = start + lock-step + pairs + table, in seconds.
+    let f = wall_time_figures(&cpu);
+    assert_eq!(f.len(), 5, "{f:?}");
+    assert!((f[1] + f[2] + f[3] + f[4] - f[0]).abs() < 2e-3, "{f:?}");
+    assert!(f[3] > 0.0 && f[2] == 0.0, "no lock-step on the CPU: {f:?}");
+    let gpu_there = std::env::var("PHPUSH_REQUIRE_GPU").as_deref() == Ok("1")
+        || !phpush::sim::gpu::list_adapters().is_empty();
+    if !gpu_there {
+        eprintln!("skipping the GPU half: wgpu finds no adapter");
+        return;
+    }
+    let gpu = phpush(&[
+        "bench",
+        "scenes/papallas",
+        "--planners",
+        "phis",
+        "--backend",
+        "gpu",
+        "--out",
+        o,
+    ]);
+    assert!(
+        gpu.status.success(),
+        "{}",
+        String::from_utf8_lossy(&gpu.stderr)
+    );
+    // … then lock-step batches, rollouts and simulator seconds.
+    let f = wall_time_figures(&gpu);
+    assert_eq!(f.len(), 8, "{f:?}");
+    let (lockstep, batches, rollouts, in_sim) = (f[2], f[5], f[6], f[7]);
+    assert!(batches >= 1.0 && rollouts >= batches, "{f:?}");
+    assert!(in_sim > 0.0 && in_sim <= lockstep, "{f:?}");
+}
