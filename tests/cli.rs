@@ -364,9 +364,7 @@ fn bench_says_where_its_wall_time_went() {
     assert_eq!(f.len(), 5, "{f:?}");
     assert!((f[1] + f[2] + f[3] + f[4] - f[0]).abs() < 2e-3, "{f:?}");
     assert!(f[3] > 0.0 && f[2] == 0.0, "no lock-step on the CPU: {f:?}");
-    let gpu_there = std::env::var("PHPUSH_REQUIRE_GPU").as_deref() == Ok("1")
-        || !phpush::sim::gpu::list_adapters().is_empty();
-    if !gpu_there {
+    if !gpu_there() {
         eprintln!("skipping the GPU half: wgpu finds no adapter");
         return;
     }
@@ -391,4 +389,60 @@ fn bench_says_where_its_wall_time_went() {
     let (lockstep, batches, rollouts, in_sim) = (f[2], f[5], f[6], f[7]);
     assert!(batches >= 1.0 && rollouts >= batches, "{f:?}");
     assert!(in_sim > 0.0 && in_sim <= lockstep, "{f:?}");
+}
+
+/// Whether GPU-backend runs can be tested (lavapipe counts); with
+/// PHPUSH_REQUIRE_GPU=1 they must be, and fail loudly if wgpu finds nothing.
+fn gpu_there() -> bool {
+    std::env::var("PHPUSH_REQUIRE_GPU").as_deref() == Ok("1")
+        || !phpush::sim::gpu::list_adapters().is_empty()
+}
+
+#[test]
+fn lockstep_waves_change_batching_not_plans() {
+    if !gpu_there() {
+        eprintln!("skipping: wgpu finds no adapter");
+        return;
+    }
+    let run = |wave: &str| {
+        let out = tmp(&format!("wave{wave}.jsonl"));
+        let o = out.to_str().unwrap();
+        let args = [
+            "bench",
+            "scenes/papallas",
+            "--planners",
+            "phis,phis+",
+            "--backend",
+            "gpu",
+            "--wave",
+            wave,
+            "--out",
+            o,
+        ];
+        let res = phpush(&args);
+        assert!(
+            res.status.success(),
+            "{}",
+            String::from_utf8_lossy(&res.stderr)
+        );
+        let mut lines: Vec<String> = bench_lines(&out)
+            .into_iter()
+            .map(|mut l| {
+                l["planning_time_s"] = Value::Null;
+                l.to_string()
+            })
+            .collect();
+        lines.sort();
+        (lines, wall_time_figures(&res)[5])
+    };
+    let (one_wave, batches_one) = run("1024");
+    let (waves, batches_many) = run("3");
+    assert_eq!(one_wave.len(), 20);
+    assert_eq!(one_wave, waves);
+    assert!(
+        batches_many > batches_one,
+        "{batches_many} vs {batches_one}"
+    );
+    let bad = phpush(&["bench", "scenes/papallas", "--wave", "0"]);
+    assert_eq!(bad.status.code(), Some(2));
 }

@@ -52,6 +52,12 @@ pub struct Args {
     /// success rate, mean actions, planning time and execution time.
     #[arg(long, value_name = "DIR")]
     report: Option<PathBuf>,
+    /// PHIS searches planned together on the GPU: each layer of a wave is one
+    /// batch across its searches, and a wave's results are written before
+    /// the next starts (so a kill loses at most one wave, and each search's
+    /// time limit starts with its wave).
+    #[arg(long, default_value_t = 1024, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    wave: u64,
     /// Print the table as JSON on stdout.
     #[arg(long)]
     json: bool,
@@ -107,90 +113,85 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed_precise} eta {eta} {msg}")
             .unwrap_or_else(|_| ProgressStyle::default_bar()),
     );
-    let file = Mutex::new(
-        OpenOptions::new()
-            .append(true)
-            .open(&a.out)
-            .map_err(|e| Error::io(&a.out, e))?,
-    );
-    let fresh = Mutex::new(Vec::new());
+    let file = OpenOptions::new()
+        .append(true)
+        .open(&a.out)
+        .map_err(|e| Error::io(&a.out, e))?;
+    let sink = Sink {
+        out: &a.out,
+        file: Mutex::new(file),
+        fresh: Mutex::new(Vec::new()),
+        bar: &bar,
+    };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.jobs.unwrap_or(0))
         .build()
         .map_err(|e| Error::Input(format!("cannot start {} threads: {e}", a.jobs.unwrap_or(0))))?;
-    // On the GPU the PHIS searches of every scene run in lock-step, one
-    // batch per layer across all of them; everything else runs pair by pair.
+    // One pair: plan (unless a lock-step wave already did), execute, record.
+    let finish = |&(i, name, ref plan): &(usize, &String, Option<Plan>)| {
+        let (path, scene) = &scenes[i];
+        let doc = match plan {
+            Some(plan) => report(scene, path, name, plan, &backend.info, &a.opts),
+            None => {
+                let planner = planner_by_name(name)?;
+                let sim = backend.sim.as_ref();
+                solve_one(
+                    scene,
+                    path,
+                    planner.as_ref(),
+                    sim,
+                    &backend.info,
+                    &settings,
+                    &a.opts,
+                )?
+            }
+        };
+        sink.record(path, &scene.name, doc)
+    };
+    // On the GPU the PHIS searches run in lock-step waves, one batch per
+    // layer across a wave; everything else runs pair by pair.
     let (lockstep, single): (Vec<_>, Vec<_>) = todo
         .iter()
         .partition(|(_, p)| backend.is_gpu() && phis_primitives(p).is_some());
-    let mut planned: Vec<Option<Plan>> = vec![None; lockstep.len()];
-    let lockstep_start = Instant::now();
-    if !lockstep.is_empty() {
-        eprintln!(
-            "planning {} PHIS searches in lock-step on the GPU",
-            lockstep.len()
-        );
-        let searches = lockstep
-            .iter()
-            .map(|&&(i, p)| {
-                let set = phis_primitives(p).unwrap_or(PrimitiveSet::Paper);
-                PhisSearch::new(&scenes[i].1, settings, set)
-            })
-            .collect();
-        let (plans, stats) = phis_lockstep(searches, backend.sim.as_ref())?;
-        stages.lockstep_sim = Some(stats);
-        planned = plans.into_iter().map(Some).collect();
-    }
-    stages.lockstep = lockstep_start.elapsed();
-    let pairs_start = Instant::now();
-    let work: Vec<(usize, &String, Option<Plan>)> = lockstep
-        .iter()
-        .zip(planned)
-        .map(|(&&(i, p), plan)| (i, p, plan))
-        .chain(single.iter().map(|&&(i, p)| (i, p, None)))
-        .collect();
-    let result: phpush::Result<()> = pool.install(|| {
-        work.par_iter().try_for_each(|(i, name, plan)| {
-            let (path, scene) = &scenes[*i];
-            let mut doc = match plan {
-                Some(plan) => report(scene, path, name, plan, &backend.info, &a.opts),
-                None => {
-                    let planner = planner_by_name(name)?;
-                    let sim = backend.sim.as_ref();
-                    solve_one(
-                        scene,
-                        path,
-                        planner.as_ref(),
-                        sim,
-                        &backend.info,
-                        &settings,
-                        &a.opts,
-                    )?
-                }
-            };
-            doc["folder"] = Value::String(folder_of(path));
-            let text = serde_json::to_string(&doc).map_err(|e| Error::Input(e.to_string()))?;
-            {
-                let mut f = file
-                    .lock()
-                    .map_err(|_| Error::Input("results file lock poisoned".into()))?;
-                // One write per line, so a kill leaves at most one partial line.
-                f.write_all(format!("{text}\n").as_bytes())
-                    .and_then(|_| f.flush())
-                    .map_err(|e| Error::io(&a.out, e))?;
-            }
-            bar.set_message(format!("{} {}", scene.name, name));
-            bar.inc(1);
-            if let Ok(mut v) = fresh.lock() {
-                v.push(doc);
-            }
-            Ok(())
-        })
-    });
+    let waves: Vec<_> = lockstep.chunks(a.wave as usize).collect();
+    let result: phpush::Result<()> = (|| {
+        for (k, wave) in waves.iter().enumerate() {
+            bar.set_message(format!(
+                "lock-step wave {}/{}: {} PHIS searches on the GPU",
+                k + 1,
+                waves.len(),
+                wave.len()
+            ));
+            let t = Instant::now();
+            let searches = wave
+                .iter()
+                .map(|&&(i, p)| {
+                    let set = phis_primitives(p).unwrap_or(PrimitiveSet::Paper);
+                    PhisSearch::new(&scenes[i].1, settings, set)
+                })
+                .collect();
+            let (plans, stats) = phis_lockstep(searches, backend.sim.as_ref())?;
+            stages.lockstep += t.elapsed();
+            *stages.lockstep_sim.get_or_insert_default() += stats;
+            let t = Instant::now();
+            let work: Vec<_> = wave
+                .iter()
+                .zip(plans)
+                .map(|(&&(i, p), plan)| (i, p, Some(plan)))
+                .collect();
+            pool.install(|| work.par_iter().try_for_each(finish))?;
+            stages.pairs += t.elapsed();
+        }
+        let t = Instant::now();
+        let work: Vec<_> = single.iter().map(|&&(i, p)| (i, p, None)).collect();
+        pool.install(|| work.par_iter().try_for_each(finish))?;
+        stages.pairs += t.elapsed();
+        Ok(())
+    })();
     bar.finish_and_clear();
-    stages.pairs = pairs_start.elapsed();
     result?;
-    lines.extend(fresh.into_inner().unwrap_or_default());
+    let fresh = sink.fresh.into_inner().unwrap_or_default();
+    lines.extend(fresh);
     let table = summarise(&lines, &a.planners);
     if let Some(dir) = &a.report {
         write_report(dir, &table, &a.planners)?;
@@ -204,6 +205,40 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     eprintln!("{stages}");
     eprintln!("results: {}", a.out.display());
     Ok(ExitCode::SUCCESS)
+}
+
+/// Where finished pairs go: one flushed JSONL line each, and the table.
+struct Sink<'a> {
+    out: &'a Path,
+    file: Mutex<std::fs::File>,
+    fresh: Mutex<Vec<Value>>,
+    bar: &'a ProgressBar,
+}
+
+impl Sink<'_> {
+    fn record(&self, scene_path: &Path, scene_name: &str, mut doc: Value) -> phpush::Result<()> {
+        doc["folder"] = Value::String(folder_of(scene_path));
+        let text = serde_json::to_string(&doc).map_err(|e| Error::Input(e.to_string()))?;
+        {
+            let mut f = self
+                .file
+                .lock()
+                .map_err(|_| Error::Input("results file lock poisoned".into()))?;
+            // One write per line, so a kill leaves at most one partial line.
+            f.write_all(format!("{text}\n").as_bytes())
+                .and_then(|_| f.flush())
+                .map_err(|e| Error::io(self.out, e))?;
+        }
+        self.bar.set_message(format!(
+            "{scene_name} {}",
+            doc["planner"].as_str().unwrap_or("")
+        ));
+        self.bar.inc(1);
+        if let Ok(mut v) = self.fresh.lock() {
+            v.push(doc);
+        }
+        Ok(())
+    }
 }
 
 /// Where a bench's wall time went, so a GPU run shows what the kernel could

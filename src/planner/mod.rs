@@ -172,6 +172,14 @@ pub struct LockstepStats {
     pub simulator_time: Duration,
 }
 
+impl std::ops::AddAssign for LockstepStats {
+    fn add_assign(&mut self, o: Self) {
+        self.batches += o.batches;
+        self.rollouts += o.rollouts;
+        self.simulator_time += o.simulator_time;
+    }
+}
+
 /// Runs many PHIS searches in lock-step: each round, the next layer of every
 /// unfinished search goes to the simulator as one batch. The searches expand
 /// and absorb their layers in parallel, so the CPU side keeps up with a GPU.
