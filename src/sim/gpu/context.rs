@@ -84,6 +84,7 @@ struct Device {
 pub struct GpuSim {
     params: PhysicsParams,
     info: BackendInfo,
+    device_type: wgpu::DeviceType,
     lost: Arc<AtomicBool>,
     /// Caps the jobs per dispatch below what the device allows (tests of the split).
     max_jobs: std::sync::atomic::AtomicUsize,
@@ -168,6 +169,7 @@ impl GpuSim {
         Ok(GpuSim {
             params,
             info,
+            device_type: ai.device_type,
             lost,
             max_jobs: std::sync::atomic::AtomicUsize::new(usize::MAX),
             device: Mutex::new(Device {
@@ -179,6 +181,11 @@ impl GpuSim {
                 buffers: None,
             }),
         })
+    }
+
+    /// The adapter's kind: `Cpu` for a software one such as lavapipe.
+    pub fn device_type(&self) -> wgpu::DeviceType {
+        self.device_type
     }
 
     /// Splits batches into dispatches of at most `n` jobs, as a device with
