@@ -97,3 +97,72 @@ proptest! {
         }
     }
 }
+
+/// Valid scenes of odd shapes: tiny to large shelves and radii, obstacles
+/// anywhere (overlapping ones dropped), the arm as wide as the shelf allows.
+fn odd_scene() -> impl Strategy<Value = Value> {
+    (
+        0.05f64..3.0,
+        0.05f64..3.0,
+        0.002f64..0.08,
+        0.002f64..0.06,
+        prop::collection::vec((0.0f64..1.0, 0.0f64..1.0), 0..40),
+        (0.0f64..1.0, 0.0f64..1.0),
+    )
+        .prop_map(|(depth, width, r, arm, spots, t)| {
+            let r = r.min(depth / 4.0).min(width / 4.0);
+            let at = |(u, v): (f64, f64)| [r + u * (depth - 2.0 * r), r + v * (width - 2.0 * r)];
+            let target = at(t);
+            let mut obstacles: Vec<[f64; 2]> = Vec::new();
+            for p in spots.into_iter().map(at) {
+                let clear = |q: &[f64; 2]| {
+                    ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt() > 2.0 * r + 1e-6
+                };
+                if clear(&target) && obstacles.iter().all(clear) {
+                    obstacles.push(p);
+                }
+            }
+            json!({
+                "units": "m", "shelf": {"depth": depth, "width": width}, "object_radius": r,
+                "target": target, "obstacles": obstacles,
+                "arm": {"radius": arm, "gripper_width": 0.018, "speed": 0.1}
+            })
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 100, ..ProptestConfig::default() })]
+
+    /// Every planner, planned on the exact CPU copy of the kernel and executed
+    /// on rapier, returns a finite plan with a status or a clear error.
+    #[test]
+    fn odd_valid_scenes_plan_and_execute_without_panics(v in odd_scene()) {
+        use phpush::planner::{Budget, PLANNER_NAMES, PlanSettings, planner_by_name};
+        let text = serde_json::to_vec(&v).unwrap();
+        let s = match parse_scene(&text, Path::new("odd.json")) {
+            Ok(s) => s,
+            Err(e) => {
+                prop_assert!(e.to_string().starts_with("odd.json: "));
+                return Ok(());
+            }
+        };
+        let settings = PlanSettings {
+            budget: Budget { time: std::time::Duration::from_secs(2), max_nodes: 40, max_depth: 4 },
+            ..PlanSettings::default()
+        };
+        let sim = phpush::sim::QuasiStaticSim::default();
+        for name in PLANNER_NAMES {
+            let plan = planner_by_name(name).unwrap().plan(&s, &sim, &settings).unwrap();
+            for a in &plan.actions {
+                prop_assert!(a.waypoints.iter().all(|p| p.is_finite()), "{name}");
+            }
+            let exec = phpush::execute::execute(
+                &s,
+                &plan.actions,
+                &phpush::sim::RapierSim::default(),
+                &Default::default(),
+            );
+            prop_assert!(exec.execution_time.is_finite(), "{name}");
+        }
+    }
+}
