@@ -5,6 +5,10 @@
 // and disc–disc overlaps are relaxed (Jacobi) until nothing moves or
 // `iterations` passes are done. Floor friction is implicit: a disc only moves
 // when something pushes it. src/sim/quasi_static.rs is the exact CPU copy.
+//
+// llvmpipe stops every loop of an invocation after 65,535 iterations in all;
+// src/sim/gpu/loop_budget.rs bounds this kernel's count for a job, loop for
+// loop, so the host keeps longer jobs off software adapters. Keep the two in step.
 
 override WG: u32 = 32u;
 const MAX_DISCS: u32 = 256u;

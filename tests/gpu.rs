@@ -86,6 +86,8 @@ fn kernel_matches_the_exact_cpu_copy_within_0_1_mm() {
     let scenes = suite();
     let candidates = phpush::planner::root_candidates(&scenes);
     let jobs = jobs_of(&candidates);
+    // Every suite job fits llvmpipe's loop limit, so the kernel runs them all.
+    assert!(jobs.iter().all(|j| gpu.runs_on_device(j)));
     let want = QuasiStaticSim::default().run(&jobs).unwrap();
     let got = gpu.run(&jobs).unwrap();
     assert_eq!(got.len(), jobs.len());
@@ -287,4 +289,114 @@ fn more_than_65535_jobs_use_a_2d_dispatch_and_keep_their_order() {
         assert!((o.end.target - j.start.target).length() < 1e-6);
         assert!((o.end.obstacles[0] - j.start.obstacles[0]).length() < 1e-6);
     }
+}
+
+/// Seeded valid scenes of odd shapes: 5 cm to 3 m shelves, 2 mm to 8 cm
+/// discs, up to 40 obstacles, plus crowds of 100 and 255 obstacles (a full
+/// workgroup) and 300 (past it: the host runs those on the CPU copy).
+fn odd_scenes() -> Vec<Scene> {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
+    let mut scenes = Vec::new();
+    for k in 0..60 {
+        let wanted = match k {
+            0 => 100,
+            1 => 255,
+            2 => 300,
+            _ => rng.random_range(0..40),
+        };
+        let crowd = wanted > 40;
+        let (depth, width): (f64, f64) = if crowd {
+            (3.0, 3.0)
+        } else {
+            (rng.random_range(0.05..3.0), rng.random_range(0.05..3.0))
+        };
+        let r: f64 = if crowd {
+            0.03
+        } else {
+            rng.random_range(0.002f64..0.08)
+                .min(depth / 4.0)
+                .min(width / 4.0)
+        };
+        let mut at = || {
+            [
+                rng.random_range(r..depth - r),
+                rng.random_range(r..width - r),
+            ]
+        };
+        let target = at();
+        let mut obstacles: Vec<[f64; 2]> = Vec::new();
+        for _ in 0..20 * wanted {
+            if obstacles.len() == wanted {
+                break;
+            }
+            let p = at();
+            let clear = |q: &[f64; 2]| (p[0] - q[0]).hypot(p[1] - q[1]) > 2.0 * r + 1e-6;
+            if clear(&target) && obstacles.iter().all(clear) {
+                obstacles.push(p);
+            }
+        }
+        let arm = rng.random_range(0.002..0.06);
+        let doc = serde_json::json!({
+            "units": "m", "shelf": {"depth": depth, "width": width}, "object_radius": r,
+            "target": target, "obstacles": obstacles,
+            "arm": {"radius": arm, "gripper_width": 0.018, "speed": 0.1}
+        });
+        let text = serde_json::to_vec(&doc).unwrap();
+        // A few draws are refused (a shelf narrower than the arm's corridor).
+        if let Ok(s) = phpush::scene::parse_scene(&text, std::path::Path::new("odd.json")) {
+            scenes.push(s);
+        }
+    }
+    scenes
+}
+
+#[test]
+fn kernel_matches_the_exact_cpu_copy_on_odd_scenes() {
+    let Some(gpu) = gpu() else { return };
+    let scenes = odd_scenes();
+    for n in [100, 255, 300] {
+        assert!(
+            scenes.iter().any(|s| s.obstacles.len() == n),
+            "a scene of {n}"
+        );
+    }
+    let candidates = phpush::planner::root_candidates(&scenes);
+    let jobs = jobs_of(&candidates);
+    let want = QuasiStaticSim::default().run(&jobs).unwrap();
+    let got = gpu.run(&jobs).unwrap();
+    assert_eq!(got.len(), jobs.len());
+    let mut worst = 0.0f64;
+    for (g, w) in got.iter().zip(&want) {
+        assert_eq!(g.end.obstacles.len(), w.end.obstacles.len());
+        for (a, b) in std::iter::once((&g.end.target, &w.end.target))
+            .chain(g.end.obstacles.iter().zip(&w.end.obstacles))
+        {
+            worst = worst.max(a.distance(*b));
+        }
+        assert_eq!(g.non_finite, w.non_finite);
+    }
+    // The kernel itself must have run many of them, not only the CPU copy,
+    // and some with more discs than a workgroup has invocations.
+    let on_device = jobs.iter().filter(|j| gpu.runs_on_device(j)).count();
+    let crowded = jobs
+        .iter()
+        .filter(|j| gpu.runs_on_device(j) && j.start.obstacles.len() >= 32)
+        .count();
+    println!(
+        "{} odd scenes, {} jobs ({} on the device, {} of them of 33 discs or more) on {}: worst disc difference {:.2e} m",
+        scenes.len(),
+        jobs.len(),
+        on_device,
+        crowded,
+        gpu.info().adapter,
+        worst
+    );
+    assert!(
+        on_device * 5 >= jobs.len() * 2,
+        "{on_device} of {}",
+        jobs.len()
+    );
+    assert!(crowded > 0);
+    assert!(worst <= 1e-4, "worst difference {worst} m");
 }

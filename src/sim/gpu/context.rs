@@ -35,9 +35,11 @@ pub fn list_adapters() -> Vec<wgpu::AdapterInfo> {
         .collect()
 }
 
-/// Invocations per workgroup. A GPU wants a whole warp; llvmpipe runs one
-/// 8-wide SIMD vector per workgroup without switching between coroutines at
-/// every barrier, which makes the barrier-heavy kernel several times faster.
+/// Invocations per workgroup. A GPU wants a whole warp. llvmpipe runs a
+/// workgroup as 8-wide SIMD vectors and switches between them at every
+/// barrier, so small workgroups suit it; 16 measured fastest. Fewer would put
+/// more discs on each invocation and spend llvmpipe's loop budget sooner
+/// (`loop_budget.rs`).
 pub fn workgroup_size(t: wgpu::DeviceType) -> u32 {
     match t {
         wgpu::DeviceType::Cpu => 16,
@@ -186,6 +188,20 @@ impl GpuSim {
     /// The adapter's kind: `Cpu` for a software one such as lavapipe.
     pub fn device_type(&self) -> wgpu::DeviceType {
         self.device_type
+    }
+
+    /// Whether the kernel runs `job` here: it must fit a workgroup, and on a
+    /// software adapter stay inside llvmpipe's loop limit
+    /// ([`super::kernel_loop_bound`]). Other jobs run on the CPU copy.
+    pub fn runs_on_device(&self, job: &Job) -> bool {
+        let fits = job.start.obstacles.len() < MAX_DISCS;
+        fits && (self.device_type != wgpu::DeviceType::Cpu
+            || super::kernel_loop_bound(
+                job,
+                workgroup_size(self.device_type),
+                self.params.iterations,
+                self.params.max_step,
+            ) <= super::LLVMPIPE_LOOP_LIMIT)
     }
 
     /// Splits batches into dispatches of at most `n` jobs, as a device with
@@ -347,7 +363,7 @@ impl Simulator for GpuSim {
         crate::sim::whole_batch_within(self, jobs, deadline)
     }
 
-    /// Jobs with more discs than a workgroup holds run on the CPU copy of
+    /// Jobs that [`GpuSim::runs_on_device`] refuses run on the CPU copy of
     /// the same model; everything else goes to the GPU in as few dispatches
     /// as the device limits allow.
     fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>> {
@@ -355,7 +371,7 @@ impl Simulator for GpuSim {
             Error::Simulator("the GPU context is poisoned by an earlier panic".into())
         })?;
         let (small, big): (Vec<usize>, Vec<usize>) =
-            (0..jobs.len()).partition(|&i| jobs[i].start.obstacles.len() < MAX_DISCS);
+            (0..jobs.len()).partition(|&i| self.runs_on_device(&jobs[i]));
         let mut out: Vec<Option<Outcome>> = vec![None; jobs.len()];
         // Jobs are a few references each, so picking them copies no state.
         let picked: Vec<Job> = small.iter().map(|&i| jobs[i]).collect();

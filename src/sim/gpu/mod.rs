@@ -6,9 +6,11 @@
 
 mod context;
 mod layout;
+mod loop_budget;
 
 pub use context::{AdapterChoice, GpuSim, list_adapters};
 pub use layout::{GpuJob, GpuParams, GpuResult, flags};
+pub use loop_budget::{LLVMPIPE_LOOP_LIMIT, kernel_loop_bound};
 
 /// The kernel's WGSL source.
 pub const PUSH_SIM_WGSL: &str = include_str!("../../../shaders/push_sim.wgsl");
