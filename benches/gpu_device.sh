@@ -7,8 +7,9 @@ set -uo pipefail
 cd "$(dirname "$0")/.."
 OUT=${OUT:-target/gpu-device}
 mkdir -p "$OUT"
-# A GPU image without a Vulkan loader: unpack the one gpu_prepare.sh fetched.
-if ! ldconfig -p | grep -q 'libvulkan.so.1 ' && compgen -G '.gl/*.deb' >/dev/null; then
+# A GPU image without a Vulkan loader: unpack the packages gpu_prepare.sh fetched.
+have() { ldconfig -p | grep -q "$1 "; }
+if { ! have libvulkan.so.1 || ! have libGLdispatch.so.0; } && compgen -G '.gl/*.deb' >/dev/null; then
   for f in .gl/*.deb; do dpkg -x "$f" /; done
   ldconfig
 fi
