@@ -256,6 +256,9 @@ fn lockstep_searches_plan_what_each_search_plans_alone_in_one_batch_per_layer() 
             deepest = deepest.max(sim.batches.lock().unwrap().len());
         }
         assert!(stats.rollouts > 0);
+        // Each plan carries its share of the simulator time, and its own work.
+        let charged: Duration = together.iter().map(|p| p.planning_time).sum();
+        assert!(charged >= stats.simulator_time, "{charged:?} < {stats:?}");
         assert_eq!(stats.batches, deepest, "{name}: one batch per layer");
     }
 }

@@ -183,22 +183,42 @@ impl std::ops::AddAssign for LockstepStats {
 /// Runs many PHIS searches in lock-step: each round, the next layer of every
 /// unfinished search goes to the simulator as one batch. The searches expand
 /// and absorb their layers in parallel, so the CPU side keeps up with a GPU.
+///
+/// A plan's `planning_time` is what its search cost: its own expanding and
+/// absorbing, plus its share of each batch's simulator time by job count.
+/// (Its wall time would be the whole run's, as it waits on every batch.) The
+/// searches expand in parallel, so these times can add up to more than the
+/// run's wall time.
 pub fn phis_lockstep<'a>(
     mut searches: Vec<PhisSearch<'a>>,
     sim: &dyn Simulator,
 ) -> Result<(Vec<Plan>, LockstepStats)> {
     let mut stats = LockstepStats::default();
+    let mut spent = vec![Duration::ZERO; searches.len()];
     loop {
-        let counts: Vec<usize> = searches.par_iter_mut().map(PhisSearch::expand).collect();
+        let counts: Vec<usize> = searches
+            .par_iter_mut()
+            .zip(&mut spent)
+            .map(|(search, spent)| {
+                let t = Instant::now();
+                let c = search.expand();
+                *spent += t.elapsed();
+                c
+            })
+            .collect();
         let jobs: Vec<Job<'_>> = searches.iter().flat_map(PhisSearch::jobs).collect();
         if jobs.is_empty() {
             break;
         }
         let started = Instant::now();
         let outcomes = sim.run(&jobs)?;
-        stats.simulator_time += started.elapsed();
+        let in_sim = started.elapsed();
+        stats.simulator_time += in_sim;
         stats.batches += 1;
         stats.rollouts += jobs.len();
+        for (spent, &c) in spent.iter_mut().zip(&counts) {
+            *spent += in_sim.mul_f64(c as f64 / jobs.len() as f64);
+        }
         drop(jobs);
         let mut outcomes = outcomes.into_iter().map(Some);
         let layers: Vec<Vec<Option<Outcome>>> = counts
@@ -207,11 +227,23 @@ pub fn phis_lockstep<'a>(
             .collect();
         searches
             .par_iter_mut()
+            .zip(&mut spent)
             .zip(layers)
             .filter(|(_, layer)| !layer.is_empty())
-            .for_each(|(search, layer)| search.absorb(layer));
+            .for_each(|((search, spent), layer)| {
+                let t = Instant::now();
+                search.absorb(layer);
+                *spent += t.elapsed();
+            });
     }
-    let plans = searches.into_iter().map(PhisSearch::finish).collect();
+    let plans = searches
+        .into_iter()
+        .zip(spent)
+        .map(|(search, spent)| Plan {
+            planning_time: spent,
+            ..search.finish()
+        })
+        .collect();
     Ok((plans, stats))
 }
 
