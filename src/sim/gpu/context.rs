@@ -88,6 +88,8 @@ pub struct GpuSim {
     info: BackendInfo,
     device_type: wgpu::DeviceType,
     lost: Arc<AtomicBool>,
+    /// Whether the note on jobs sent to the CPU copy was printed.
+    said_offloaded: AtomicBool,
     /// Caps the jobs per dispatch below what the device allows (tests of the split).
     max_jobs: std::sync::atomic::AtomicUsize,
     device: Mutex<Device>,
@@ -173,6 +175,7 @@ impl GpuSim {
             info,
             device_type: ai.device_type,
             lost,
+            said_offloaded: AtomicBool::new(false),
             max_jobs: std::sync::atomic::AtomicUsize::new(usize::MAX),
             device: Mutex::new(Device {
                 device,
@@ -372,6 +375,18 @@ impl Simulator for GpuSim {
         })?;
         let (small, big): (Vec<usize>, Vec<usize>) =
             (0..jobs.len()).partition(|&i| self.runs_on_device(&jobs[i]));
+        if !big.is_empty() && !self.said_offloaded.swap(true, Ordering::SeqCst) {
+            eprintln!(
+                "note: {} of {} jobs {}; they run on the CPU copy of the kernel (said once)",
+                big.len(),
+                jobs.len(),
+                if self.device_type == wgpu::DeviceType::Cpu {
+                    "have more than 255 obstacles or could pass llvmpipe's loop limit"
+                } else {
+                    "have more than 255 obstacles"
+                }
+            );
+        }
         let mut out: Vec<Option<Outcome>> = vec![None; jobs.len()];
         // Jobs are a few references each, so picking them copies no state.
         let picked: Vec<Job> = small.iter().map(|&i| jobs[i]).collect();
