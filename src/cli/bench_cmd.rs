@@ -11,14 +11,14 @@ use rayon::prelude::*;
 use serde_json::Value;
 
 use super::solve_cmd::{PlanOpts, report, solve_one};
-use phpush::backend::select;
+use phpush::backend::{Backend, select};
 use phpush::error::Error;
 use phpush::planner::{
-    LockstepStats, PLANNER_NAMES, PhisSearch, Plan, PrimitiveSet, phis_lockstep, phis_primitives,
-    planner_by_name,
+    LockstepStats, PLANNER_NAMES, PhisSearch, Plan, PlanSettings, PrimitiveSet, phis_lockstep,
+    phis_primitives, planner_by_name,
 };
 use phpush::render::{BarChart, bar_chart};
-use phpush::scene::{load_scene, scene_files};
+use phpush::scene::{Scene, load_scene, scene_files};
 use phpush::sim::PhysicsParams;
 
 /// Runs every scene × planner, appending one JSONL line per finished pair,
@@ -108,88 +108,39 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         done.len(),
         a.out.display()
     );
-    let bar = ProgressBar::new(todo.len() as u64);
-    bar.set_style(
-        ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed_precise} eta {eta} {msg}")
-            .unwrap_or_else(|_| ProgressStyle::default_bar()),
-    );
+    let bar = progress_bar(todo.len());
     let file = OpenOptions::new()
         .append(true)
         .open(&a.out)
         .map_err(|e| Error::io(&a.out, e))?;
-    let sink = Sink {
-        out: &a.out,
-        file: Mutex::new(file),
-        fresh: Mutex::new(Vec::new()),
-        bar: &bar,
-    };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.jobs.unwrap_or(0))
         .build()
         .map_err(|e| Error::Input(format!("cannot start {} threads: {e}", a.jobs.unwrap_or(0))))?;
-    // One pair: plan (unless a lock-step wave already did), execute, record.
-    let finish = |&(i, name, ref plan): &(usize, &String, Option<Plan>)| {
-        let (path, scene) = &scenes[i];
-        let doc = match plan {
-            Some(plan) => report(scene, path, name, plan, &backend.info, &a.opts),
-            None => {
-                let planner = planner_by_name(name)?;
-                let sim = backend.sim.as_ref();
-                solve_one(
-                    scene,
-                    path,
-                    planner.as_ref(),
-                    sim,
-                    &backend.info,
-                    &settings,
-                    &a.opts,
-                )?
-            }
-        };
-        sink.record(path, &scene.name, doc)
+    let runner = Runner {
+        scenes: &scenes,
+        backend: &backend,
+        settings,
+        opts: &a.opts,
+        pool: &pool,
+        sink: Sink {
+            out: &a.out,
+            file: Mutex::new(file),
+            fresh: Mutex::new(Vec::new()),
+            bar: &bar,
+        },
     };
     // On the GPU the PHIS searches run in lock-step waves, one batch per
     // layer across a wave; everything else runs pair by pair.
     let (lockstep, single): (Vec<_>, Vec<_>) = todo
         .iter()
         .partition(|(_, p)| backend.is_gpu() && phis_primitives(p).is_some());
-    let waves: Vec<_> = lockstep.chunks(a.wave as usize).collect();
-    let result: phpush::Result<()> = (|| {
-        for (k, wave) in waves.iter().enumerate() {
-            bar.set_message(format!(
-                "lock-step wave {}/{}: {} PHIS searches on the GPU",
-                k + 1,
-                waves.len(),
-                wave.len()
-            ));
-            let t = Instant::now();
-            let searches = wave
-                .iter()
-                .map(|&&(i, p)| {
-                    let set = phis_primitives(p).unwrap_or(PrimitiveSet::Paper);
-                    PhisSearch::new(&scenes[i].1, settings, set)
-                })
-                .collect();
-            let (plans, stats) = phis_lockstep(searches, backend.sim.as_ref())?;
-            stages.lockstep += t.elapsed();
-            *stages.lockstep_sim.get_or_insert_default() += stats;
-            let t = Instant::now();
-            let work: Vec<_> = wave
-                .iter()
-                .zip(plans)
-                .map(|(&&(i, p), plan)| (i, p, Some(plan)))
-                .collect();
-            pool.install(|| work.par_iter().try_for_each(finish))?;
-            stages.pairs += t.elapsed();
-        }
-        let t = Instant::now();
-        let work: Vec<_> = single.iter().map(|&&(i, p)| (i, p, None)).collect();
-        pool.install(|| work.par_iter().try_for_each(finish))?;
-        stages.pairs += t.elapsed();
-        Ok(())
-    })();
+    let result = runner
+        .waves(&lockstep, a.wave as usize, &mut stages)
+        .and_then(|()| runner.pairs(&single, &mut stages));
     bar.finish_and_clear();
     result?;
+    let sink = runner.sink;
     let fresh = sink.fresh.into_inner().unwrap_or_default();
     lines.extend(fresh);
     let table = summarise(&lines, &a.planners);
@@ -205,6 +156,99 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     eprintln!("{stages}");
     eprintln!("results: {}", a.out.display());
     Ok(ExitCode::SUCCESS)
+}
+
+fn progress_bar(len: usize) -> ProgressBar {
+    let bar = ProgressBar::new(len as u64);
+    bar.set_style(
+        ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed_precise} eta {eta} {msg}")
+            .unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+/// A scene index and a planner name.
+type Pair<'a> = (usize, &'a String);
+
+/// What running pairs needs, shared by the lock-step waves and the rest.
+struct Runner<'a> {
+    scenes: &'a [(PathBuf, Scene)],
+    backend: &'a Backend,
+    settings: PlanSettings,
+    opts: &'a PlanOpts,
+    pool: &'a rayon::ThreadPool,
+    sink: Sink<'a>,
+}
+
+impl Runner<'_> {
+    /// Plans the PHIS pairs in lock-step waves of `size` searches; each
+    /// wave's plans are executed and recorded before the next wave starts.
+    fn waves(&self, pairs: &[&Pair], size: usize, stages: &mut Stages) -> phpush::Result<()> {
+        let waves: Vec<_> = pairs.chunks(size.max(1)).collect();
+        for (k, wave) in waves.iter().enumerate() {
+            self.sink.bar.set_message(format!(
+                "lock-step wave {}/{}: {} PHIS searches on the GPU",
+                k + 1,
+                waves.len(),
+                wave.len()
+            ));
+            let t = Instant::now();
+            let searches = wave
+                .iter()
+                .map(|&&(i, p)| {
+                    let set = phis_primitives(p).unwrap_or(PrimitiveSet::Paper);
+                    PhisSearch::new(&self.scenes[i].1, self.settings, set)
+                })
+                .collect();
+            let sim = self.backend.sim.as_ref();
+            let (plans, stats) = self.pool.install(|| phis_lockstep(searches, sim))?;
+            stages.lockstep += t.elapsed();
+            *stages.lockstep_sim.get_or_insert_default() += stats;
+            let t = Instant::now();
+            let work: Vec<_> = wave
+                .iter()
+                .zip(plans)
+                .map(|(&&(i, p), plan)| (i, p, Some(plan)))
+                .collect();
+            self.pool
+                .install(|| work.par_iter().try_for_each(|w| self.finish(w)))?;
+            stages.pairs += t.elapsed();
+        }
+        Ok(())
+    }
+
+    /// Plans, executes and records the other pairs, in parallel.
+    fn pairs(&self, pairs: &[&Pair], stages: &mut Stages) -> phpush::Result<()> {
+        let t = Instant::now();
+        let work: Vec<_> = pairs.iter().map(|&&(i, p)| (i, p, None)).collect();
+        self.pool
+            .install(|| work.par_iter().try_for_each(|w| self.finish(w)))?;
+        stages.pairs += t.elapsed();
+        Ok(())
+    }
+
+    /// One pair: plan (unless a lock-step wave already did), execute, record.
+    fn finish(&self, &(i, name, ref plan): &(usize, &String, Option<Plan>)) -> phpush::Result<()> {
+        let (path, scene) = &self.scenes[i];
+        let info = &self.backend.info;
+        let doc = match plan {
+            Some(plan) => report(scene, path, name, plan, info, self.opts),
+            None => {
+                let planner = planner_by_name(name)?;
+                let sim = self.backend.sim.as_ref();
+                solve_one(
+                    scene,
+                    path,
+                    planner.as_ref(),
+                    sim,
+                    info,
+                    &self.settings,
+                    self.opts,
+                )?
+            }
+        };
+        self.sink.record(path, &scene.name, doc)
+    }
 }
 
 /// Where finished pairs go: one flushed JSONL line each, and the table.
