@@ -7,6 +7,7 @@ set -uo pipefail
 cd "$(dirname "$0")/.."
 OUT=${OUT:-target/gpu-device}
 mkdir -p "$OUT"
+[ -x .dev/phpush ] || chmod +x .dev/phpush .dev/gpu-tests || { echo "run benches/gpu_prepare.sh first"; exit 2; }
 # A GPU image without a Vulkan loader: unpack the packages gpu_prepare.sh fetched.
 have() { ldconfig -p | grep -q "$1 "; }
 if { ! have libvulkan.so.1 || ! have libGLdispatch.so.0; } && compgen -G '.gl/*.deb' >/dev/null; then
