@@ -64,14 +64,14 @@ python3 - "$RES" <<'PY'
 import json, sys
 res = sys.argv[1]
 rows = [json.loads(l) for l in open(f"{res}/sim.jsonl")]
-print("\n| backend | adapter | batch | rollouts/s | substeps/s | s per batch |")
-print("|---|---|---:|---:|---:|---:|")
+print("\n| backend | adapter | batch | rollouts/s | substeps/s | computed substeps/s | s per batch |")
+print("|---|---|---:|---:|---:|---:|---:|")
 for d in rows:
     if "failed" in d:
-        print(f"| {d['failed']}: failed or timed out | | | | | |")
+        print(f"| {d['failed']}: failed or timed out | | | | | | |")
         continue
     print(f"| {d['backend']} | {d['adapter']} | {d['jobs']} | {d['rollouts_per_s']:.0f} "
-          f"| {d['substeps_per_s']:.3e} | {d['seconds']:.4f} |")
+          f"| {d['substeps_per_s']:.3e} | {d['executed_substeps_per_s']:.3e} | {d['seconds']:.4f} |")
 ok = [d for d in rows if "failed" not in d]
 rapier2 = {d["jobs"]: d for d in ok if d["backend"] == "cpu" and "on 2 threads" in d["adapter"]}
 gpu = [d for d in ok if d["backend"] == "gpu"]

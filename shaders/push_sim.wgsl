@@ -47,6 +47,7 @@ struct JobDesc {
 struct JobResult {
     flags: u32,
     substeps: u32,
+    executed: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -212,7 +213,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     let job = jobs[j];
     if (job.n_discs > MAX_DISCS) {
         if (lid == 0u) {
-            results[j] = JobResult(FLAG_TOO_MANY, 0u);
+            results[j] = JobResult(FLAG_TOO_MANY, 0u, 0u);
         }
         return;
     }
@@ -230,6 +231,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
 
     var flags = 0u;
     var substeps = 0u;
+    var executed = 0u;
     for (var k = 0u; k + 1u < job.n_wp; k += 1u) {
         let a = waypoints[job.wp_offset + k];
         let b = waypoints[job.wp_offset + k + 1u];
@@ -256,6 +258,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             let tail = tip - heading * job.arm_len;
             let motion = seg / f32(steps);
             substeps += 1u;
+            executed += 1u;
             for (var i = lid; i < n; i += WG) {
                 start[i] = pos[i];
                 let p = inside_walls(pushed_by_arm(pos[i], pos[i], tail, tip, reach, heading, motion), job);
@@ -314,7 +317,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     }
     workgroupBarrier();
     if (lid == 0u) {
-        results[j] = JobResult(flags | atomicLoad(&changed), substeps);
+        results[j] = JobResult(flags | atomicLoad(&changed), substeps, executed);
         atomicStore(&changed, 0u);
     }
 }

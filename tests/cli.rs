@@ -446,3 +446,43 @@ fn lockstep_waves_change_batching_not_plans() {
     let bad = phpush(&["bench", "scenes/papallas", "--wave", "0"]);
     assert_eq!(bad.status.code(), Some(2));
 }
+
+#[test]
+fn bench_sim_json_follows_the_design() {
+    let mut backends = vec!["cpu"];
+    if gpu_there() {
+        backends.push("gpu");
+    }
+    for b in backends {
+        let d = json(&phpush(&[
+            "bench-sim",
+            "--backend",
+            b,
+            "--batch",
+            "12",
+            "--repeat",
+            "1",
+            "--json",
+        ]));
+        assert_eq!(d["backend"], b);
+        assert!(d["adapter"].as_str().is_some_and(|s| !s.is_empty()));
+        assert_eq!(d["jobs"], 12);
+        let f = |k: &str| d[k].as_f64().unwrap_or_else(|| panic!("{k} in {d}"));
+        let (seconds, substeps, executed) = (f("seconds"), f("substeps"), f("executed_substeps"));
+        assert!(
+            seconds > 0.0 && substeps >= executed && executed > 0.0,
+            "{d}"
+        );
+        assert!((f("rollouts_per_s") * seconds - 12.0).abs() < 1e-6, "{d}");
+        assert!(
+            (f("substeps_per_s") * seconds - substeps).abs() < 1e-3 * substeps,
+            "{d}"
+        );
+        if b == "cpu" {
+            assert_eq!(substeps, executed, "rapier computes every step");
+        }
+    }
+    let bad = phpush(&["bench-sim", "--batch", "0"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("--batch"));
+}

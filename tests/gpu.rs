@@ -114,6 +114,8 @@ fn kernel_matches_the_exact_cpu_copy_within_0_1_mm() {
             g.substeps,
             w.substeps
         );
+        assert!(g.executed_substeps.abs_diff(w.executed_substeps) <= slack);
+        assert!(g.executed_substeps <= g.substeps);
         other_counts += usize::from(g.substeps != w.substeps);
     }
     println!(

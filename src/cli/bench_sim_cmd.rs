@@ -56,6 +56,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     );
     let warm = backend.sim.run(&jobs)?;
     let substeps: u64 = warm.iter().map(|o| o.substeps).sum();
+    let executed: u64 = warm.iter().map(|o| o.executed_substeps).sum();
     let mut times = Vec::with_capacity(a.repeat);
     for _ in 0..a.repeat {
         let t = Instant::now();
@@ -72,19 +73,23 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         "seconds": seconds,
         "rollouts_per_s": a.batch as f64 / seconds,
         "substeps_per_s": substeps as f64 / seconds,
+        "executed_substeps": executed,
+        "executed_substeps_per_s": executed as f64 / seconds,
     });
     if a.json {
         super::print_json(&doc);
     } else {
         println!(
-            "{} ({}): {} jobs, {} substeps in {:.4} s: {:.0} rollouts/s, {:.3e} substeps/s",
+            "{} ({}): {} jobs, {} substeps ({} computed) in {:.4} s: {:.0} rollouts/s, {:.3e} substeps/s ({:.3e} computed)",
             backend.info.name,
             backend.info.adapter,
             a.batch,
             substeps,
+            executed,
             seconds,
             a.batch as f64 / seconds,
-            substeps as f64 / seconds
+            substeps as f64 / seconds,
+            executed as f64 / seconds
         );
     }
     Ok(ExitCode::SUCCESS)

@@ -92,8 +92,11 @@ pub struct Outcome {
     pub arm_hit_wall: bool,
     /// The state went non-finite (NaN or infinite); `end` is then `start`.
     pub non_finite: bool,
-    /// Simulation steps taken.
+    /// Simulation steps taken. The quasi-static model counts the
+    /// contact-free substeps it skips (exactly) here too.
     pub substeps: u64,
+    /// Simulation steps computed: `substeps` less the skipped ones.
+    pub executed_substeps: u64,
 }
 
 impl Outcome {
@@ -110,6 +113,7 @@ impl Outcome {
                 arm_hit_wall: arm_hits_wall(job),
                 non_finite: true,
                 substeps,
+                executed_substeps: substeps,
             };
         }
         let mut moved = Vec::new();
@@ -138,6 +142,7 @@ impl Outcome {
             arm_hit_wall: arm_hits_wall(job),
             non_finite: false,
             substeps,
+            executed_substeps: substeps,
         }
     }
 

@@ -55,6 +55,7 @@ impl QuasiStaticSim {
         let mut start = pos.clone();
         let path: Vec<Vec2> = job.path.iter().map(|p| p.as_vec2()).collect();
         let mut substeps = 0u64;
+        let mut executed = 0u64;
         for w in path.windows(2) {
             let (a, b) = (w[0], w[1]);
             let seg = b - a;
@@ -72,6 +73,7 @@ impl QuasiStaticSim {
                 let tail = tip - g.heading * g.arm_len;
                 let motion = seg / steps as f32;
                 substeps += 1;
+                executed += 1;
                 let mut changed = false;
                 let mut gap = f32::MAX;
                 start.copy_from_slice(&pos);
@@ -110,7 +112,10 @@ impl QuasiStaticSim {
             target: to64(&pos[0]),
             obstacles: pos[1..].iter().map(to64).collect(),
         };
-        Outcome::from_states(job, end, substeps)
+        Outcome {
+            executed_substeps: executed,
+            ..Outcome::from_states(job, end, substeps)
+        }
     }
 }
 

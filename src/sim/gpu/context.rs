@@ -300,7 +300,7 @@ impl GpuSim {
         dev.queue
             .write_buffer(&b.wp_buf, 0, bytemuck::cast_slice(&packed.waypoints));
         let disc_bytes = (packed.discs.len() * 8) as u64;
-        let result_bytes = (packed.jobs.len() * 8) as u64;
+        let result_bytes = (packed.jobs.len() * std::mem::size_of::<GpuResult>()) as u64;
         let mut enc = dev.device.create_command_encoder(&Default::default());
         {
             let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
@@ -345,6 +345,7 @@ impl GpuSim {
                     obstacles: d[1..].iter().map(v).collect(),
                 };
                 let mut out = Outcome::from_states(job, end, res.substeps as u64);
+                out.executed_substeps = res.executed as u64;
                 out.non_finite |= res.flags & flags::NON_FINITE != 0;
                 out
             })

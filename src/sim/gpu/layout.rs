@@ -56,8 +56,10 @@ pub struct GpuJob {
 pub struct GpuResult {
     /// Bit 0 non-finite, 1 left the shelf, 2 arm touched a wall, 3 too many discs.
     pub flags: u32,
-    /// Substeps the rollout took.
+    /// Substeps the rollout took, the contact-free ones it skipped included.
     pub substeps: u32,
+    /// Substeps it computed.
+    pub executed: u32,
 }
 
 /// Kernel flag bits.
