@@ -35,9 +35,10 @@ sim() { # backend threads batch
     echo "{\"failed\": \"$1 on $2 threads, batch $3\"}" >>"$RES/sim.jsonl"
   fi
 }
-for n in $BATCHES; do sim cpu 2 "$n"; done
+# Each batch size on both backends back to back, so a ratio compares runs
+# made under the same conditions (a burst of CPU work slows what follows).
+for n in $BATCHES; do sim cpu 2 "$n"; sim gpu "$CORES" "$n"; done
 if [ "$CORES" -gt 2 ]; then for n in 1024 8192; do sim cpu "$CORES" "$n"; done; fi
-for n in $BATCHES; do sim gpu "$CORES" "$n"; done
 if "$BIN" bench-sim --backend auto --batch 1 --repeat 1 --json 2>/dev/null | grep -q '"backend": "gpu"'; then
   for n in $BIG; do sim gpu "$CORES" "$n"; done
 fi
@@ -64,6 +65,7 @@ python3 - "$RES" <<'PY'
 import json, sys
 res = sys.argv[1]
 rows = [json.loads(l) for l in open(f"{res}/sim.jsonl")]
+rows.sort(key=lambda d: ("failed" in d, d.get("backend", ""), "on 2 threads" not in d.get("adapter", ""), d.get("jobs", 0)))
 print("\n| backend | adapter | batch | rollouts/s | substeps/s | computed substeps/s | s per batch |")
 print("|---|---|---:|---:|---:|---:|---:|")
 for d in rows:
