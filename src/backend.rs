@@ -113,6 +113,11 @@ impl Fallback {
     pub fn fell_back(&self) -> bool {
         self.failed.load(Ordering::SeqCst)
     }
+
+    fn fall_back(&self, e: &crate::error::Error) {
+        eprintln!("warning: {e}; continuing on the CPU with the same model");
+        self.failed.store(true, Ordering::SeqCst);
+    }
 }
 
 impl Simulator for Fallback {
@@ -125,17 +130,20 @@ impl Simulator for Fallback {
         jobs: &[Job],
         deadline: std::time::Instant,
     ) -> Result<Vec<Option<Outcome>>> {
-        crate::sim::whole_batch_within(self, jobs, deadline)
+        if !self.fell_back() {
+            match self.gpu.run_within(jobs, deadline) {
+                Ok(out) => return Ok(out),
+                Err(e) => self.fall_back(&e),
+            }
+        }
+        self.cpu.run_within(jobs, deadline)
     }
 
     fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>> {
         if !self.fell_back() {
             match self.gpu.run(jobs) {
                 Ok(out) => return Ok(out),
-                Err(e) => {
-                    eprintln!("warning: {e}; continuing on the CPU with the same model");
-                    self.failed.store(true, Ordering::SeqCst);
-                }
+                Err(e) => self.fall_back(&e),
             }
         }
         self.cpu.run(jobs)

@@ -402,3 +402,62 @@ fn kernel_matches_the_exact_cpu_copy_on_odd_scenes() {
     assert!(crowded > 0);
     assert!(worst <= 1e-4, "worst difference {worst} m");
 }
+
+/// A seeded shelf of 60 obstacles in front of a deep target: PHIS+ needs
+/// about a second of lavapipe to search it through.
+fn dense_scene() -> Scene {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(100);
+    let (r, d, w) = (0.03, 1.2, 0.8);
+    let mut pts = vec![[1.15, 0.4]];
+    while pts.len() < 61 {
+        let p = [rng.random_range(r..d - 0.12), rng.random_range(r..w - r)];
+        if pts
+            .iter()
+            .all(|q: &[f64; 2]| (p[0] - q[0]).hypot(p[1] - q[1]) >= 2.0 * r + 0.002)
+        {
+            pts.push(p);
+        }
+    }
+    let doc = serde_json::json!({
+        "units": "m", "shelf": {"depth": d, "width": w}, "object_radius": r,
+        "target": pts[0], "obstacles": pts[1..]
+    });
+    phpush::scene::parse_scene(&serde_json::to_vec(&doc).unwrap(), "dense.json".as_ref()).unwrap()
+}
+
+#[test]
+fn phis_on_the_gpu_keeps_its_time_limit() {
+    use phpush::planner::{Budget, PlanSettings, planner_by_name};
+    let Some(gpu) = gpu() else { return };
+    let scene = dense_scene();
+    let settings = |time| PlanSettings {
+        budget: Budget {
+            time,
+            max_nodes: usize::MAX,
+            max_depth: 40,
+        },
+        ..PlanSettings::default()
+    };
+    let limit = std::time::Duration::from_millis(250);
+    let phis = planner_by_name("phis+").unwrap();
+    // A fresh simulator: the first layer must be timed before it is cut.
+    let t = std::time::Instant::now();
+    let limited = phis.plan(&scene, &gpu, &settings(limit)).unwrap();
+    let took = t.elapsed();
+    let free = phis
+        .plan(&scene, &gpu, &settings(std::time::Duration::from_secs(300)))
+        .unwrap();
+    println!(
+        "phis+ on a dense shelf, {}: {:?} and {} nodes in a {:?} limit, {:?} and {} nodes without",
+        gpu.info().adapter,
+        took,
+        limited.nodes_expanded,
+        limit,
+        free.planning_time,
+        free.nodes_expanded
+    );
+    assert!(free.planning_time > limit * 2, "the limit must bind");
+    assert!(took <= limit.mul_f64(1.1), "{took:?} for {limit:?}");
+    assert!(limited.nodes_expanded < free.nodes_expanded);
+}

@@ -90,6 +90,9 @@ pub struct GpuSim {
     lost: Arc<AtomicBool>,
     /// Whether the note on jobs sent to the CPU copy was printed.
     said_offloaded: AtomicBool,
+    /// Seconds and jobs of every batch so far, to cut a batch that would
+    /// run past a deadline. Jobs differ a lot, so the average is over all.
+    timing: Mutex<(f64, u64)>,
     /// Caps the jobs per dispatch below what the device allows (tests of the split).
     max_jobs: std::sync::atomic::AtomicUsize,
     device: Mutex<Device>,
@@ -176,6 +179,7 @@ impl GpuSim {
             device_type: ai.device_type,
             lost,
             said_offloaded: AtomicBool::new(false),
+            timing: Mutex::new((0.0, 0)),
             max_jobs: std::sync::atomic::AtomicUsize::new(usize::MAX),
             device: Mutex::new(Device {
                 device,
@@ -351,26 +355,10 @@ impl GpuSim {
             })
             .collect())
     }
-}
 
-impl Simulator for GpuSim {
-    fn info(&self) -> BackendInfo {
-        self.info.clone()
-    }
-
-    /// A PHIS layer stays one dispatch.
-    fn run_within(
-        &self,
-        jobs: &[Job],
-        deadline: std::time::Instant,
-    ) -> Result<Vec<Option<Outcome>>> {
-        crate::sim::whole_batch_within(self, jobs, deadline)
-    }
-
-    /// Jobs that [`GpuSim::runs_on_device`] refuses run on the CPU copy of
-    /// the same model; everything else goes to the GPU in as few dispatches
-    /// as the device limits allow.
-    fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>> {
+    /// One batch: jobs the kernel can run go to the device in as few
+    /// dispatches as its limits allow, the rest to the CPU copy.
+    fn run_batch(&self, jobs: &[Job]) -> Result<Vec<Outcome>> {
         let mut dev = self.device.lock().map_err(|_| {
             Error::Simulator("the GPU context is poisoned by an earlier panic".into())
         })?;
@@ -406,6 +394,54 @@ impl Simulator for GpuSim {
             out[i] = Some(cpu.rollout(&jobs[i]));
         }
         Ok(out.into_iter().flatten().collect())
+    }
+}
+
+impl Simulator for GpuSim {
+    fn info(&self) -> BackendInfo {
+        self.info.clone()
+    }
+
+    /// A PHIS layer stays one dispatch, cut short only where the last
+    /// batch's time per job says the whole would run past `deadline`; the
+    /// jobs cut off come back `None`. With no batch timed yet, a few jobs
+    /// go first to time one.
+    fn run_within(
+        &self,
+        jobs: &[Job],
+        deadline: std::time::Instant,
+    ) -> Result<Vec<Option<Outcome>>> {
+        const PROBE: usize = 32;
+        let mut out: Vec<Option<Outcome>> = Vec::with_capacity(jobs.len());
+        while out.len() < jobs.len() {
+            let Some(left) = deadline.checked_duration_since(std::time::Instant::now()) else {
+                break;
+            };
+            let fit = match self.timing.lock().map(|t| *t) {
+                Ok((seconds, jobs)) if jobs > 0 => {
+                    (left.as_secs_f64() / (seconds / jobs as f64)) as usize
+                }
+                _ => PROBE,
+            };
+            let part = &jobs[out.len()..(out.len() + fit).min(jobs.len())];
+            if part.is_empty() {
+                break;
+            }
+            out.extend(self.run(part)?.into_iter().map(Some));
+        }
+        out.resize(jobs.len(), None);
+        Ok(out)
+    }
+
+    /// [`GpuSim::run_batch`], timed for `run_within`.
+    fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>> {
+        let started = std::time::Instant::now();
+        let out = self.run_batch(jobs)?;
+        if let Ok(mut t) = self.timing.lock() {
+            t.0 += started.elapsed().as_secs_f64();
+            t.1 += jobs.len() as u64;
+        }
+        Ok(out)
     }
 }
 
