@@ -4,8 +4,9 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use glam::DVec2;
 use rayon::prelude::*;
-use wgpu::util::DeviceExt;
 
+use super::adapter::{AdapterChoice, best_adapter, workgroup_size};
+use super::buffers::{Buffers, Packed, bind_group_layout, read_back};
 use super::layout::{GpuJob, GpuParams, GpuResult, flags};
 use crate::error::{Error, Result};
 use crate::scene::Config;
@@ -15,63 +16,6 @@ use crate::walls::{arm_length, outside_x};
 
 /// Most workgroups along one dispatch dimension (WebGPU's guaranteed limit).
 const MAX_GROUPS: u32 = 65_535;
-
-/// Which adapters a [`GpuSim`] may take.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum AdapterChoice {
-    /// Hardware only (discrete, integrated or virtual GPUs).
-    Hardware,
-    /// Any adapter, software rasterisers (lavapipe, llvmpipe, WARP) included.
-    Any,
-}
-
-/// Every adapter wgpu finds, as (name, device type, backend).
-pub fn list_adapters() -> Vec<wgpu::AdapterInfo> {
-    let instance =
-        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-    pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY))
-        .iter()
-        .map(|a| a.get_info())
-        .collect()
-}
-
-/// Invocations per workgroup. A GPU wants a whole warp. llvmpipe runs a
-/// workgroup as 8-wide SIMD vectors and switches between them at every
-/// barrier, so small workgroups suit it; 16 measured fastest. Fewer would put
-/// more discs on each invocation and spend llvmpipe's loop budget sooner
-/// (`loop_budget.rs`).
-pub fn workgroup_size(t: wgpu::DeviceType) -> u32 {
-    match t {
-        wgpu::DeviceType::Cpu => 16,
-        _ => 32,
-    }
-}
-
-fn rank(t: wgpu::DeviceType) -> u8 {
-    match t {
-        wgpu::DeviceType::DiscreteGpu => 0,
-        wgpu::DeviceType::IntegratedGpu => 1,
-        wgpu::DeviceType::VirtualGpu => 2,
-        wgpu::DeviceType::Other => 3,
-        wgpu::DeviceType::Cpu => 16,
-    }
-}
-
-/// Buffers sized for the largest batch so far.
-struct Buffers {
-    jobs: usize,
-    discs: usize,
-    waypoints: usize,
-    params: wgpu::Buffer,
-    job_buf: wgpu::Buffer,
-    discs_in: wgpu::Buffer,
-    wp_buf: wgpu::Buffer,
-    discs_out: wgpu::Buffer,
-    results: wgpu::Buffer,
-    discs_read: wgpu::Buffer,
-    results_read: wgpu::Buffer,
-    bind_group: wgpu::BindGroup,
-}
 
 struct Device {
     device: wgpu::Device,
@@ -98,35 +42,10 @@ pub struct GpuSim {
     device: Mutex<Device>,
 }
 
-/// A batch flattened for upload.
-#[derive(Default)]
-struct Packed {
-    jobs: Vec<GpuJob>,
-    discs: Vec<[f32; 2]>,
-    waypoints: Vec<[f32; 2]>,
-}
-
 impl GpuSim {
     /// Opens the best adapter allowed by `choice` and builds the pipeline.
     pub fn new(params: PhysicsParams, choice: AdapterChoice) -> Result<Self> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
-        let mut adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::PRIMARY));
-        adapters.retain(|a| {
-            choice == AdapterChoice::Any || a.get_info().device_type != wgpu::DeviceType::Cpu
-        });
-        adapters.sort_by_key(|a| {
-            let i = a.get_info();
-            (rank(i.device_type), i.backend != wgpu::Backend::Vulkan)
-        });
-        let adapter = adapters.into_iter().next().ok_or_else(|| {
-            Error::Simulator(match choice {
-                AdapterChoice::Hardware => "wgpu found no hardware GPU adapter".into(),
-                AdapterChoice::Any => {
-                    "wgpu found no adapter at all (is a Vulkan driver installed?)".into()
-                }
-            })
-        })?;
+        let adapter = best_adapter(choice)?;
         let ai = adapter.get_info();
         let limits = adapter.limits();
         let desc = wgpu::DeviceDescriptor {
@@ -279,7 +198,9 @@ impl GpuSim {
         let packed = self.pack(jobs);
         let scope = dev.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let inner = dev.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        ensure_buffers(dev, &packed);
+        if !dev.buffers.as_ref().is_some_and(|b| b.fit(&packed)) {
+            dev.buffers = Some(Buffers::new(&dev.device, &dev.layout, &packed));
+        }
         let b = dev
             .buffers
             .as_ref()
@@ -443,129 +364,4 @@ impl Simulator for GpuSim {
         }
         Ok(out)
     }
-}
-
-fn bind_group_layout(device: &wgpu::Device) -> wgpu::BindGroupLayout {
-    let entry = |binding, ty| wgpu::BindGroupLayoutEntry {
-        binding,
-        visibility: wgpu::ShaderStages::COMPUTE,
-        ty: wgpu::BindingType::Buffer {
-            ty,
-            has_dynamic_offset: false,
-            min_binding_size: None,
-        },
-        count: None,
-    };
-    let storage = |read_only| wgpu::BufferBindingType::Storage { read_only };
-    device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-        label: Some("push_sim"),
-        entries: &[
-            entry(0, wgpu::BufferBindingType::Uniform),
-            entry(1, storage(true)),
-            entry(2, storage(true)),
-            entry(3, storage(true)),
-            entry(4, storage(false)),
-            entry(5, storage(false)),
-        ],
-    })
-}
-
-/// Grows the buffers when this batch is bigger than any before, with headroom
-/// so a slowly growing search does not reallocate every layer.
-fn ensure_buffers(dev: &mut Device, p: &Packed) {
-    let fits = dev.buffers.as_ref().is_some_and(|b| {
-        b.jobs >= p.jobs.len() && b.discs >= p.discs.len() && b.waypoints >= p.waypoints.len()
-    });
-    if fits {
-        return;
-    }
-    let grow = |n: usize| (n.max(1) * 5 / 4).next_power_of_two();
-    let (jobs, discs, waypoints) = (
-        grow(p.jobs.len()),
-        grow(p.discs.len()),
-        grow(p.waypoints.len()),
-    );
-    let d = &dev.device;
-    let storage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST;
-    let out = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC;
-    let read = wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST;
-    let buf = |label, size: usize, usage| {
-        d.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size: size as u64,
-            usage,
-            mapped_at_creation: false,
-        })
-    };
-    let params = d.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-        label: Some("params"),
-        contents: bytemuck::bytes_of(&GpuParams::default()),
-        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-    });
-    let job_buf = buf("jobs", jobs * std::mem::size_of::<GpuJob>(), storage);
-    let discs_in = buf("discs_in", discs * 8, storage);
-    let wp_buf = buf("waypoints", waypoints * 8, storage);
-    let discs_out = buf("discs_out", discs * 8, out);
-    let results = buf("results", jobs * std::mem::size_of::<GpuResult>(), out);
-    let discs_read = buf("discs_read", discs * 8, read);
-    let results_read = buf(
-        "results_read",
-        jobs * std::mem::size_of::<GpuResult>(),
-        read,
-    );
-    let bind_group = d.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("push_sim"),
-        layout: &dev.layout,
-        entries: &[&params, &job_buf, &discs_in, &wp_buf, &discs_out, &results]
-            .iter()
-            .enumerate()
-            .map(|(i, b)| wgpu::BindGroupEntry {
-                binding: i as u32,
-                resource: b.as_entire_binding(),
-            })
-            .collect::<Vec<_>>(),
-    });
-    dev.buffers = Some(Buffers {
-        jobs,
-        discs,
-        waypoints,
-        params,
-        job_buf,
-        discs_in,
-        wp_buf,
-        discs_out,
-        results,
-        discs_read,
-        results_read,
-        bind_group,
-    });
-}
-
-/// Maps `bytes` of a readback buffer, copies them out and unmaps it.
-fn read_back<T: bytemuck::Pod>(
-    device: &wgpu::Device,
-    buf: &wgpu::Buffer,
-    bytes: u64,
-) -> Result<Vec<T>> {
-    if bytes == 0 {
-        return Ok(Vec::new());
-    }
-    let (tx, rx) = std::sync::mpsc::channel();
-    buf.map_async(wgpu::MapMode::Read, 0..bytes, move |r| {
-        let _ = tx.send(r);
-    });
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|e| Error::Simulator(format!("waiting for the GPU failed: {e}")))?;
-    rx.recv()
-        .map_err(|_| Error::Simulator("the GPU readback never completed".into()))?
-        .map_err(|e| Error::Simulator(format!("mapping the GPU results failed: {e}")))?;
-    let data = {
-        let view = buf
-            .get_mapped_range(0..bytes)
-            .map_err(|e| Error::Simulator(format!("reading the GPU results failed: {e}")))?;
-        bytemuck::cast_slice(&view).to_vec()
-    };
-    buf.unmap();
-    Ok(data)
 }

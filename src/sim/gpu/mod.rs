@@ -4,11 +4,14 @@
 //! when a batch is larger than any before. One upload, one dispatch and one
 //! readback per batch (per chunk, when a batch exceeds the device's limits).
 
+mod adapter;
+mod buffers;
 mod context;
 mod layout;
 mod loop_budget;
 
-pub use context::{AdapterChoice, GpuSim, list_adapters};
+pub use adapter::{AdapterChoice, list_adapters};
+pub use context::GpuSim;
 pub use layout::{GpuJob, GpuParams, GpuResult, flags};
 pub use loop_budget::{LLVMPIPE_LOOP_LIMIT, kernel_loop_bound};
 
