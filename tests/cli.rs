@@ -1,4 +1,5 @@
 //! The real binary: JSON contracts, help text and exit codes.
+mod common;
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -263,18 +264,7 @@ fn bench_writes_one_line_per_pair_and_resume_skips_done_pairs() {
     assert!(String::from_utf8_lossy(&out2.stderr).contains("13 pairs to run, 7 already"));
     let again = bench_lines(&out);
     assert_eq!(again.len(), 20);
-    let mut keys: Vec<(String, String)> = again
-        .iter()
-        .map(|l| {
-            (
-                l["scene"].as_str().unwrap().into(),
-                l["planner"].as_str().unwrap().into(),
-            )
-        })
-        .collect();
-    keys.sort();
-    keys.dedup();
-    assert_eq!(keys.len(), 20);
+    assert_eq!(common::distinct_pairs(&again), 20);
 }
 
 #[test]

@@ -1,5 +1,6 @@
 //! Faults, limits, determinism, interrupted runs and shards, on the real binary
 //! where the behaviour is the binary's.
+mod common;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -253,18 +254,11 @@ fn a_killed_bench_resumes_to_exactly_one_line_per_pair() {
         .map(|l| serde_json::from_str(l).expect("only valid lines remain"))
         .collect();
     assert_eq!(lines.len(), 847);
-    let mut keys: Vec<(String, String)> = lines
-        .iter()
-        .map(|l| {
-            (
-                l["scene"].as_str().unwrap().into(),
-                l["planner"].as_str().unwrap().into(),
-            )
-        })
-        .collect();
-    keys.sort();
-    keys.dedup();
-    assert_eq!(keys.len(), 847, "duplicate pairs after resume");
+    assert_eq!(
+        common::distinct_pairs(&lines),
+        847,
+        "duplicate pairs after resume"
+    );
 }
 
 #[test]

@@ -22,3 +22,19 @@ pub fn scene(target: [f64; 2], obstacles: &[[f64; 2]]) -> Scene {
         generator: None,
     }
 }
+
+/// The distinct (scene, planner) pairs of bench JSONL lines.
+pub fn distinct_pairs(lines: &[serde_json::Value]) -> usize {
+    let mut keys: Vec<(&str, &str)> = lines
+        .iter()
+        .map(|l| {
+            (
+                l["scene"].as_str().unwrap_or(""),
+                l["planner"].as_str().unwrap_or(""),
+            )
+        })
+        .collect();
+    keys.sort();
+    keys.dedup();
+    keys.len()
+}
