@@ -461,3 +461,44 @@ fn phis_on_the_gpu_keeps_its_time_limit() {
     assert!(took <= limit.mul_f64(1.1), "{took:?} for {limit:?}");
     assert!(limited.nodes_expanded < free.nodes_expanded);
 }
+
+#[test]
+fn every_workgroup_width_matches_the_exact_copy() {
+    if gpu().is_none() {
+        return;
+    }
+    let mut scenes = suite();
+    scenes.extend(odd_scenes());
+    let candidates = phpush::planner::root_candidates(&scenes);
+    let jobs = jobs_of(&candidates);
+    let want = QuasiStaticSim::default().run(&jobs).unwrap();
+    // 32 is what GPUs run; 8 and 64 put more and fewer discs on an invocation.
+    for wg in [8, 32, 64] {
+        let gpu =
+            GpuSim::with_workgroup_size(PhysicsParams::default(), AdapterChoice::Any, Some(wg))
+                .unwrap();
+        let got = gpu.run(&jobs).unwrap();
+        let worst = got
+            .iter()
+            .zip(&want)
+            .flat_map(|(g, w)| {
+                std::iter::once((g.end.target, w.end.target)).chain(
+                    g.end
+                        .obstacles
+                        .iter()
+                        .copied()
+                        .zip(w.end.obstacles.iter().copied()),
+                )
+            })
+            .map(|(a, b)| a.distance(b))
+            .fold(0.0, f64::max);
+        let on_device = jobs.iter().filter(|j| gpu.runs_on_device(j)).count();
+        println!(
+            "workgroups of {wg}: {on_device} of {} jobs on the device, worst disc difference {worst:.2e} m",
+            jobs.len()
+        );
+        assert!(worst <= 1e-4, "workgroups of {wg}: {worst} m");
+    }
+    let bad = GpuSim::with_workgroup_size(PhysicsParams::default(), AdapterChoice::Any, Some(0));
+    assert!(bad.is_err());
+}

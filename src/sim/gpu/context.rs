@@ -31,6 +31,8 @@ pub struct GpuSim {
     params: PhysicsParams,
     info: BackendInfo,
     device_type: wgpu::DeviceType,
+    /// Invocations per workgroup.
+    wg: u32,
     lost: Arc<AtomicBool>,
     /// Whether the note on jobs sent to the CPU copy was printed.
     said_offloaded: AtomicBool,
@@ -45,8 +47,25 @@ pub struct GpuSim {
 impl GpuSim {
     /// Opens the best adapter allowed by `choice` and builds the pipeline.
     pub fn new(params: PhysicsParams, choice: AdapterChoice) -> Result<Self> {
+        Self::with_workgroup_size(params, choice, None)
+    }
+
+    /// As [`GpuSim::new`], with `wg` invocations per workgroup instead of the
+    /// adapter kind's own (1 to 256), so one adapter can run the widths the
+    /// others use.
+    pub fn with_workgroup_size(
+        params: PhysicsParams,
+        choice: AdapterChoice,
+        wg: Option<u32>,
+    ) -> Result<Self> {
         let adapter = best_adapter(choice)?;
         let ai = adapter.get_info();
+        let wg = wg.unwrap_or(workgroup_size(ai.device_type));
+        if !(1..=MAX_DISCS as u32).contains(&wg) {
+            return Err(Error::Simulator(format!(
+                "a workgroup of {wg} invocations is outside 1..={MAX_DISCS}"
+            )));
+        }
         let limits = adapter.limits();
         let desc = wgpu::DeviceDescriptor {
             label: Some("phpush"),
@@ -69,7 +88,7 @@ impl GpuSim {
             bind_group_layouts: &[Some(&layout)],
             immediate_size: 0,
         });
-        let constants = [("WG", workgroup_size(ai.device_type) as f64)];
+        let constants = [("WG", f64::from(wg))];
         let pipeline = device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
             label: Some("push_sim"),
             layout: Some(&pipeline_layout),
@@ -96,6 +115,7 @@ impl GpuSim {
             params,
             info,
             device_type: ai.device_type,
+            wg,
             lost,
             said_offloaded: AtomicBool::new(false),
             timing: Mutex::new((0.0, 0)),
@@ -122,12 +142,8 @@ impl GpuSim {
     pub fn runs_on_device(&self, job: &Job) -> bool {
         let fits = job.start.obstacles.len() < MAX_DISCS;
         fits && (self.device_type != wgpu::DeviceType::Cpu
-            || super::kernel_loop_bound(
-                job,
-                workgroup_size(self.device_type),
-                self.params.iterations,
-                self.params.max_step,
-            ) <= super::LLVMPIPE_LOOP_LIMIT)
+            || super::kernel_loop_bound(job, self.wg, self.params.iterations, self.params.max_step)
+                <= super::LLVMPIPE_LOOP_LIMIT)
     }
 
     /// Splits batches into dispatches of at most `n` jobs, as a device with
