@@ -339,10 +339,10 @@ impl Simulator for GpuSim {
         self.info.clone()
     }
 
-    /// A PHIS layer stays one dispatch, cut short only where the last
-    /// batch's time per job says the whole would run past `deadline`; the
-    /// jobs cut off come back `None`. With no batch timed yet, a few jobs
-    /// go first to time one.
+    /// A PHIS layer stays one dispatch unless the average time per job says
+    /// it would take more than half the time left before `deadline`; then
+    /// it goes in shrinking parts, and the jobs the deadline cuts off come
+    /// back `None`. With no batch timed yet, a few jobs go first to time one.
     fn run_within(
         &self,
         jobs: &[Job],
@@ -354,9 +354,12 @@ impl Simulator for GpuSim {
             let Some(left) = deadline.checked_duration_since(std::time::Instant::now()) else {
                 break;
             };
+            // Half of what seems to fit: a dispatch that runs twice as slow
+            // as the average still ends by the deadline, and the rest of the
+            // time goes to smaller ones.
             let fit = match self.timing.lock().map(|t| *t) {
                 Ok((seconds, jobs)) if jobs > 0 => {
-                    (left.as_secs_f64() / (seconds / jobs as f64)) as usize
+                    (0.5 * left.as_secs_f64() / (seconds / jobs as f64)) as usize
                 }
                 _ => PROBE,
             };
