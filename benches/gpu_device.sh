@@ -21,6 +21,12 @@ if [ -z "${VK_DRIVER_FILES:-}" ] && [ -f "$icd" ] && ! ls /usr/share/vulkan/icd.
   export VK_DRIVER_FILES=$icd
 fi
 export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
+# What Vulkan will find, so a failed start can be read off this one log.
+{
+  echo "VK_DRIVER_FILES=${VK_DRIVER_FILES:-}"
+  ls /usr/share/vulkan/icd.d /etc/vulkan/icd.d 2>/dev/null
+  ldconfig -p | grep -E 'libvulkan.so.1 |libGLdispatch.so.0 |libGLX_nvidia' || true
+} 2>&1 | tee "$OUT/vulkan.txt"
 nvidia-smi --query-gpu=name,driver_version,clocks.max.sm --format=csv,noheader 2>&1 | tee "$OUT/device.txt"
 PHPUSH_REQUIRE_GPU=1 timeout 300 .dev/gpu-tests --nocapture --test-threads 1 2>&1 | tee "$OUT/gpu-tests.log"
 echo "gpu tests exit: ${PIPESTATUS[0]}" | tee -a "$OUT/gpu-tests.log"
