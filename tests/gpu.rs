@@ -429,7 +429,7 @@ fn dense_scene() -> Scene {
 #[test]
 fn phis_on_the_gpu_keeps_its_time_limit() {
     use phpush::planner::{Budget, PlanSettings, planner_by_name};
-    let Some(gpu) = gpu() else { return };
+    let Some(warm) = gpu() else { return };
     let scene = dense_scene();
     let settings = |time| PlanSettings {
         budget: Budget {
@@ -439,15 +439,28 @@ fn phis_on_the_gpu_keeps_its_time_limit() {
         },
         ..PlanSettings::default()
     };
-    let limit = std::time::Duration::from_millis(250);
     let phis = planner_by_name("phis+").unwrap();
+    let free = phis
+        .plan(
+            &scene,
+            &warm,
+            &settings(std::time::Duration::from_secs(300)),
+        )
+        .unwrap();
+    // A third of the whole search, so the limit binds on any device.
+    let limit = free.planning_time / 3;
+    if limit < std::time::Duration::from_millis(50) {
+        println!(
+            "skipping: the whole search takes only {:?} here",
+            free.planning_time
+        );
+        return;
+    }
     // A fresh simulator: the first layer must be timed before it is cut.
+    let gpu = GpuSim::new(PhysicsParams::default(), AdapterChoice::Any).unwrap();
     let t = std::time::Instant::now();
     let limited = phis.plan(&scene, &gpu, &settings(limit)).unwrap();
     let took = t.elapsed();
-    let free = phis
-        .plan(&scene, &gpu, &settings(std::time::Duration::from_secs(300)))
-        .unwrap();
     println!(
         "phis+ on a dense shelf, {}: {:?} and {} nodes in a {:?} limit, {:?} and {} nodes without",
         gpu.info().adapter,
@@ -457,7 +470,6 @@ fn phis_on_the_gpu_keeps_its_time_limit() {
         free.planning_time,
         free.nodes_expanded
     );
-    assert!(free.planning_time > limit * 2, "the limit must bind");
     assert!(took <= limit.mul_f64(1.1), "{took:?} for {limit:?}");
     assert!(limited.nodes_expanded < free.nodes_expanded);
 }
