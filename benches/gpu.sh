@@ -8,7 +8,8 @@
 #   STEP_TIMEOUT=300 BATCHES="1024 8192" bash benches/gpu.sh
 # The rapier baseline runs on 2 threads (the goals say "rapier on 2 cores"),
 # and also on every core when the machine has more. On a hardware adapter the
-# GPU rows add GPU_BIG_BATCHES (default 65536), where a big GPU fills up.
+# GPU rows add GPU_BIG_BATCHES (default 65536), where a big GPU fills up,
+# and workgroup widths GPU_WIDTHS (default "64 128") besides the usual 32.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 T=${STEP_TIMEOUT:-240}
@@ -27,9 +28,9 @@ CORES=$(nproc)
 echo "host: $CORES cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)"
 
 compact() { python3 -c 'import json, sys; print(json.dumps(json.load(sys.stdin)))'; }
-sim() { # backend threads batch
+sim() { # backend threads batch [bench-sim flags]
   local out
-  if out=$(RAYON_NUM_THREADS=$2 timeout "$T" "$BIN" bench-sim --backend "$1" --batch "$3" --repeat 3 --json 2>>"$RES/log"); then
+  if out=$(RAYON_NUM_THREADS=$2 timeout "$T" "$BIN" bench-sim --backend "$1" --batch "$3" --repeat 3 --json "${@:4}" 2>>"$RES/log"); then
     compact <<<"$out" >>"$RES/sim.jsonl"
   else
     echo "{\"failed\": \"$1 on $2 threads, batch $3\"}" >>"$RES/sim.jsonl"
@@ -41,6 +42,10 @@ for n in $BATCHES; do sim cpu 2 "$n"; sim gpu "$CORES" "$n"; done
 if [ "$CORES" -gt 2 ]; then for n in 1024 8192; do sim cpu "$CORES" "$n"; done; fi
 if "$BIN" bench-sim --backend auto --batch 1 --repeat 1 --json 2>/dev/null | grep -q '"backend": "gpu"'; then
   for n in $BIG; do sim gpu "$CORES" "$n"; done
+  # Other workgroup widths, to see which suits this GPU best.
+  for wg in ${GPU_WIDTHS:-64 128}; do
+    for n in 8192 $BIG; do sim gpu "$CORES" "$n" --workgroup-size "$wg"; done
+  done
 fi
 
 suite() { # label threads planners backend

@@ -475,4 +475,34 @@ fn bench_sim_json_follows_the_design() {
     let bad = phpush(&["bench-sim", "--batch", "0"]);
     assert_eq!(bad.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--batch"));
+    let bad = phpush(&["bench-sim", "--backend", "cpu", "--workgroup-size", "32"]);
+    assert_eq!(bad.status.code(), Some(2));
+    if gpu_there() {
+        let run = |extra: &[&str]| {
+            let mut args = vec![
+                "bench-sim",
+                "--backend",
+                "gpu",
+                "--batch",
+                "64",
+                "--repeat",
+                "1",
+                "--json",
+            ];
+            args.extend_from_slice(extra);
+            json(&phpush(&args))
+        };
+        // Another width runs the same jobs, and the adapter line says which.
+        let (usual, wide) = (run(&[]), run(&["--workgroup-size", "64"]));
+        assert_eq!(usual["jobs"], wide["jobs"]);
+        assert!(
+            wide["adapter"]
+                .as_str()
+                .unwrap()
+                .ends_with("workgroups of 64")
+        );
+        let too_wide = phpush(&["bench-sim", "--backend", "gpu", "--workgroup-size", "999"]);
+        assert_eq!(too_wide.status.code(), Some(2));
+        assert!(String::from_utf8_lossy(&too_wide.stderr).contains("--workgroup-size 999"));
+    }
 }

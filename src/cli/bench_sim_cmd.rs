@@ -4,11 +4,12 @@ use std::time::Instant;
 
 use serde_json::json;
 
-use phpush::backend::{BackendChoice, select};
+use phpush::backend::{Backend, BackendChoice, select};
 use phpush::error::Error;
 use phpush::planner::root_candidates;
 use phpush::scene::{load_scene, scene_files};
-use phpush::sim::{Job, PhysicsParams};
+use phpush::sim::gpu::AdapterChoice;
+use phpush::sim::{GpuSim, Job, PhysicsParams, Simulator};
 
 /// Simulator throughput on a batch of N candidate pushes drawn from the suite
 /// (every root candidate of every scene, repeated to fill the batch).
@@ -26,6 +27,10 @@ pub struct Args {
     /// Timed repetitions after one warm-up batch; the median is reported.
     #[arg(long, default_value_t = 5)]
     repeat: usize,
+    /// Invocations per workgroup for the WGSL kernel (1 to 256), instead of
+    /// the adapter's own (32 on GPUs, 16 on llvmpipe); gpu backend only.
+    #[arg(long, value_name = "N")]
+    workgroup_size: Option<u32>,
     /// Print the DESIGN's JSON.
     #[arg(long)]
     json: bool,
@@ -49,7 +54,24 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         ));
     }
     let jobs: Vec<Job> = pool.iter().cycle().take(a.batch).map(|c| c.job()).collect();
-    let backend = select(a.backend, PhysicsParams::default())?;
+    let backend = match a.workgroup_size {
+        None => select(a.backend, PhysicsParams::default())?,
+        Some(wg) if a.backend == BackendChoice::Gpu => {
+            let params = PhysicsParams::default();
+            let sim = GpuSim::with_workgroup_size(params, AdapterChoice::Any, Some(wg))
+                .map_err(|e| Error::Input(format!("--workgroup-size {wg}: {e}")))?;
+            let mut info = sim.info();
+            info.reason = format!("--backend gpu --workgroup-size {wg}");
+            info.adapter = format!("{}, workgroups of {wg}", info.adapter);
+            Backend {
+                sim: Box::new(sim),
+                info,
+            }
+        }
+        Some(_) => {
+            return Err(Error::Input("--workgroup-size needs --backend gpu".into()));
+        }
+    };
     eprintln!(
         "backend: {} ({}); {}",
         backend.info.name, backend.info.adapter, backend.info.reason
