@@ -82,12 +82,12 @@ for d in rows:
 ok = [d for d in rows if "failed" not in d]
 rapier2 = {d["jobs"]: d for d in ok if d["backend"] == "cpu" and "on 2 threads" in d["adapter"]}
 gpu = [d for d in ok if d["backend"] == "gpu"]
-print("\n| batch | gpu / rapier on 2 threads (rollouts/s) |")
-print("|---:|---:|")
+print("\n| batch | adapter | gpu / rapier on 2 threads (rollouts/s) |")
+print("|---:|---|---:|")
 for d in gpu:
     base = rapier2.get(d["jobs"]) or rapier2.get(max(rapier2, default=None))
     if base:
-        print(f"| {d['jobs']} | {d['rollouts_per_s'] / base['rollouts_per_s']:.1f}× (rapier at batch {base['jobs']}) |")
+        print(f"| {d['jobs']} | {d['adapter']} | {d['rollouts_per_s'] / base['rollouts_per_s']:.1f}× (rapier at batch {base['jobs']}) |")
 big = [d for d in gpu if d["jobs"] >= 8192]
 if big:
     best = max(big, key=lambda d: d["substeps_per_s"])
