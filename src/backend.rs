@@ -37,14 +37,32 @@ impl Backend {
 
 /// Builds the backend for `choice`.
 pub fn select(choice: BackendChoice, params: PhysicsParams) -> Result<Backend> {
+    select_with_width(choice, params, None)
+}
+
+/// As [`select`], with the kernel's workgroups `width` invocations wide
+/// instead of the adapter's own (`--backend gpu` only).
+pub fn select_with_width(
+    choice: BackendChoice,
+    params: PhysicsParams,
+    width: Option<u32>,
+) -> Result<Backend> {
+    if width.is_some() && choice != BackendChoice::Gpu {
+        return Err(Error::Input("--workgroup-size needs --backend gpu".into()));
+    }
     match choice {
         BackendChoice::Cpu => Ok(cpu(params, "--backend cpu")),
-        BackendChoice::Gpu => match GpuSim::new(params, AdapterChoice::Any) {
-            Ok(g) => Ok(gpu(g, params, "--backend gpu")),
-            Err(e) => Err(Error::Input(format!(
-                "--backend gpu: {e}; use --backend cpu"
-            ))),
-        },
+        BackendChoice::Gpu => {
+            let flag = match width {
+                Some(w) => format!("--backend gpu --workgroup-size {w}"),
+                None => "--backend gpu".into(),
+            };
+            match GpuSim::with_workgroup_size(params, AdapterChoice::Any, width) {
+                Ok(g) => Ok(gpu(g, params, &flag)),
+                Err(e) if width.is_some() => Err(Error::Input(format!("{flag}: {e}"))),
+                Err(e) => Err(Error::Input(format!("{flag}: {e}; use --backend cpu"))),
+            }
+        }
         BackendChoice::Auto => match GpuSim::new(params, AdapterChoice::Hardware) {
             Ok(g) => Ok(gpu(g, params, "auto: wgpu found a hardware adapter")),
             Err(_) => {

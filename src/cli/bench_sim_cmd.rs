@@ -4,12 +4,11 @@ use std::time::Instant;
 
 use serde_json::json;
 
-use phpush::backend::{Backend, BackendChoice, select};
+use phpush::backend::{BackendChoice, select_with_width};
 use phpush::error::Error;
 use phpush::planner::root_candidates;
 use phpush::scene::{load_scene, scene_files};
-use phpush::sim::gpu::AdapterChoice;
-use phpush::sim::{GpuSim, Job, PhysicsParams, Simulator};
+use phpush::sim::{Job, PhysicsParams};
 
 /// Simulator throughput on a batch of N candidate pushes drawn from the suite
 /// (every root candidate of every scene, repeated to fill the batch).
@@ -54,24 +53,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         ));
     }
     let jobs: Vec<Job> = pool.iter().cycle().take(a.batch).map(|c| c.job()).collect();
-    let backend = match a.workgroup_size {
-        None => select(a.backend, PhysicsParams::default())?,
-        Some(wg) if a.backend == BackendChoice::Gpu => {
-            let params = PhysicsParams::default();
-            let sim = GpuSim::with_workgroup_size(params, AdapterChoice::Any, Some(wg))
-                .map_err(|e| Error::Input(format!("--workgroup-size {wg}: {e}")))?;
-            let mut info = sim.info();
-            info.reason = format!("--backend gpu --workgroup-size {wg}");
-            info.adapter = format!("{}, workgroups of {wg}", info.adapter);
-            Backend {
-                sim: Box::new(sim),
-                info,
-            }
-        }
-        Some(_) => {
-            return Err(Error::Input("--workgroup-size needs --backend gpu".into()));
-        }
-    };
+    let backend = select_with_width(a.backend, PhysicsParams::default(), a.workgroup_size)?;
     eprintln!(
         "backend: {} ({}); {}",
         backend.info.name, backend.info.adapter, backend.info.reason

@@ -60,6 +60,7 @@ impl GpuSim {
     ) -> Result<Self> {
         let adapter = best_adapter(choice)?;
         let ai = adapter.get_info();
+        let chosen = wg;
         let wg = wg.unwrap_or(workgroup_size(ai.device_type));
         if !(1..=MAX_DISCS as u32).contains(&wg) {
             return Err(Error::Simulator(format!(
@@ -106,9 +107,13 @@ impl GpuSim {
                 ai.name
             )));
         }
+        let mut adapter = format!("{} ({:?}, {:?})", ai.name, ai.device_type, ai.backend);
+        if chosen.is_some() {
+            adapter.push_str(&format!(", workgroups of {wg}"));
+        }
         let info = BackendInfo {
             name: "gpu".into(),
-            adapter: format!("{} ({:?}, {:?})", ai.name, ai.device_type, ai.backend),
+            adapter,
             reason: String::new(),
         };
         Ok(GpuSim {
