@@ -32,7 +32,10 @@ impl<S: Simulator> Simulator for Counting<S> {
         jobs: &[Job],
         deadline: std::time::Instant,
     ) -> phpush::Result<Vec<Option<Outcome>>> {
-        phpush::sim::whole_batch_within(self, jobs, deadline)
+        if std::time::Instant::now() >= deadline {
+            return Ok(vec![None; jobs.len()]);
+        }
+        Ok(self.run(jobs)?.into_iter().map(Some).collect())
     }
 }
 

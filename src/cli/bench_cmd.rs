@@ -203,7 +203,7 @@ impl Runner<'_> {
             let sim = self.backend.sim.as_ref();
             let (plans, stats) = self.pool.install(|| phis_lockstep(searches, sim))?;
             stages.lockstep += t.elapsed();
-            *stages.lockstep_sim.get_or_insert_default() += stats;
+            stages.lockstep_sim += stats;
             let t = Instant::now();
             let work: Vec<_> = wave
                 .iter()
@@ -291,7 +291,7 @@ impl Sink<'_> {
 struct Stages {
     backend: Duration,
     lockstep: Duration,
-    lockstep_sim: Option<LockstepStats>,
+    lockstep_sim: LockstepStats,
     pairs: Duration,
     total: Duration,
 }
@@ -309,7 +309,8 @@ impl std::fmt::Display for Stages {
                 .saturating_sub(self.backend + self.lockstep + self.pairs)
                 .as_secs_f64(),
         )?;
-        if let Some(s) = &self.lockstep_sim {
+        let s = &self.lockstep_sim;
+        if s.batches > 0 {
             write!(
                 f,
                 "; lock-step: {} batches, {} rollouts, {:.3} s in the simulator",

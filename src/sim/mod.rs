@@ -167,19 +167,6 @@ fn arm_hits_wall(job: &Job) -> bool {
         .any(|&p| arm_clearance(job.scene, p, job.heading) < 0.0)
 }
 
-/// `run_within` for backends whose batch is one fast dispatch: the whole batch
-/// runs unless the deadline has already passed.
-pub fn whole_batch_within<S: Simulator + ?Sized>(
-    sim: &S,
-    jobs: &[Job],
-    deadline: Instant,
-) -> Result<Vec<Option<Outcome>>> {
-    if Instant::now() >= deadline {
-        return Ok(vec![None; jobs.len()]);
-    }
-    Ok(sim.run(jobs)?.into_iter().map(Some).collect())
-}
-
 /// Which backend runs, on which adapter, and why it was chosen.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct BackendInfo {

@@ -164,7 +164,11 @@ impl GpuSim {
     }
 
     fn pack(&self, jobs: &[Job]) -> Packed {
-        let mut p = Packed::default();
+        let mut p = Packed {
+            jobs: Vec::with_capacity(jobs.len()),
+            discs: Vec::with_capacity(jobs.iter().map(|j| j.start.obstacles.len() + 1).sum()),
+            waypoints: Vec::with_capacity(jobs.iter().map(|j| j.path.len()).sum()),
+        };
         for j in jobs {
             let s = j.scene;
             let n = j.start.obstacles.len() + 1;
