@@ -6,9 +6,11 @@
 // `iterations` passes are done. Floor friction is implicit: a disc only moves
 // when something pushes it. src/sim/quasi_static.rs is the exact CPU copy.
 //
-// llvmpipe stops every loop of an invocation after 65,535 iterations in all;
-// src/sim/gpu/loop_budget.rs bounds this kernel's count for a job, loop for
-// loop, so the host keeps longer jobs off software adapters. Keep the two in step.
+// llvmpipe stops every loop of an invocation after 65,535 iterations in all,
+// with no error. So the kernel tallies, loop for loop, an upper bound of the
+// iterations each invocation has run, and a job that would pass `loop_limit`
+// stops with FLAG_LOOP_LIMIT for the host to rerun on the CPU copy. Keep the
+// tally in step with the loops.
 
 override WG: u32 = 32u;
 const MAX_DISCS: u32 = 256u;
@@ -16,6 +18,8 @@ const FLAG_NON_FINITE: u32 = 1u;
 const FLAG_LEFT_SHELF: u32 = 2u;
 const FLAG_ARM_WALL: u32 = 4u;
 const FLAG_TOO_MANY: u32 = 8u;
+const FLAG_JAMMED: u32 = 16u;
+const FLAG_LOOP_LIMIT: u32 = 32u;
 const RELAX_TOL: f32 = 1e-5;
 
 struct Params {
@@ -24,9 +28,10 @@ struct Params {
     max_step: f32,
     dispatch_x: u32,
     arm_friction: f32,
-    pad0: u32,
-    pad1: u32,
-    pad2: u32,
+    jam_depth: f32,
+    jam_iterations: u32,
+    // Loop iterations an invocation may run (llvmpipe's limit), 0 for no limit.
+    loop_limit: u32,
 }
 
 struct JobDesc {
@@ -66,6 +71,9 @@ var<workgroup> any_changed: u32;
 // −1 when a disc moved this substep, else the smallest disc–arm gap.
 var<workgroup> signal: f32;
 var<workgroup> gap_bits: atomic<u32>;
+// The deepest overlap left after a contact solve, as f32 bits (like gap_bits).
+var<workgroup> depth_bits: atomic<u32>;
+var<workgroup> residual_depth: f32;
 
 // Bits of the largest finite f32: the identity of the gap minimum. Positive
 // floats order like their bit patterns, so atomicMin on the bits is a float min.
@@ -199,6 +207,26 @@ fn apply(i: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>
     return length(p - old) > RELAX_TOL;
 }
 
+// How deep disc i still is into the arm, a wall or another disc (0 if nowhere).
+fn residual(i: u32, n: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, job: JobDesc) -> f32 {
+    let p = pos[i];
+    let r = job.radius;
+    var d = max(-arm_gap(p, tail, tip, reach), 0.0);
+    if (p.x >= 0.0) {
+        d = max(d, max(max(r - p.y, p.y - (job.width - r)), p.x - (job.depth - r)));
+    }
+    for (var q = 0u; q < n; q += 1u) {
+        if (q != i) {
+            d = max(d, 2.0 * r - length(p - pos[q]));
+        }
+    }
+    return d;
+}
+
+fn over_budget(loops: u32) -> bool {
+    return params.loop_limit != 0u && loops > params.loop_limit;
+}
+
 fn finite(v: vec2<f32>) -> bool {
     // NaN fails every comparison; infinities exceed any shelf.
     return abs(v.x) < 1e30 && abs(v.y) < 1e30;
@@ -226,13 +254,25 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     }
     if (lid == 0u) {
         atomicStore(&gap_bits, FAR_BITS);
+        atomicStore(&depth_bits, 0u);
     }
     workgroupBarrier();
 
     var flags = 0u;
     var substeps = 0u;
     var executed = 0u;
-    for (var k = 0u; k + 1u < job.n_wp; k += 1u) {
+    // FLAG_JAMMED or FLAG_LOOP_LIMIT once the rollout must stop.
+    var halt = 0u;
+    // The tally: each loop counts its iterations plus the one that exits it.
+    let per_lane = (n + WG - 1u) / WG;
+    let pass_cost = 3u + per_lane * (n + 3u);
+    let residual_cost = 1u + per_lane * (n + 2u);
+    // The disc stores at the end and the exit of the waypoint loop.
+    let reserve = 3u + per_lane;
+    var loops = per_lane + 1u;
+    for (var k = 0u; k + 1u < job.n_wp && halt == 0u; k += 1u) {
+        // This iteration and the exit of its substep loop.
+        loops += 2u;
         let a = waypoints[job.wp_offset + k];
         let b = waypoints[job.wp_offset + k + 1u];
         let seg = b - a;
@@ -254,6 +294,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             if (s > steps) {
                 break;
             }
+            if (over_budget(loops + 2u + per_lane + pass_cost + residual_cost + reserve)) {
+                halt = FLAG_LOOP_LIMIT;
+                break;
+            }
+            loops += 2u + per_lane;
             let tip = a + seg * (f32(s) / f32(steps));
             let tail = tip - heading * job.arm_len;
             let motion = seg / f32(steps);
@@ -274,8 +319,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 signal = select(gap, -1.0, atomicExchange(&changed, 0u) != 0u);
             }
             let sig = workgroupUniformLoad(&signal);
-            if (sig >= 0.0) {
-                // Nothing touches the arm. The arm moves at most step_len per
+            if (sig > 0.0) {
+                // Nothing touches the arm. (A disc the arm overlaps but could
+                // not move, pinned to a wall, gives 0 and goes on to the
+                // contact solve, which finds the jam.) The arm moves at most step_len per
                 // substep and resting discs stay put, so the next substeps that
                 // fit in the gap are contact-free: count them without running them.
                 let free = u32(max(sig - GAP_SLACK, 0.0) / step_len);
@@ -284,7 +331,18 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 s += 1u + jump;
                 continue;
             }
-            for (var it = 0u; it < params.iterations; it += 1u) {
+            // Relax for `iterations` passes (fewer once nothing moves), then
+            // measure what overlap is left. Past jam_depth keep relaxing while
+            // the overlap shrinks (a long pushed chain), up to jam_iterations
+            // passes; an overlap that no pass shrinks is a jam.
+            var it = 0u;
+            var before = 3.4e38;
+            loop {
+                if (over_budget(loops + pass_cost + residual_cost + reserve)) {
+                    halt = FLAG_LOOP_LIMIT;
+                    break;
+                }
+                loops += pass_cost;
                 for (var i = lid; i < n; i += WG) {
                     corr[i] = correction(i, n, r);
                 }
@@ -298,9 +356,31 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 if (lid == 0u) {
                     any_changed = atomicExchange(&changed, 0u);
                 }
-                if (workgroupUniformLoad(&any_changed) == 0u) {
+                let settled = workgroupUniformLoad(&any_changed) == 0u;
+                it += 1u;
+                if (it < params.iterations && !settled) {
+                    continue;
+                }
+                loops += residual_cost;
+                for (var i = lid; i < n; i += WG) {
+                    atomicMax(&depth_bits, bitcast<u32>(residual(i, n, tail, tip, reach, job)));
+                }
+                workgroupBarrier();
+                if (lid == 0u) {
+                    residual_depth = bitcast<f32>(atomicExchange(&depth_bits, 0u));
+                }
+                let deepest = workgroupUniformLoad(&residual_depth);
+                if (deepest <= params.jam_depth) {
                     break;
                 }
+                if (settled || it >= params.jam_iterations || deepest > before - RELAX_TOL) {
+                    halt = FLAG_JAMMED;
+                    break;
+                }
+                before = deepest;
+            }
+            if (halt != 0u) {
+                break;
             }
             s += 1u;
         }
@@ -317,7 +397,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     }
     workgroupBarrier();
     if (lid == 0u) {
-        results[j] = JobResult(flags | atomicLoad(&changed), substeps, executed);
+        results[j] = JobResult(flags | halt | atomicLoad(&changed), substeps, executed);
         atomicStore(&changed, 0u);
     }
 }

@@ -80,8 +80,8 @@ pub fn execute(scene: &Scene, actions: &[Action], sim: &RapierSim, p: &ExecutePa
         at = a.end(at);
         cfg = out.end.clone();
         states.push(cfg.clone());
-        if out.broke_rule() {
-            failure = Some(rule_broken(&out).to_string());
+        if let Some(why) = out.failure() {
+            failure = Some(why.to_string());
             break;
         }
     }
@@ -103,16 +103,6 @@ pub fn execute(scene: &Scene, actions: &[Action], sim: &RapierSim, p: &ExecutePa
         states,
         execution_time: length / scene.arm.speed,
         failure,
-    }
-}
-
-fn rule_broken(out: &crate::sim::Outcome) -> &'static str {
-    if out.non_finite {
-        "non-finite state"
-    } else if out.left_shelf {
-        "an object left the shelf"
-    } else {
-        "the arm touched a wall"
     }
 }
 

@@ -86,10 +86,13 @@ fn kernel_matches_the_exact_cpu_copy_within_0_1_mm() {
     let scenes = suite();
     let candidates = phpush::planner::root_candidates(&scenes);
     let jobs = jobs_of(&candidates);
-    // Every suite job fits llvmpipe's loop limit, so the kernel runs them all.
     assert!(jobs.iter().all(|j| gpu.runs_on_device(j)));
     let want = QuasiStaticSim::default().run(&jobs).unwrap();
     let got = gpu.run(&jobs).unwrap();
+    // Every suite job fits llvmpipe's loop limit, so the kernel ran them all.
+    assert_eq!(gpu.loop_limit_reruns(), 0);
+    let jams = got.iter().filter(|o| o.jammed).count();
+    assert!(jams > 0, "the suite's candidates include jams");
     assert_eq!(got.len(), jobs.len());
     // A hardware driver may fuse a*b+c (SPIR-V allows it), which can move the
     // count of skipped contact-free substeps, floor(gap / step), by one at a
@@ -105,8 +108,8 @@ fn kernel_matches_the_exact_cpu_copy_within_0_1_mm() {
             worst = worst.max(a.distance(*b));
         }
         assert_eq!(
-            (g.left_shelf, g.arm_hit_wall, g.non_finite),
-            (w.left_shelf, w.arm_hit_wall, w.non_finite)
+            (g.left_shelf, g.arm_hit_wall, g.non_finite, g.jammed),
+            (w.left_shelf, w.arm_hit_wall, w.non_finite, w.jammed)
         );
         assert!(
             g.substeps.abs_diff(w.substeps) <= slack,
@@ -119,9 +122,10 @@ fn kernel_matches_the_exact_cpu_copy_within_0_1_mm() {
         other_counts += usize::from(g.substeps != w.substeps);
     }
     println!(
-        "{} jobs on {}: worst disc difference {:.2e} m, {} substep counts differ",
+        "{} jobs on {} ({} jammed): worst disc difference {:.2e} m, {} substep counts differ",
         jobs.len(),
         gpu.info().adapter,
+        jams,
         worst,
         other_counts
     );
@@ -376,11 +380,11 @@ fn kernel_matches_the_exact_cpu_copy_on_odd_scenes() {
         {
             worst = worst.max(a.distance(*b));
         }
-        assert_eq!(g.non_finite, w.non_finite);
+        assert_eq!((g.non_finite, g.jammed), (w.non_finite, w.jammed));
     }
     // The kernel itself must have run many of them, not only the CPU copy,
     // and some with more discs than a workgroup has invocations.
-    let on_device = jobs.iter().filter(|j| gpu.runs_on_device(j)).count();
+    let on_device = jobs.iter().filter(|j| gpu.runs_on_device(j)).count() - gpu.loop_limit_reruns();
     let crowded = jobs
         .iter()
         .filter(|j| gpu.runs_on_device(j) && j.start.obstacles.len() >= 32)
@@ -504,7 +508,8 @@ fn every_workgroup_width_matches_the_exact_copy() {
             })
             .map(|(a, b)| a.distance(b))
             .fold(0.0, f64::max);
-        let on_device = jobs.iter().filter(|j| gpu.runs_on_device(j)).count();
+        let on_device =
+            jobs.iter().filter(|j| gpu.runs_on_device(j)).count() - gpu.loop_limit_reruns();
         println!(
             "workgroups of {wg}: {on_device} of {} jobs on the device, worst disc difference {worst:.2e} m",
             jobs.len()

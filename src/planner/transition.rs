@@ -5,8 +5,8 @@ use crate::sim::Outcome;
 /// What a simulated push means to a planner.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Transition {
-    /// The push broke a rule (something left the shelf, the arm hit a wall, the
-    /// state went non-finite, or the target moved too far).
+    /// The push broke a rule (something left the shelf, the arm hit a wall or
+    /// jammed a cylinder, the state went non-finite, or the target moved too far).
     Failed(&'static str),
     /// Nothing moved: a failure in the paper's sense.
     Unchanged,
@@ -16,14 +16,8 @@ pub enum Transition {
 
 /// Judges an outcome against the execution rules DESIGN.md sets for episodes.
 pub fn judge(scene: &Scene, settings: &PlanSettings, out: &Outcome) -> Transition {
-    if out.non_finite {
-        return Transition::Failed("non-finite state");
-    }
-    if out.left_shelf {
-        return Transition::Failed("an object left the shelf");
-    }
-    if out.arm_hit_wall {
-        return Transition::Failed("the arm touched a wall");
+    if let Some(why) = out.failure() {
+        return Transition::Failed(why);
     }
     let shift = out.end.target.distance(scene.config().target);
     if shift > settings.max_target_shift {

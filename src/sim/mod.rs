@@ -24,6 +24,9 @@ use crate::error::Result;
 use crate::scene::{Config, Scene};
 use crate::walls::arm_clearance;
 
+/// Why a jammed push failed, in planner rejections and execution failures.
+pub const JAMMED: &str = "the arm jammed a cylinder";
+
 /// A disc whose centre moved less than this did not move (m).
 pub const MOVE_TOL: f64 = 1e-4;
 
@@ -46,6 +49,16 @@ pub struct PhysicsParams {
     pub max_step: f64,
     /// Projection iterations per GPU substep.
     pub iterations: u32,
+    /// A cylinder still deeper than this into the arm, a wall or another
+    /// cylinder after a step's contact solve has been jammed (m).
+    pub jam_depth: f64,
+    /// Most projection passes the kernel takes in a substep whose residual
+    /// overlap exceeds `jam_depth`, to tell a long pushed chain (which
+    /// relaxes) from a jam (which does not).
+    pub jam_iterations: u32,
+    /// Floor-friction torque on a spinning cylinder, as a fraction of
+    /// μ·m·g·r: 2/3 for a flat base with uniform pressure.
+    pub spin_friction: f64,
 }
 
 impl Default for PhysicsParams {
@@ -59,6 +72,9 @@ impl Default for PhysicsParams {
             settle_time: 0.5,
             max_step: 0.002,
             iterations: 2,
+            jam_depth: 0.002,
+            jam_iterations: 32,
+            spin_friction: 2.0 / 3.0,
         }
     }
 }
@@ -92,6 +108,15 @@ pub struct Outcome {
     pub arm_hit_wall: bool,
     /// The state went non-finite (NaN or infinite); `end` is then `start`.
     pub non_finite: bool,
+    /// A cylinder stayed deeper than `jam_depth` into the arm, a wall or
+    /// another cylinder after a contact solve: a rigid arm would have jammed
+    /// it. The rollout stops there, so `end` is the state at the jam.
+    pub jammed: bool,
+    /// The 3D evaluator's arm passed `arm.max_force` and stalled (it backed
+    /// off and retracted); never set by the 2D backends.
+    pub stalled: bool,
+    /// A cylinder tilted more than 30° (3D evaluator only).
+    pub toppled: bool,
     /// Simulation steps taken. The quasi-static model counts the
     /// contact-free substeps it skips (exactly) here too.
     pub substeps: u64,
@@ -112,6 +137,9 @@ impl Outcome {
                 left_shelf: false,
                 arm_hit_wall: arm_hits_wall(job),
                 non_finite: true,
+                jammed: false,
+                stalled: false,
+                toppled: false,
                 substeps,
                 executed_substeps: substeps,
             };
@@ -141,15 +169,37 @@ impl Outcome {
             left_shelf,
             arm_hit_wall: arm_hits_wall(job),
             non_finite: false,
+            jammed: false,
+            stalled: false,
+            toppled: false,
             substeps,
             executed_substeps: substeps,
         }
     }
 
     /// True when the push broke a rule: anything left the shelf, the arm hit a
-    /// wall, or the state went non-finite.
+    /// wall or jammed a cylinder, a cylinder toppled, or the state went
+    /// non-finite. A stall alone breaks none: the push is judged from where
+    /// the arm backed off.
     pub fn broke_rule(&self) -> bool {
-        self.left_shelf || self.arm_hit_wall || self.non_finite
+        self.failure().is_some()
+    }
+
+    /// The first rule the push broke, as planners and execution report it.
+    pub fn failure(&self) -> Option<&'static str> {
+        if self.non_finite {
+            Some("non-finite state")
+        } else if self.left_shelf {
+            Some("an object left the shelf")
+        } else if self.arm_hit_wall {
+            Some("the arm touched a wall")
+        } else if self.jammed {
+            Some(JAMMED)
+        } else if self.toppled {
+            Some("a cylinder toppled")
+        } else {
+            None
+        }
     }
 }
 

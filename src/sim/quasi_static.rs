@@ -56,7 +56,11 @@ impl QuasiStaticSim {
         let path: Vec<Vec2> = job.path.iter().map(|p| p.as_vec2()).collect();
         let mut substeps = 0u64;
         let mut executed = 0u64;
+        let mut jammed = false;
         for w in path.windows(2) {
+            if jammed {
+                break;
+            }
             let (a, b) = (w[0], w[1]);
             let seg = b - a;
             let len = seg.length();
@@ -83,7 +87,7 @@ impl QuasiStaticSim {
                     gap = gap.min(arm_gap(q, tail, tip, &g).max(0.0));
                     *p = q;
                 }
-                if !changed {
+                if !changed && gap > 0.0 {
                     // The kernel's exact skip of contact-free substeps.
                     let free = ((gap - GAP_SLACK).max(0.0) / step_len) as u32;
                     let jump = free.min(steps - k);
@@ -91,7 +95,9 @@ impl QuasiStaticSim {
                     k += 1 + jump;
                     continue;
                 }
-                for _ in 0..self.params.iterations {
+                let mut it = 0;
+                let mut before = f32::MAX;
+                loop {
                     relax(&pos, &start, &mut corr, g.r, g.friction);
                     let mut moved = false;
                     for ((p, c), s0) in pos.iter_mut().zip(&corr).zip(&start) {
@@ -100,9 +106,24 @@ impl QuasiStaticSim {
                         moved |= (q - *p).length() > RELAX_TOL;
                         *p = q;
                     }
-                    if !moved {
+                    it += 1;
+                    if it < self.params.iterations && moved {
+                        continue;
+                    }
+                    let deepest = (0..pos.len())
+                        .map(|i| residual(&pos, i, tail, tip, &g))
+                        .fold(0.0f32, f32::max);
+                    if deepest <= self.params.jam_depth as f32 {
                         break;
                     }
+                    if !moved || it >= self.params.jam_iterations || deepest > before - RELAX_TOL {
+                        jammed = true;
+                        break;
+                    }
+                    before = deepest;
+                }
+                if jammed {
+                    break;
                 }
                 k += 1;
             }
@@ -114,6 +135,7 @@ impl QuasiStaticSim {
         };
         Outcome {
             executed_substeps: executed,
+            jammed,
             ..Outcome::from_states(job, end, substeps)
         }
     }
@@ -148,6 +170,26 @@ fn relax(pos: &[Vec2], start: &[Vec2], corr: &mut [Vec2], r: f32, mu: f32) {
         }
         *c = acc;
     }
+}
+
+/// How deep disc `i` still is into the arm, a wall or another disc, in the
+/// kernel's order of operations.
+fn residual(pos: &[Vec2], i: usize, tail: Vec2, tip: Vec2, g: &Geometry) -> f32 {
+    let p = pos[i];
+    let mut d = (-arm_gap(p, tail, tip, g)).max(0.0);
+    if p.x >= 0.0 {
+        d = d.max(
+            (g.r - p.y)
+                .max(p.y - (g.width - g.r))
+                .max(p.x - (g.depth - g.r)),
+        );
+    }
+    for (q, other) in pos.iter().enumerate() {
+        if q != i {
+            d = d.max(2.0 * g.r - (p - *other).length());
+        }
+    }
+    d
 }
 
 fn closest_on_segment(p: Vec2, a: Vec2, b: Vec2) -> Vec2 {

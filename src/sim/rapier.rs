@@ -14,8 +14,10 @@ const WALL: f32 = 0.05;
 /// Discs slower than this are at rest (m/s).
 const REST_SPEED: f32 = 1e-4;
 
-/// The reference physics: rapier2d with dynamic discs, Coulomb floor friction
-/// and a kinematic capsule arm, one world per job, jobs spread with rayon.
+/// The 2D physics: rapier2d with dynamic discs that may spin, Coulomb floor
+/// friction on their sliding and spinning, and a kinematic capsule arm, one
+/// world per job, jobs spread with rayon. A push whose contact depth passes
+/// `jam_depth` has jammed and stops there.
 #[derive(Clone, Debug, Default)]
 pub struct RapierSim {
     /// Physical constants.
@@ -37,20 +39,29 @@ impl RapierSim {
         if let Some(p) = sampler.start() {
             world.place_arm(p);
         }
+        let jam = self.params.jam_depth as f32;
+        let mut jammed = false;
         for tip in sampler {
             world.step(tip);
             substeps += 1;
+            if world.deepest_contact() > jam {
+                jammed = true;
+                break;
+            }
         }
         let settle_steps = (self.params.settle_time / self.params.dt).ceil() as u64;
         let last = job.path.last().copied().unwrap_or(DVec2::ZERO);
         for _ in 0..settle_steps {
-            if world.at_rest() {
+            if jammed || world.at_rest() {
                 break;
             }
             world.step(last);
             substeps += 1;
         }
-        Outcome::from_states(job, world.config(), substeps)
+        Outcome {
+            jammed,
+            ..Outcome::from_states(job, world.config(), substeps)
+        }
     }
 }
 
@@ -85,6 +96,7 @@ struct World {
     discs: Vec<RigidBodyHandle>,
     arm: RigidBodyHandle,
     slow_down: f32,
+    spin_down: f32,
 }
 
 impl World {
@@ -95,14 +107,16 @@ impl World {
         world.integration_parameters.dt = p.dt as f32;
         // Objects are centimetres across: scale rapier's tolerances to them.
         world.integration_parameters.length_unit = 0.1;
+        // A recycled pair keeps its contact depths for up to 5 mm of drift;
+        // jams are read from those depths, so every pair is updated each step.
+        world.integration_parameters.contact_recycling = false;
         add_walls(&mut world, s, p);
         let r = s.object_radius as f32;
         let density = p.disc_mass as f32 / (std::f32::consts::PI * r * r);
         let mut discs = Vec::with_capacity(job.start.obstacles.len() + 1);
         for c in std::iter::once(&job.start.target).chain(&job.start.obstacles) {
-            let body = RigidBodyBuilder::dynamic()
-                .translation(v2(*c))
-                .lock_rotations();
+            // Free to spin: a disc hit off-centre by the rounded tip slides off it.
+            let body = RigidBodyBuilder::dynamic().translation(v2(*c));
             let collider = ColliderBuilder::ball(r)
                 .density(density)
                 .friction(p.contact_friction as f32)
@@ -120,6 +134,9 @@ impl World {
             discs,
             arm,
             slow_down: (p.floor_friction * p.gravity * p.dt) as f32,
+            // Torque k·μ·m·g·r over the inertia m·r²/2.
+            spin_down: (2.0 * p.spin_friction * p.floor_friction * p.gravity * p.dt
+                / s.object_radius) as f32,
         }
     }
 
@@ -139,6 +156,10 @@ impl World {
                     let keep = (speed - self.slow_down).max(0.0) / speed;
                     b.set_linvel(v * keep, false);
                 }
+                let w = b.angvel();
+                if w != 0.0 {
+                    b.set_angvel(w.signum() * (w.abs() - self.spin_down).max(0.0), false);
+                }
             }
         }
         if let Some(b) = self.world.bodies.get_mut(self.arm) {
@@ -148,12 +169,21 @@ impl World {
     }
 
     fn at_rest(&self) -> bool {
+        let r = self.spin_down.max(f32::MIN_POSITIVE);
         self.discs.iter().all(|&h| {
-            self.world
-                .bodies
-                .get(h)
-                .is_none_or(|b| b.linvel().length() < REST_SPEED)
+            self.world.bodies.get(h).is_none_or(|b| {
+                b.linvel().length() < REST_SPEED && b.angvel().abs() < REST_SPEED.max(r)
+            })
         })
+    }
+
+    /// The deepest penetration among the contacts of the last step (m).
+    fn deepest_contact(&self) -> f32 {
+        self.world
+            .contact_pairs()
+            .filter_map(|pair| pair.find_deepest_contact())
+            .map(|(_, c)| -c.dist)
+            .fold(0.0, f32::max)
     }
 
     fn config(&self) -> Config {

@@ -26,7 +26,7 @@ fn adapters() -> Vec<wgpu::Adapter> {
 /// workgroup as 8-wide SIMD vectors and switches between them at every
 /// barrier, so small workgroups suit it; 16 measured fastest. Fewer would put
 /// more discs on each invocation and spend llvmpipe's loop budget sooner
-/// (`loop_budget.rs`).
+/// ([`super::LLVMPIPE_LOOP_LIMIT`]).
 pub fn workgroup_size(t: wgpu::DeviceType) -> u32 {
     match t {
         wgpu::DeviceType::Cpu => 16,

@@ -36,6 +36,8 @@ pub struct GpuSim {
     lost: Arc<AtomicBool>,
     /// Whether the note on jobs sent to the CPU copy was printed.
     said_offloaded: AtomicBool,
+    /// Jobs the kernel stopped at llvmpipe's loop limit and the CPU copy reran.
+    loop_limit_reruns: std::sync::atomic::AtomicUsize,
     /// Seconds and jobs of every batch so far, to cut a batch that would
     /// run past a deadline. Jobs differ a lot, so the average is over all.
     timing: Mutex<(f64, u64)>,
@@ -123,6 +125,7 @@ impl GpuSim {
             wg,
             lost,
             said_offloaded: AtomicBool::new(false),
+            loop_limit_reruns: std::sync::atomic::AtomicUsize::new(0),
             timing: Mutex::new((0.0, 0)),
             max_jobs: std::sync::atomic::AtomicUsize::new(usize::MAX),
             device: Mutex::new(Device {
@@ -141,14 +144,17 @@ impl GpuSim {
         self.device_type
     }
 
-    /// Whether the kernel runs `job` here: it must fit a workgroup, and on a
-    /// software adapter stay inside llvmpipe's loop limit
-    /// ([`super::kernel_loop_bound`]). Other jobs run on the CPU copy.
+    /// Whether the kernel is sent `job`: it must fit a workgroup. Other jobs
+    /// run on the CPU copy, as do those the kernel stops at llvmpipe's loop
+    /// limit ([`GpuSim::loop_limit_reruns`]).
     pub fn runs_on_device(&self, job: &Job) -> bool {
-        let fits = job.start.obstacles.len() < MAX_DISCS;
-        fits && (self.device_type != wgpu::DeviceType::Cpu
-            || super::kernel_loop_bound(job, self.wg, self.params.iterations, self.params.max_step)
-                <= super::LLVMPIPE_LOOP_LIMIT)
+        job.start.obstacles.len() < MAX_DISCS
+    }
+
+    /// How many jobs so far the kernel stopped at llvmpipe's loop limit (their
+    /// extra jam-telling passes ran long); the CPU copy reran them.
+    pub fn loop_limit_reruns(&self) -> usize {
+        self.loop_limit_reruns.load(Ordering::Relaxed)
     }
 
     /// Splits batches into dispatches of at most `n` jobs, as a device with
@@ -239,7 +245,13 @@ impl GpuSim {
             max_step: self.params.max_step as f32,
             dispatch_x,
             arm_friction: self.params.contact_friction as f32,
-            pad: [0; 3],
+            jam_depth: self.params.jam_depth as f32,
+            jam_iterations: self.params.jam_iterations,
+            loop_limit: if self.device_type == wgpu::DeviceType::Cpu {
+                (super::LLVMPIPE_LOOP_LIMIT / 2) as u32
+            } else {
+                0
+            },
         };
         dev.queue
             .write_buffer(&b.params, 0, bytemuck::bytes_of(&params));
@@ -288,6 +300,17 @@ impl GpuSim {
             .zip(&packed.jobs)
             .zip(&results)
             .map(|((job, gj), res)| {
+                if res.flags & flags::LOOP_LIMIT != 0 {
+                    if self.loop_limit_reruns.fetch_add(1, Ordering::Relaxed) == 0 {
+                        eprintln!(
+                            "note: a job reached llvmpipe's loop limit; such jobs rerun on the CPU copy of the kernel (said once)"
+                        );
+                    }
+                    let cpu = crate::sim::QuasiStaticSim {
+                        params: self.params,
+                    };
+                    return cpu.rollout(job);
+                }
                 let d = &discs[gj.disc_offset as usize..(gj.disc_offset + gj.n_discs) as usize];
                 let v = |p: &[f32; 2]| DVec2::new(p[0] as f64, p[1] as f64);
                 let end = Config {
@@ -297,6 +320,7 @@ impl GpuSim {
                 let mut out = Outcome::from_states(job, end, res.substeps as u64);
                 out.executed_substeps = res.executed as u64;
                 out.non_finite |= res.flags & flags::NON_FINITE != 0;
+                out.jammed = res.flags & flags::JAMMED != 0;
                 out
             })
             .collect())
@@ -312,14 +336,9 @@ impl GpuSim {
             (0..jobs.len()).partition(|&i| self.runs_on_device(&jobs[i]));
         if !big.is_empty() && !self.said_offloaded.swap(true, Ordering::SeqCst) {
             eprintln!(
-                "note: {} of {} jobs {}; they run on the CPU copy of the kernel (said once)",
+                "note: {} of {} jobs have more than 255 obstacles; they run on the CPU copy of the kernel (said once)",
                 big.len(),
                 jobs.len(),
-                if self.device_type == wgpu::DeviceType::Cpu {
-                    "have more than 255 obstacles or could pass llvmpipe's loop limit"
-                } else {
-                    "have more than 255 obstacles"
-                }
             );
         }
         let mut out: Vec<Option<Outcome>> = vec![None; jobs.len()];

@@ -16,8 +16,13 @@ pub struct GpuParams {
     pub dispatch_x: u32,
     /// Arm–disc friction coefficient.
     pub arm_friction: f32,
-    /// Padding to the uniform's 16-byte size rule.
-    pub pad: [u32; 3],
+    /// Residual overlap past which a substep has jammed (m).
+    pub jam_depth: f32,
+    /// Most relaxation passes of a substep with residual overlap.
+    pub jam_iterations: u32,
+    /// Loop iterations an invocation may run before the job stops with
+    /// [`flags::LOOP_LIMIT`]; 0 for none (hardware adapters).
+    pub loop_limit: u32,
 }
 
 /// `JobDesc`: where a job's discs and waypoints are, and its geometry.
@@ -54,7 +59,8 @@ pub struct GpuJob {
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuResult {
-    /// Bit 0 non-finite, 1 left the shelf, 2 arm touched a wall, 3 too many discs.
+    /// Bit 0 non-finite, 1 left the shelf, 2 arm touched a wall, 3 too many
+    /// discs, 4 jammed, 5 stopped at the loop limit.
     pub flags: u32,
     /// Substeps the rollout took, the contact-free ones it skipped included.
     pub substeps: u32,
@@ -72,4 +78,10 @@ pub mod flags {
     pub const ARM_WALL: u32 = 4;
     /// The job had more discs than a workgroup holds; it was not run.
     pub const TOO_MANY: u32 = 8;
+    /// A substep's contact solve left an overlap deeper than `jam_depth`;
+    /// the rollout stopped there.
+    pub const JAMMED: u32 = 16;
+    /// The job reached `loop_limit` and stopped; the host reruns it on the
+    /// CPU copy.
+    pub const LOOP_LIMIT: u32 = 32;
 }

@@ -8,12 +8,20 @@ mod adapter;
 mod buffers;
 mod context;
 mod layout;
-mod loop_budget;
 
 pub use adapter::{AdapterChoice, list_adapters};
 pub use context::GpuSim;
 pub use layout::{GpuJob, GpuParams, GpuResult, flags};
-pub use loop_budget::{LLVMPIPE_LOOP_LIMIT, kernel_loop_bound};
+
+/// Loop iterations llvmpipe allows one shader invocation, all loops together
+/// (Mesa's `LP_MAX_TGSI_LOOP_ITERATIONS`): past it, every loop ends, and the
+/// shader goes on with wrong values and no error. Hardware GPUs have no such
+/// limit. On a software adapter the kernel tallies its loops and stops a job
+/// at half of this ([`flags::LOOP_LIMIT`]); the CPU copy reruns it. Half,
+/// because the tally models llvmpipe's count rather than reading it: on the
+/// odd scenes of the GPU tests a tally limit of 40,000 still held at every
+/// workgroup width and 65,535 did not.
+pub const LLVMPIPE_LOOP_LIMIT: u64 = 65_535;
 
 /// The kernel's WGSL source.
 pub const PUSH_SIM_WGSL: &str = include_str!("../../../shaders/push_sim.wgsl");

@@ -1,0 +1,83 @@
+//! Jams: a rigid arm cannot pass through a cylinder pinned against a wall or
+//! other cylinders. Both 2D backends flag them, and flag the same pushes.
+mod common;
+
+use common::scene;
+use glam::DVec2;
+use phpush::scene::{Scene, load_scene, scene_files};
+use phpush::sim::{Job, QuasiStaticSim, RapierSim, Simulator};
+
+fn suite() -> Vec<Scene> {
+    scene_files(&["scenes".into()])
+        .unwrap()
+        .iter()
+        .map(|f| load_scene(f).unwrap())
+        .collect()
+}
+
+/// One disc 1 cm off the N wall, swept north by the arm inserted beside it to
+/// a lateral end `end_y`.
+fn wall_sweep(end_y: f64) -> (Scene, Vec<DVec2>) {
+    let s = scene([0.5, 0.3], &[[0.25, 0.56]]);
+    let path = vec![
+        DVec2::new(-0.05, 0.3),
+        DVec2::new(-0.05, 0.45),
+        DVec2::new(0.3, 0.45),
+        DVec2::new(0.3, end_y),
+        DVec2::new(-0.05, end_y),
+    ];
+    (s, path)
+}
+
+fn both(s: &Scene, path: &[DVec2]) -> [bool; 2] {
+    let start = s.config();
+    let job = Job {
+        scene: s,
+        start: &start,
+        path,
+        heading: DVec2::X,
+    };
+    [
+        QuasiStaticSim::default().rollout(&job).jammed,
+        RapierSim::default().rollout(&job).jammed,
+    ]
+}
+
+#[test]
+fn a_disc_swept_flush_against_a_wall_jams_on_both_backends() {
+    // The capsule ends 1 mm off the wall: no room for a 6 cm disc.
+    let (s, path) = wall_sweep(0.6 - 0.041);
+    assert_eq!(both(&s, &path), [true, true]);
+}
+
+#[test]
+fn a_disc_swept_with_room_to_spare_does_not_jam() {
+    // The capsule ends a disc's width and 5 mm off the wall.
+    let (s, path) = wall_sweep(0.6 - 0.04 - 0.06 - 0.005);
+    assert_eq!(both(&s, &path), [false, false]);
+}
+
+#[test]
+fn kernel_model_and_rapier_flag_the_same_jams_on_the_suite() {
+    let scenes = suite();
+    let candidates = phpush::planner::root_candidates(&scenes);
+    let jobs: Vec<Job> = candidates.iter().map(|c| c.job()).collect();
+    let q = QuasiStaticSim::default().run(&jobs).unwrap();
+    let r = RapierSim::default().run(&jobs).unwrap();
+    let jams = |o: &[phpush::sim::Outcome]| o.iter().filter(|o| o.jammed).count();
+    let agree = q
+        .iter()
+        .zip(&r)
+        .filter(|(a, b)| a.jammed == b.jammed)
+        .count();
+    let rate = agree as f64 / jobs.len() as f64;
+    println!(
+        "{} root pushes: kernel model jams {}, rapier {}, same flag on {:.1}%",
+        jobs.len(),
+        jams(&q),
+        jams(&r),
+        100.0 * rate
+    );
+    assert!(jams(&r) > 0, "the suite's candidates include jams");
+    assert!(rate >= 0.9, "jam flags agree on {rate}");
+}
