@@ -1,5 +1,6 @@
-//! Executing a plan on the reference physics (rapier), with optional seeded
-//! pose and actuation noise, and judging the episode as DESIGN.md defines it.
+//! Executing a plan on an evaluator (the 3D reference physics, or rapier2d),
+//! with optional seeded pose and actuation noise, and judging the episode as
+//! DESIGN.md defines it.
 
 use glam::DVec2;
 use rand::SeedableRng;
@@ -11,7 +12,7 @@ use crate::planner::PlanSettings;
 use crate::reach::{reach_is_clear, reach_path};
 use crate::region::path_region;
 use crate::scene::{Config, Scene};
-use crate::sim::{Job, RapierSim, polyline_length};
+use crate::sim::{Evaluator, Job, Outcome, polyline_length};
 use crate::walls::outside_x;
 
 /// Noise and thresholds of one execution.
@@ -45,14 +46,23 @@ pub struct Execution {
     pub success: bool,
     /// The configuration after each executed push.
     pub states: Vec<Config>,
+    /// What each executed push did (jams, stalls, topples among it).
+    pub outcomes: Vec<Outcome>,
+    /// Which evaluator judged it (`"2d"` or `"3d"`).
+    pub evaluator: &'static str,
     /// Arm path length / speed, including the final reach (s).
     pub execution_time: f64,
     /// Why the episode failed, if it did.
     pub failure: Option<String>,
 }
 
-/// Replays `actions` on rapier and judges the episode.
-pub fn execute(scene: &Scene, actions: &[Action], sim: &RapierSim, p: &ExecuteParams) -> Execution {
+/// Replays `actions` on `sim` and judges the episode.
+pub fn execute(
+    scene: &Scene,
+    actions: &[Action],
+    sim: &dyn Evaluator,
+    p: &ExecuteParams,
+) -> Execution {
     let mut rng = ChaCha8Rng::seed_from_u64(p.seed);
     let mut cfg = scene.config();
     jitter(
@@ -64,6 +74,7 @@ pub fn execute(scene: &Scene, actions: &[Action], sim: &RapierSim, p: &ExecutePa
     let mut at = crate::planner::home_of(scene);
     let mut length = 0.0;
     let mut states = Vec::new();
+    let mut outcomes = Vec::new();
     let mut failure = None;
     for a in actions {
         let mut path = a.waypoints.clone();
@@ -75,12 +86,14 @@ pub fn execute(scene: &Scene, actions: &[Action], sim: &RapierSim, p: &ExecutePa
             path: &path,
             heading: a.heading,
         };
-        let out = sim.rollout(&job);
+        let out = sim.replay(&job);
         length += a.path_length(at);
         at = a.end(at);
         cfg = out.end.clone();
         states.push(cfg.clone());
-        if let Some(why) = out.failure() {
+        let broke = out.failure();
+        outcomes.push(out);
+        if let Some(why) = broke {
             failure = Some(why.to_string());
             break;
         }
@@ -101,6 +114,8 @@ pub fn execute(scene: &Scene, actions: &[Action], sim: &RapierSim, p: &ExecutePa
     Execution {
         success: failure.is_none(),
         states,
+        outcomes,
+        evaluator: sim.name(),
         execution_time: length / scene.arm.speed,
         failure,
     }

@@ -13,6 +13,8 @@ use crate::walls::{WALL_CLEARANCE, arm_clearance, outside_x};
 pub const LANE_MARGIN: f64 = 0.005;
 /// How far the arm's rounded end stops short of the target's surface (m).
 pub const TARGET_STANDOFF: f64 = 0.005;
+/// Room left beyond the packed rows of a sweep that leaves room (m).
+pub const ROOM_MARGIN: f64 = 0.005;
 /// Centroids closer than this count as equal in the direction rule.
 const TIE_TOL: f64 = 1e-9;
 
@@ -120,6 +122,41 @@ pub fn sweep_at_depth(
     dir: Direction,
     reach: f64,
 ) -> Vec<DVec2> {
+    sweep_ending(scene, region, rect, dir, reach, WALL_CLEARANCE)
+}
+
+/// The sweep at depth `reach` stopped short of the wall it heads for, so
+/// that `rows` rows of cylinders packed against that wall still clear the
+/// arm (by [`ROOM_MARGIN`]): the paper's sweep ends 1 mm off the wall, which
+/// crushes whatever it carries there. `None` when the sweep does not come
+/// that close to the wall, or when stopping short would leave the arm short
+/// of the centre line, where the carried group would stay in Π(X).
+pub fn sweep_leaving_room(
+    scene: &Scene,
+    region: &PathRegion,
+    rect: &Rect,
+    dir: Direction,
+    reach: f64,
+    rows: usize,
+) -> Option<Vec<DVec2>> {
+    let room = WALL_CLEARANCE + 2.0 * scene.object_radius * rows as f64 + ROOM_MARGIN;
+    let full = sweep_at_depth(scene, region, rect, dir, reach);
+    let short = sweep_ending(scene, region, rect, dir, reach, room);
+    let f = &region.frame;
+    let (end, end_full) = (f.to_local(short[3]).y, f.to_local(full[3]).y);
+    let past_centre = dir.sign() * (end - region.centre_y()) > LANE_MARGIN;
+    (past_centre && (end - end_full).abs() > 1e-3).then_some(short)
+}
+
+/// The sweep whose end keeps the capsule `clearance` off every wall.
+fn sweep_ending(
+    scene: &Scene,
+    region: &PathRegion,
+    rect: &Rect,
+    dir: Direction,
+    reach: f64,
+    clearance: f64,
+) -> Vec<DVec2> {
     let (a, r) = (scene.arm.radius, scene.object_radius);
     let s = dir.sign();
     let (near, far) = match dir {
@@ -134,7 +171,14 @@ pub fn sweep_at_depth(
         centre,
         near - s * (a + r + LANE_MARGIN),
     );
-    let end = clamp_lateral(scene, &region.frame, reach, centre, far + s * (r + a));
+    let end = clamp_lateral_to(
+        scene,
+        &region.frame,
+        reach,
+        centre,
+        far + s * (r + a),
+        clearance,
+    );
     let f = &region.frame;
     vec![
         outside_on_line(scene, f, centre),
@@ -158,8 +202,20 @@ pub fn outside_on_line(scene: &Scene, frame: &Frame, v: f64) -> DVec2 {
 /// Clearance along a translation is concave (distance to a convex wall is
 /// convex), so the clear positions form an interval and bisection finds its end.
 pub fn clamp_lateral(scene: &Scene, frame: &Frame, u: f64, safe: f64, want: f64) -> f64 {
+    clamp_lateral_to(scene, frame, u, safe, want, WALL_CLEARANCE)
+}
+
+/// [`clamp_lateral`] keeping `clearance` off every wall.
+fn clamp_lateral_to(
+    scene: &Scene,
+    frame: &Frame,
+    u: f64,
+    safe: f64,
+    want: f64,
+    clearance: f64,
+) -> f64 {
     let clear = |v: f64| {
-        arm_clearance(scene, frame.to_world(DVec2::new(u, v)), frame.heading()) >= WALL_CLEARANCE
+        arm_clearance(scene, frame.to_world(DVec2::new(u, v)), frame.heading()) >= clearance
     };
     if clear(want) {
         return want;

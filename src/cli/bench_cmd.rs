@@ -395,7 +395,15 @@ pub struct Row {
     folder: String,
     planner: String,
     scenes: usize,
+    /// Success on the run's evaluator (`evaluator`).
     success_rate: f64,
+    /// The evaluator that judged `success_rate`.
+    evaluator: String,
+    /// Success judged by rapier2d and by rapier3d.
+    success_2d: Option<f64>,
+    success_3d: Option<f64>,
+    /// Share of plans on which the two verdicts agree.
+    verdicts_agree: Option<f64>,
     mean_actions: Option<f64>,
     mean_planning_s: f64,
     median_planning_s: f64,
@@ -426,7 +434,24 @@ pub fn summarise(lines: &[Value], planners: &[String]) -> Vec<Row> {
                 .filter_map(|v| v["planning_time_s"].as_f64())
                 .collect();
             plan.sort_by(f64::total_cmp);
+            let verdict = |e: &str| -> Vec<bool> {
+                g.iter()
+                    .filter_map(|v| v["verdicts"][e]["success"].as_bool())
+                    .collect()
+            };
+            let (v2, v3) = (verdict("2d"), verdict("3d"));
+            let rate = |v: &[bool]| {
+                (v.len() == g.len() && !v.is_empty())
+                    .then(|| v.iter().filter(|&&b| b).count() as f64 / v.len() as f64)
+            };
+            let agree = (v2.len() == g.len() && v3.len() == g.len() && !g.is_empty()).then(|| {
+                v2.iter().zip(&v3).filter(|(a, b)| a == b).count() as f64 / g.len() as f64
+            });
             Row {
+                evaluator: g[0]["evaluator"].as_str().unwrap_or("2d").to_string(),
+                success_2d: rate(&v2),
+                success_3d: rate(&v3),
+                verdicts_agree: agree,
                 planner: g[0]["planner"].as_str().unwrap_or("?").to_string(),
                 folder,
                 scenes: g.len(),
@@ -456,16 +481,21 @@ pub fn print_table(rows: &[Row]) {
 /// The table as Markdown text.
 pub fn table_markdown(rows: &[Row]) -> String {
     let mut out = String::from(
-        "| folder | planner | scenes | success | mean actions | mean planning (s) | median planning (s) | mean execution (s) |\n|---|---|---:|---:|---:|---:|---:|---:|\n",
+        "| folder | planner | scenes | success | 3d | 2d | verdicts agree | mean actions | mean planning (s) | median planning (s) | mean execution (s) |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let opt = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |x| format!("{x:.p$}"));
+    let pct = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{:.0}%", 100.0 * x));
     for r in rows {
         out += &format!(
-            "| {} | {} | {} | {:.0}% | {} | {:.3} | {:.3} | {} |\n",
+            "| {} | {} | {} | {:.0}% ({}) | {} | {} | {} | {} | {:.3} | {:.3} | {} |\n",
             r.folder,
             r.planner,
             r.scenes,
             100.0 * r.success_rate,
+            r.evaluator,
+            pct(r.success_3d),
+            pct(r.success_2d),
+            pct(r.verdicts_agree),
             opt(r.mean_actions, 2),
             r.mean_planning_s,
             r.median_planning_s,

@@ -9,7 +9,7 @@ use phpush::error::Error;
 use phpush::execute::{ExecuteParams, Execution, execute};
 use phpush::planner::{Action, Budget, Plan, PlanSettings, planner_by_name};
 use phpush::scene::{Config, Scene, load_scene};
-use phpush::sim::{BackendInfo, PhysicsParams, RapierSim, Simulator};
+use phpush::sim::{BackendInfo, EvaluatorChoice, Outcome, PhysicsParams, Simulator};
 
 /// Options shared by `solve` and `bench`.
 #[derive(clap::Args, Debug, Clone)]
@@ -39,6 +39,11 @@ pub struct PlanOpts {
     /// A push or an episode that moves the target further than this fails (m).
     #[arg(long, default_value_t = 0.05)]
     pub max_target_shift: f64,
+    /// Physics that judges the executed plan: 3d (rapier3d, the reference:
+    /// cylinders that can topple and fall, a force-limited arm) or 2d
+    /// (rapier2d). The result records both verdicts.
+    #[arg(long, value_enum, default_value = "3d")]
+    pub evaluator: EvaluatorChoice,
 }
 
 impl PlanOpts {
@@ -148,7 +153,8 @@ pub fn solve_one(
     Ok(report(scene, path, planner.name(), &plan, info, opts))
 }
 
-/// Executes `plan` on the reference physics; the DESIGN's solve JSON.
+/// Executes `plan` on the chosen evaluator, and on the other one for its
+/// verdict too; the DESIGN's solve JSON.
 pub fn report(
     scene: &Scene,
     path: &Path,
@@ -157,13 +163,24 @@ pub fn report(
     info: &BackendInfo,
     opts: &PlanOpts,
 ) -> Value {
-    let exec = execute(
-        scene,
-        &plan.actions,
-        &RapierSim::default(),
-        &opts.execute_params(),
-    );
-    solve_json(path, planner, plan, &exec, info)
+    let params = PhysicsParams::default();
+    let run = |e: EvaluatorChoice| {
+        execute(
+            scene,
+            &plan.actions,
+            e.evaluator(params).as_ref(),
+            &opts.execute_params(),
+        )
+    };
+    let exec = run(opts.evaluator);
+    let other = run(opts.evaluator.other());
+    let mut doc = solve_json(path, planner, plan, &exec, info);
+    let verdict = |e: &Execution| json!({"success": e.success, "failure": e.failure});
+    doc["verdicts"] = json!({
+        exec.evaluator: verdict(&exec),
+        other.evaluator: verdict(&other),
+    });
+    doc
 }
 
 fn solve_json(
@@ -177,7 +194,7 @@ fn solve_json(
         .actions
         .iter()
         .enumerate()
-        .map(|(i, a)| action_json(a, exec.states.get(i)))
+        .map(|(i, a)| action_json(a, exec.states.get(i), exec.outcomes.get(i)))
         .collect();
     json!({
         "scene": path.display().to_string(),
@@ -191,10 +208,11 @@ fn solve_json(
         "nodes_expanded": plan.nodes_expanded,
         "rejected_pushes": plan.rejected,
         "backend": info,
+        "evaluator": exec.evaluator,
     })
 }
 
-fn action_json(a: &Action, state: Option<&Config>) -> Value {
+fn action_json(a: &Action, state: Option<&Config>, out: Option<&Outcome>) -> Value {
     let pts = |v: &[glam::DVec2]| v.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>();
     json!({
         "primitive": a.primitive,
@@ -206,5 +224,8 @@ fn action_json(a: &Action, state: Option<&Config>) -> Value {
             "obstacles": pts(&c.obstacles),
             "target": [c.target.x, c.target.y],
         })),
+        "jammed": out.is_some_and(|o| o.jammed),
+        "stalled": out.is_some_and(|o| o.stalled),
+        "failure": out.and_then(Outcome::failure),
     })
 }

@@ -17,6 +17,10 @@ pub enum Primitive {
     /// stopping short of the target: it clears obstacles beside the target,
     /// at the risk (judged by the simulator) of nudging the target.
     DeepSweep,
+    /// A sweep (paper depth or deep) stopped short of the wall it heads for,
+    /// leaving room for the swept group packed against that wall: the paper's
+    /// sweep ends 1 mm off the wall, and jams what it carries there.
+    RoomSweep,
     /// A straight push of one object towards a sampled goal (GRTC).
     Straight,
 }

@@ -1,6 +1,7 @@
 use crate::analysis::Analysis;
 use crate::planner::action::{Action, Primitive};
-use crate::push::{Direction, cluster_push, sweep, sweep_at_depth};
+use crate::push::TARGET_STANDOFF;
+use crate::push::{Direction, Push, cluster_push, sweep, sweep_at_depth, sweep_leaving_room};
 use crate::scene::{Config, Scene};
 
 /// Which pushes a planner may choose among.
@@ -30,23 +31,61 @@ pub fn candidate_actions(
         if set == PrimitiveSet::Paper {
             continue;
         }
-        let deep = rect.max.x + scene.object_radius;
+        let (a, r) = (scene.arm.radius, scene.object_radius);
+        let shallow =
+            (rect.max.x + r).min(analysis.region.target_local.x - (r + a + TARGET_STANDOFF));
+        let deep = rect.max.x + r;
         for dir in [Direction::Up, Direction::Down] {
             let mut p = push.clone();
             p.direction = dir;
-            if dir != push.direction {
-                p.waypoints = sweep(scene, &analysis.region, &rect, dir);
-                out.push(Action::from_push(
-                    p.clone(),
-                    Primitive::ReverseSweep,
-                    heading,
-                ));
+            let depths = if dir == push.direction {
+                vec![(Primitive::DeepSweep, deep)]
+            } else {
+                vec![
+                    (Primitive::ReverseSweep, shallow),
+                    (Primitive::DeepSweep, deep),
+                ]
+            };
+            for (primitive, depth) in depths {
+                if primitive == Primitive::ReverseSweep {
+                    p.waypoints = sweep(scene, &analysis.region, &rect, dir);
+                } else {
+                    p.waypoints = sweep_at_depth(scene, &analysis.region, &rect, dir, depth);
+                }
+                out.push(Action::from_push(p.clone(), primitive, heading));
             }
-            p.waypoints = sweep_at_depth(scene, &analysis.region, &rect, dir, deep);
-            out.push(Action::from_push(p, Primitive::DeepSweep, heading));
+            // Each depth again, stopped short of the wall with room for the group.
+            for depth in [shallow, deep] {
+                out.extend(leaving_room(scene, analysis, &p, dir, depth, heading));
+            }
         }
     }
     out
+}
+
+/// The sweep of `push` at `depth` towards `dir`, stopped with room for one
+/// row of the group against the wall, and for as many rows as it has
+/// objects (up to three): the simulator judges which, if any, clears Π(X)
+/// without a jam.
+fn leaving_room(
+    scene: &Scene,
+    analysis: &Analysis,
+    push: &Push,
+    dir: Direction,
+    depth: f64,
+    heading: glam::DVec2,
+) -> Vec<Action> {
+    let mut rows = vec![1, push.objects.len().clamp(1, 3)];
+    rows.dedup();
+    rows.into_iter()
+        .filter_map(|k| {
+            let waypoints = sweep_leaving_room(scene, &analysis.region, &push.rect, dir, depth, k)?;
+            let mut p = push.clone();
+            p.direction = dir;
+            p.waypoints = waypoints;
+            Some(Action::from_push(p, Primitive::RoomSweep, heading))
+        })
+        .collect()
 }
 
 /// The paper sweep at one radius (`None`: the whole region).

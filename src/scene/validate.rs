@@ -27,6 +27,16 @@ pub(super) fn validate(s: &Scene) -> Check {
     positive("arm.radius", s.arm.radius)?;
     positive("arm.gripper_width", s.arm.gripper_width)?;
     positive("arm.speed", s.arm.speed)?;
+    positive("arm.max_force", s.arm.max_force)?;
+    if let Some(z) = s.arm.push_height {
+        positive("arm.push_height", z)?;
+        if z > s.object_height {
+            return Err(format!(
+                "arm.push_height {z} m is above the cylinders' height {} m",
+                s.object_height
+            ));
+        }
+    }
     let w = s.corridor_half_width();
     if 2.0 * w > s.shelf.width {
         return Err(format!(

@@ -2,18 +2,21 @@
 //!
 //! One trait, [`Simulator`], takes a *batch* of [`Job`]s (a configuration and an
 //! arm polyline each) and returns one [`Outcome`] per job. A PHIS layer across
-//! every scene of a run is one call. Backends: [`RapierSim`] on the CPU (the
-//! reference physics) and the WGSL kernel on the GPU.
+//! every scene of a run is one call. Planning backends: [`RapierSim`]
+//! (rapier2d) on the CPU and the WGSL kernel on the GPU. Plans are judged by
+//! an [`Evaluator`]: [`Rapier3dSim`], the reference physics, or rapier2d.
 
 pub mod gpu;
 mod path;
 pub mod quasi_static;
 mod rapier;
+mod rapier3d;
 
 pub use gpu::GpuSim;
 pub use path::{PathSampler, polyline_length};
 pub use quasi_static::QuasiStaticSim;
 pub use rapier::RapierSim;
+pub use rapier3d::{BACK_OFF, Rapier3dSim, TOPPLE_ANGLE};
 
 use std::time::Instant;
 
@@ -117,6 +120,9 @@ pub struct Outcome {
     pub stalled: bool,
     /// A cylinder tilted more than 30° (3D evaluator only).
     pub toppled: bool,
+    /// A cylinder fell off the shelf: its centre ended below the floor's
+    /// top (3D evaluator only).
+    pub fell: bool,
     /// Simulation steps taken. The quasi-static model counts the
     /// contact-free substeps it skips (exactly) here too.
     pub substeps: u64,
@@ -140,6 +146,7 @@ impl Outcome {
                 jammed: false,
                 stalled: false,
                 toppled: false,
+                fell: false,
                 substeps,
                 executed_substeps: substeps,
             };
@@ -172,6 +179,7 @@ impl Outcome {
             jammed: false,
             stalled: false,
             toppled: false,
+            fell: false,
             substeps,
             executed_substeps: substeps,
         }
@@ -189,6 +197,8 @@ impl Outcome {
     pub fn failure(&self) -> Option<&'static str> {
         if self.non_finite {
             Some("non-finite state")
+        } else if self.fell {
+            Some("a cylinder fell off the shelf")
         } else if self.left_shelf {
             Some("an object left the shelf")
         } else if self.arm_hit_wall {
@@ -215,6 +225,64 @@ fn arm_hits_wall(job: &Job) -> bool {
     job.path
         .iter()
         .any(|&p| arm_clearance(job.scene, p, job.heading) < 0.0)
+}
+
+/// The physics that replays a plan to judge it.
+pub trait Evaluator: Send + Sync {
+    /// `"2d"` or `"3d"`, as results record it.
+    fn name(&self) -> &'static str;
+    /// One push from its start configuration.
+    fn replay(&self, job: &Job) -> Outcome;
+}
+
+impl Evaluator for RapierSim {
+    fn name(&self) -> &'static str {
+        "2d"
+    }
+    fn replay(&self, job: &Job) -> Outcome {
+        self.rollout(job)
+    }
+}
+
+impl Evaluator for Rapier3dSim {
+    fn name(&self) -> &'static str {
+        "3d"
+    }
+    fn replay(&self, job: &Job) -> Outcome {
+        self.rollout(job)
+    }
+}
+
+/// Which evaluator judges executed plans.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+pub enum EvaluatorChoice {
+    /// rapier2d, the planners' own CPU physics.
+    #[serde(rename = "2d")]
+    #[value(name = "2d")]
+    TwoD,
+    /// rapier3d, the reference physics (the default).
+    #[default]
+    #[serde(rename = "3d")]
+    #[value(name = "3d")]
+    ThreeD,
+}
+
+impl EvaluatorChoice {
+    /// The evaluator itself.
+    pub fn evaluator(self, params: PhysicsParams) -> Box<dyn Evaluator> {
+        match self {
+            EvaluatorChoice::TwoD => Box::new(RapierSim::new(params)),
+            EvaluatorChoice::ThreeD => Box::new(Rapier3dSim::new(params)),
+        }
+    }
+
+    /// The other one.
+    pub fn other(self) -> Self {
+        match self {
+            EvaluatorChoice::TwoD => EvaluatorChoice::ThreeD,
+            EvaluatorChoice::ThreeD => EvaluatorChoice::TwoD,
+        }
+    }
 }
 
 /// Which backend runs, on which adapter, and why it was chosen.

@@ -31,8 +31,6 @@ pub struct GpuSim {
     params: PhysicsParams,
     info: BackendInfo,
     device_type: wgpu::DeviceType,
-    /// Invocations per workgroup.
-    wg: u32,
     lost: Arc<AtomicBool>,
     /// Whether the note on jobs sent to the CPU copy was printed.
     said_offloaded: AtomicBool,
@@ -122,7 +120,6 @@ impl GpuSim {
             params,
             info,
             device_type: ai.device_type,
-            wg,
             lost,
             said_offloaded: AtomicBool::new(false),
             loop_limit_reruns: std::sync::atomic::AtomicUsize::new(0),

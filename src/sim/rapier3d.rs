@@ -1,0 +1,276 @@
+//! The 3D evaluator: the reference physics that judges executed plans.
+//!
+//! rapier3d with upright cylinders of the scene's radius, height and mass on
+//! a floor with Coulomb friction that ends at the open edge (a cylinder
+//! pushed past it falls), the S, N and back walls as boxes, and the arm as a
+//! horizontal kinematic capsule at `arm.push_height` that follows the tip
+//! waypoints at `arm.speed`. The arm is force-limited, as a compliant robot
+//! is: when its contact force passes `arm.max_force` it stalls, backs off
+//! 1 cm, retracts out of the shelf, and the push is judged from there.
+//!
+//! The world is y-up: shelf (x, y) at height z is world (x, z, y), so
+//! rapier's cylinders, whose axis is y, stand upright.
+
+use glam::{DVec2, Vec3};
+use rapier3d::prelude::*;
+use rayon::prelude::*;
+
+use super::{BackendInfo, Job, Outcome, PathSampler, PhysicsParams};
+use crate::error::Result;
+use crate::scene::{Config, Scene};
+use crate::walls::{arm_length, outside_x};
+
+/// Wall and floor thickness (m).
+const SLAB: f32 = 0.05;
+/// A cylinder tilted further than this has toppled (rad).
+pub const TOPPLE_ANGLE: f64 = std::f64::consts::PI / 6.0;
+/// How far a stalled arm backs off before it retracts (m).
+pub const BACK_OFF: f64 = 0.01;
+/// Bodies slower than this are at rest (m/s, rad/s).
+const REST_SPEED: f32 = 1e-3;
+
+/// The 3D evaluator, one world per rollout.
+#[derive(Clone, Debug, Default)]
+pub struct Rapier3dSim {
+    /// Physical constants (mass, frictions, gravity, time step, settling).
+    pub params: PhysicsParams,
+}
+
+impl Rapier3dSim {
+    /// An evaluator with `params`.
+    pub fn new(params: PhysicsParams) -> Self {
+        Rapier3dSim { params }
+    }
+
+    /// One push in a fresh world.
+    pub fn rollout(&self, job: &Job) -> Outcome {
+        let mut world = World3::new(job, &self.params);
+        let step = job.scene.arm.speed * self.params.dt;
+        let max_force = job.scene.arm.max_force as f32;
+        let mut substeps = 0u64;
+        let mut sampler = PathSampler::new(job.path, step, outside_x(job.scene));
+        let mut tip = sampler.start().unwrap_or(DVec2::ZERO);
+        world.place_arm(tip);
+        let mut stalled = false;
+        for next in sampler.by_ref() {
+            let force = world.step(next);
+            substeps += 1;
+            let moved = next - tip;
+            tip = next;
+            if force > max_force {
+                stalled = true;
+                substeps += world.back_off_and_retract(job, tip, moved, step);
+                break;
+            }
+        }
+        let settle = (self.params.settle_time / self.params.dt).ceil() as u64;
+        let rest_tip = world.arm_tip();
+        for _ in 0..settle {
+            if world.at_rest() {
+                break;
+            }
+            world.step(rest_tip);
+            substeps += 1;
+        }
+        let mut out = Outcome::from_states(job, world.config(), substeps);
+        if !out.non_finite {
+            out.fell = world.any_fell();
+            out.toppled = world.any_toppled();
+        }
+        out.stalled = stalled;
+        out
+    }
+}
+
+impl super::Simulator for Rapier3dSim {
+    fn info(&self) -> BackendInfo {
+        BackendInfo {
+            name: "3d".into(),
+            adapter: format!("rapier3d on {} threads", rayon::current_num_threads()),
+            reason: String::new(),
+        }
+    }
+
+    fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>> {
+        Ok(jobs.par_iter().map(|j| self.rollout(j)).collect())
+    }
+}
+
+/// One rollout's 3D world.
+struct World3 {
+    world: PhysicsWorld,
+    discs: Vec<RigidBodyHandle>,
+    arm: RigidBodyHandle,
+    arm_collider: ColliderHandle,
+    push_height: f32,
+    heading: DVec2,
+    dt: f32,
+}
+
+fn w3(p: DVec2, z: f32) -> Vec3 {
+    Vec3::new(p.x as f32, z, p.y as f32)
+}
+
+impl World3 {
+    fn new(job: &Job, p: &PhysicsParams) -> Self {
+        let s: &Scene = job.scene;
+        let mut world = PhysicsWorld::new();
+        world.gravity = Vec3::new(0.0, -p.gravity as f32, 0.0);
+        world.integration_parameters.dt = p.dt as f32;
+        world.integration_parameters.length_unit = 0.1;
+        add_shelf(&mut world, s, p);
+        let (r, h) = (s.object_radius as f32, s.object_height as f32);
+        let density = p.disc_mass as f32 / (std::f32::consts::PI * r * r * h);
+        let mut discs = Vec::with_capacity(job.start.obstacles.len() + 1);
+        for c in std::iter::once(&job.start.target).chain(&job.start.obstacles) {
+            let body = RigidBodyBuilder::dynamic().translation(w3(*c, h / 2.0));
+            let collider = ColliderBuilder::cylinder(h / 2.0, r)
+                .density(density)
+                .friction(p.contact_friction as f32)
+                .restitution(0.0);
+            discs.push(world.insert(body, collider).0);
+        }
+        let push_height = s.arm.push_height_for(s.object_height) as f32;
+        let tail = -job.heading * arm_length(s);
+        let arm_body = RigidBodyBuilder::kinematic_position_based();
+        let arm_shape =
+            ColliderBuilder::capsule_from_endpoints(w3(tail, 0.0), Vec3::ZERO, s.arm.radius as f32)
+                .friction(p.contact_friction as f32);
+        let (arm, arm_collider) = world.insert(arm_body, arm_shape);
+        World3 {
+            world,
+            discs,
+            arm,
+            arm_collider,
+            push_height,
+            heading: job.heading,
+            dt: p.dt as f32,
+        }
+    }
+
+    fn place_arm(&mut self, tip: DVec2) {
+        let at = w3(tip, self.push_height);
+        if let Some(b) = self.world.bodies.get_mut(self.arm) {
+            b.set_translation(at, true);
+        }
+    }
+
+    fn arm_tip(&self) -> DVec2 {
+        self.world.bodies.get(self.arm).map_or(DVec2::ZERO, |b| {
+            let t = b.translation();
+            DVec2::new(t.x as f64, t.z as f64)
+        })
+    }
+
+    /// Moves the arm's tip to `tip` in one step; the arm's contact force (N).
+    fn step(&mut self, tip: DVec2) -> f32 {
+        let at = w3(tip, self.push_height);
+        if let Some(b) = self.world.bodies.get_mut(self.arm) {
+            b.set_next_kinematic_translation(at);
+        }
+        self.world.step();
+        let impulse: f32 = self
+            .world
+            .contact_pairs_with(self.arm_collider)
+            .map(|pair| pair.total_impulse_magnitude())
+            .sum();
+        impulse / self.dt
+    }
+
+    /// The stall: 1 cm back along the last motion, then out of the shelf
+    /// along the arm's own link, at the arm's speed. The steps taken.
+    fn back_off_and_retract(&mut self, job: &Job, tip: DVec2, moved: DVec2, step: f64) -> u64 {
+        let back = if moved.length() > 0.0 {
+            tip - moved.normalize() * BACK_OFF
+        } else {
+            tip - self.heading * BACK_OFF
+        };
+        let out_x = outside_x(job.scene);
+        let along = if self.heading.x > 1e-9 {
+            ((back.x - out_x) / self.heading.x).max(0.0)
+        } else {
+            0.0
+        };
+        let path = [tip, back, back - self.heading * along];
+        let mut steps = 0;
+        for p in PathSampler::new(&path, step, out_x) {
+            self.step(p);
+            steps += 1;
+        }
+        steps
+    }
+
+    fn at_rest(&self) -> bool {
+        self.discs.iter().all(|&h| {
+            self.world.bodies.get(h).is_none_or(|b| {
+                b.is_sleeping()
+                    || (b.linvel().length() < REST_SPEED && b.angvel().length() < REST_SPEED)
+            })
+        })
+    }
+
+    fn config(&self) -> Config {
+        let pos = |h: &RigidBodyHandle| {
+            self.world.bodies.get(*h).map_or(DVec2::NAN, |b| {
+                let t = b.translation();
+                DVec2::new(t.x as f64, t.z as f64)
+            })
+        };
+        Config {
+            target: pos(&self.discs[0]),
+            obstacles: self.discs[1..].iter().map(pos).collect(),
+        }
+    }
+
+    /// A cylinder whose centre is below the floor's top has fallen off.
+    fn any_fell(&self) -> bool {
+        self.discs.iter().any(|&h| {
+            self.world
+                .bodies
+                .get(h)
+                .is_some_and(|b| b.translation().y < 0.0)
+        })
+    }
+
+    fn any_toppled(&self) -> bool {
+        let min_cos = TOPPLE_ANGLE.cos() as f32;
+        self.discs.iter().any(|&h| {
+            self.world
+                .bodies
+                .get(h)
+                .is_some_and(|b| (*b.rotation() * Vec3::Y).y < min_cos)
+        })
+    }
+}
+
+/// The floor (the shelf's board, ending at the open edge x = 0) and the S, N
+/// and back walls, their inner faces on the shelf's bounds.
+fn add_shelf(world: &mut PhysicsWorld, s: &Scene, p: &PhysicsParams) {
+    let (d, w) = (s.shelf.depth as f32, s.shelf.width as f32);
+    let hw = (3.0 * s.object_height as f32).max(0.3) / 2.0;
+    let floor = RigidBodyBuilder::fixed().translation(Vec3::new(d / 2.0, -SLAB, w / 2.0));
+    let board = ColliderBuilder::cuboid(d / 2.0, SLAB, w / 2.0 + SLAB)
+        .friction(p.floor_friction as f32)
+        .friction_combine_rule(CoefficientCombineRule::Max);
+    world.insert(floor, board);
+    let walls = [
+        (
+            Vec3::new(d / 2.0 + SLAB, hw, -SLAB),
+            Vec3::new(d / 2.0 + SLAB, hw, SLAB),
+        ),
+        (
+            Vec3::new(d / 2.0 + SLAB, hw, w + SLAB),
+            Vec3::new(d / 2.0 + SLAB, hw, SLAB),
+        ),
+        (
+            Vec3::new(d + SLAB, hw, w / 2.0),
+            Vec3::new(SLAB, hw, w / 2.0 + 2.0 * SLAB),
+        ),
+    ];
+    for (centre, half) in walls {
+        let body = RigidBodyBuilder::fixed().translation(centre);
+        let collider =
+            ColliderBuilder::cuboid(half.x, half.y, half.z).friction(p.contact_friction as f32);
+        world.insert(body, collider);
+    }
+}
