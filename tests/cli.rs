@@ -160,13 +160,19 @@ fn solve_json_follows_the_design_contract() {
         "solve",
         "scenes/fig1/fig1.json",
         "--planner",
-        "phis",
+        "phis+",
         "--backend",
         "cpu",
         "--json",
     ]);
     let v = json(&out);
-    assert_eq!(v["planner"], "phis");
+    assert_eq!(v["planner"], "phis+");
+    // Judged by the 3D reference physics, with the 2D verdict beside it.
+    assert_eq!(v["evaluator"], "3d");
+    for e in ["2d", "3d"] {
+        assert!(v["verdicts"][e]["success"].is_boolean(), "{e} verdict");
+    }
+    assert_eq!(v["verdicts"]["3d"]["success"], v["success"]);
     assert_eq!(v["status"], "solved");
     assert_eq!(v["success"], true);
     for key in ["planning_time_s", "execution_time_s"] {
@@ -178,7 +184,7 @@ fn solve_json_follows_the_design_contract() {
     let actions = v["actions"].as_array().unwrap();
     assert!(!actions.is_empty());
     for a in actions {
-        for key in ["radius", "objects", "direction", "waypoints"] {
+        for key in ["radius", "objects", "direction", "waypoints", "jammed", "stalled"] {
             assert!(a.get(key).is_some(), "{key}");
         }
         let st = &a["state_after"];

@@ -181,7 +181,7 @@ fn kernel_agrees_with_rapier_on_which_obstacles_leave_the_region() {
 }
 
 #[test]
-fn phis_planned_on_the_gpu_succeeds_on_rapier_like_phis_planned_on_the_cpu() {
+fn phis_planned_on_the_gpu_succeeds_in_3d_like_phis_planned_on_the_cpu() {
     use phpush::execute::{ExecuteParams, execute};
     use phpush::planner::{PlanSettings, planner_by_name};
     let Some(gpu) = gpu() else { return };
@@ -191,19 +191,22 @@ fn phis_planned_on_the_gpu_succeeds_on_rapier_like_phis_planned_on_the_cpu() {
         .map(|f| load_scene(f).unwrap())
         .collect();
     let rapier = phpush::sim::RapierSim::default();
+    // Judged by the reference physics: the kernel and rapier2d are two
+    // planning models of it.
+    let reference = phpush::sim::Rapier3dSim::default();
     let successes = |sim: &dyn Simulator| {
-        let phis = planner_by_name("phis").unwrap();
+        let phis = planner_by_name("phis+").unwrap();
         scenes
             .iter()
             .filter(|s| {
                 let plan = phis.plan(s, sim, &PlanSettings::default()).unwrap();
-                execute(s, &plan.actions, &rapier, &ExecuteParams::default()).success
+                execute(s, &plan.actions, &reference, &ExecuteParams::default()).success
             })
             .count()
     };
     let (on_gpu, on_cpu) = (successes(&gpu), successes(&rapier));
     println!(
-        "papallas, PHIS executed on rapier: planned on the GPU {on_gpu}/10, on the CPU {on_cpu}/10"
+        "papallas, PHIS+ executed in 3D: planned on the GPU {on_gpu}/10, on the CPU {on_cpu}/10"
     );
     assert!(
         on_gpu + 1 >= on_cpu,

@@ -81,3 +81,71 @@ fn kernel_model_and_rapier_flag_the_same_jams_on_the_suite() {
     assert!(jams(&r) > 0, "the suite's candidates include jams");
     assert!(rate >= 0.9, "jam flags agree on {rate}");
 }
+
+/// The deepest any obstacle of `cfg` sits inside the arm capsule with its
+/// tip at `tip` (m).
+fn capsule_overlap(s: &Scene, cfg: &phpush::scene::Config, tip: DVec2, heading: DVec2) -> f64 {
+    let (a, b) = phpush::walls::arm_segment(s, tip, heading);
+    cfg.obstacles
+        .iter()
+        .map(|&p| {
+            s.arm.radius + s.object_radius - phpush::walls::point_segment_distance(p, a, b)
+        })
+        .fold(0.0, f64::max)
+}
+
+#[test]
+fn no_successful_plan_ends_a_sweep_inside_a_cylinder() {
+    use phpush::execute::{ExecuteParams, execute};
+    use phpush::planner::{PLANNER_NAMES, PlanSettings, planner_by_name};
+    use rayon::prelude::*;
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let scenes = suite();
+    let jam = phpush::sim::PhysicsParams::default().jam_depth;
+    let (stalls, pushes) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    let pairs: Vec<(&Scene, &str)> = scenes
+        .iter()
+        .flat_map(|s| PLANNER_NAMES.iter().map(move |p| (s, *p)))
+        .collect();
+    let found: Vec<(String, f64)> = pairs
+        .par_iter()
+        .flat_map(|&(s, name)| {
+            let plan = planner_by_name(name)
+                .unwrap()
+                .plan(s, &RapierSim::default(), &PlanSettings::default())
+                .unwrap();
+            let reference = phpush::sim::Rapier3dSim::default();
+            let exec = execute(s, &plan.actions, &reference, &ExecuteParams::default());
+            if !exec.success {
+                return Vec::new();
+            }
+            plan.actions
+                .iter()
+                .zip(&exec.outcomes)
+                .filter(|(_, o)| {
+                    stalls.fetch_add(usize::from(o.stalled), Ordering::Relaxed);
+                    pushes.fetch_add(1, Ordering::Relaxed);
+                    // A stalled arm backed off before the sweep's end.
+                    !o.stalled
+                })
+                .map(|(a, o)| (a, &o.end))
+                .filter_map(|(a, cfg)| {
+                    let end = a.waypoints[a.waypoints.len().checked_sub(2)?];
+                    let depth = capsule_overlap(s, cfg, end, a.heading);
+                    (depth > jam).then(|| (format!("{name} on {} ({:?})", s.name, a.primitive), depth))
+                })
+                .collect()
+        })
+        .collect();
+    println!(
+        "{} pushes of successful plans judged in 3D, {} of them stalled",
+        pushes.into_inner(),
+        stalls.into_inner()
+    );
+    assert!(
+        found.is_empty(),
+        "{} successful pushes end inside a cylinder, e.g. {:?}",
+        found.len(),
+        found.first()
+    );
+}

@@ -99,11 +99,19 @@ fn walls_hold_on_every_paper_push_of_the_suite() {
     for (job, out) in jobs.iter().zip(sim.run(&jobs).unwrap()) {
         assert!(!out.arm_hit_wall && !out.non_finite);
         let (r, s) = (job.scene.object_radius, job.scene);
+        // A jammed push stops at the step whose contact depth passed
+        // jam_depth, read one arm step after it happened.
+        let p = phpush::sim::PhysicsParams::default();
+        let allowed = if out.jammed {
+            p.jam_depth + s.arm.speed * p.dt
+        } else {
+            1e-3
+        };
         for p in std::iter::once(&out.end.target).chain(&out.end.obstacles) {
             let depth = [r - p.y, p.y + r - s.shelf.width, p.x + r - s.shelf.depth];
             let worst = depth.into_iter().fold(f64::MIN, f64::max);
             assert!(
-                worst < 1e-3,
+                worst < allowed,
                 "{}: a disc is {:.2} mm into a wall",
                 s.name,
                 worst * 1e3

@@ -80,9 +80,10 @@ fn a_cylinder_past_the_open_edge_falls() {
     assert!(out.fell, "it fell: {out:?}");
     assert_eq!(out.failure(), Some("a cylinder fell off the shelf"));
     // On the shelf, the same cylinder stands.
-    start.obstacles[0] = DVec2::new(0.04, 0.3);
+    let mut on_shelf = s.config();
+    on_shelf.obstacles[0] = DVec2::new(0.04, 0.3);
     let job = Job {
-        start: &start,
+        start: &on_shelf,
         ..job
     };
     assert!(!Rapier3dSim::default().rollout(&job).fell);

@@ -142,16 +142,22 @@ fn budgets_stop_a_solve_with_status_budget() {
             "{name} time"
         );
     }
-    // fig1 needs two greedy pushes, OOA four.
-    assert_eq!(plan("phia", &s, &sim, &one_push).status, Status::Budget);
-    assert_eq!(plan("ooa", &s, &sim, &one_node).status, Status::Budget);
+    // fig1 needs two greedy pushes of PHIA+; the two-disc lane needs two of OOA.
+    assert_eq!(plan("phia+", &s, &sim, &one_push).status, Status::Budget);
+    assert_eq!(plan("ooa", &two_in_lane(), &sim, &one_node).status, Status::Budget);
+}
+
+/// Two discs apart in the corridor, far from the walls, so one-at-a-time
+/// sweeps have room.
+fn two_in_lane() -> Scene {
+    scene([0.5, 0.3], &[[0.18, 0.3], [0.36, 0.27]])
 }
 
 #[test]
 fn ooa_pushes_one_object_at_a_time() {
     let p = plan(
         "ooa",
-        &fig1(),
+        &two_in_lane(),
         &RapierSim::default(),
         &PlanSettings::default(),
     );

@@ -53,7 +53,7 @@ fn solve_json(scene: &str, planner: &str) -> serde_json::Value {
 #[test]
 fn scene_picture_shows_discs_target_region_diagram_and_every_push() {
     let scene = load_scene("scenes/fig1/fig1.json".as_ref()).unwrap();
-    let doc = solve_json("scenes/fig1/fig1.json", "phia");
+    let doc = solve_json("scenes/fig1/fig1.json", "phia+");
     let plan = PlanPicture::from_solve_json(&doc).unwrap();
     assert_eq!(plan.pushes.len(), 2);
     let svg = Svg(render_scene(&scene, None, Some(&plan)).unwrap());
@@ -165,7 +165,7 @@ fn bench_report_writes_the_table_and_four_labelled_charts() {
             "scenes/simple",
             "scenes/fig1",
             "--planners",
-            "phia,ooa",
+            "phia+,grtc",
             "--backend",
             "cpu",
         ])
@@ -183,7 +183,7 @@ fn bench_report_writes_the_table_and_four_labelled_charts() {
         String::from_utf8_lossy(&run.stderr)
     );
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
-    assert!(md.contains("| simple | phia | 10 |") && md.contains("| fig1 | ooa | 1 |"));
+    assert!(md.contains("| simple | phia+ | 10 |") && md.contains("| fig1 | grtc | 1 |"));
     for (file, axis) in [
         ("success", "success (%)"),
         ("actions", "pushes"),
@@ -191,7 +191,7 @@ fn bench_report_writes_the_table_and_four_labelled_charts() {
         ("execution", "execution time (s)"),
     ] {
         let svg = Svg(std::fs::read_to_string(dir.join(format!("{file}.svg"))).unwrap());
-        for label in [axis, "scene folder", "phia", "ooa", "simple", "fig1"] {
+        for label in [axis, "scene folder", "phia+", "grtc", "simple", "fig1"] {
             assert!(svg.has_text(label), "{file}.svg lacks '{label}'");
         }
         // Two folders × two planners, each bar in its planner's colour.
