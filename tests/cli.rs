@@ -184,7 +184,14 @@ fn solve_json_follows_the_design_contract() {
     let actions = v["actions"].as_array().unwrap();
     assert!(!actions.is_empty());
     for a in actions {
-        for key in ["radius", "objects", "direction", "waypoints", "jammed", "stalled"] {
+        for key in [
+            "radius",
+            "objects",
+            "direction",
+            "waypoints",
+            "jammed",
+            "stalled",
+        ] {
             assert!(a.get(key).is_some(), "{key}");
         }
         let st = &a["state_after"];

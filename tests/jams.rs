@@ -88,9 +88,7 @@ fn capsule_overlap(s: &Scene, cfg: &phpush::scene::Config, tip: DVec2, heading: 
     let (a, b) = phpush::walls::arm_segment(s, tip, heading);
     cfg.obstacles
         .iter()
-        .map(|&p| {
-            s.arm.radius + s.object_radius - phpush::walls::point_segment_distance(p, a, b)
-        })
+        .map(|&p| s.arm.radius + s.object_radius - phpush::walls::point_segment_distance(p, a, b))
         .fold(0.0, f64::max)
 }
 
@@ -132,7 +130,8 @@ fn no_successful_plan_ends_a_sweep_inside_a_cylinder() {
                 .filter_map(|(a, cfg)| {
                     let end = a.waypoints[a.waypoints.len().checked_sub(2)?];
                     let depth = capsule_overlap(s, cfg, end, a.heading);
-                    (depth > jam).then(|| (format!("{name} on {} ({:?})", s.name, a.primitive), depth))
+                    (depth > jam)
+                        .then(|| (format!("{name} on {} ({:?})", s.name, a.primitive), depth))
                 })
                 .collect()
         })

@@ -144,7 +144,10 @@ fn budgets_stop_a_solve_with_status_budget() {
     }
     // fig1 needs two greedy pushes of PHIA+; the two-disc lane needs two of OOA.
     assert_eq!(plan("phia+", &s, &sim, &one_push).status, Status::Budget);
-    assert_eq!(plan("ooa", &two_in_lane(), &sim, &one_node).status, Status::Budget);
+    assert_eq!(
+        plan("ooa", &two_in_lane(), &sim, &one_node).status,
+        Status::Budget
+    );
 }
 
 /// Two discs apart in the corridor, far from the walls, so one-at-a-time

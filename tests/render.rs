@@ -101,6 +101,31 @@ fn scene_picture_shows_discs_target_region_diagram_and_every_push() {
 }
 
 #[test]
+fn jammed_and_stalled_pushes_are_marked() {
+    let scene = load_scene("scenes/fig1/fig1.json".as_ref()).unwrap();
+    let mut doc = solve_json("scenes/fig1/fig1.json", "phia+");
+    for k in [0, 1] {
+        doc["actions"][k]["stalled"] = serde_json::Value::Bool(false);
+        doc["actions"][k]["jammed"] = serde_json::Value::Bool(false);
+    }
+    let plain = Svg(render_scene(
+        &scene,
+        None,
+        Some(&PlanPicture::from_solve_json(&doc).unwrap()),
+    )
+    .unwrap());
+    assert!(!plain.has_text("stalled") && !plain.has_text("jammed"));
+    doc["actions"][0]["stalled"] = serde_json::Value::Bool(true);
+    doc["actions"][1]["jammed"] = serde_json::Value::Bool(true);
+    let plan = PlanPicture::from_solve_json(&doc).unwrap();
+    assert_eq!(plan.marks, vec![Some("stalled"), Some("jammed")]);
+    let svg = Svg(render_scene(&scene, None, Some(&plan)).unwrap());
+    for label in ["stalled", "jammed", "push 1 (stalled)", "push 2 (jammed)"] {
+        assert!(svg.has_text(label), "lacks '{label}'");
+    }
+}
+
+#[test]
 fn tilted_region_is_drawn_rotated() {
     let scene = load_scene("scenes/random/random-004.json".as_ref()).unwrap();
     let svg = Svg(render_scene(&scene, None, None).unwrap());

@@ -15,6 +15,8 @@ pub struct PlanPicture {
     pub pushes: Vec<Vec<DVec2>>,
     /// The configuration after each push (reference physics), if recorded.
     pub states: Vec<Config>,
+    /// Per push, `"jammed"` or `"stalled"` when the evaluator said so.
+    pub marks: Vec<Option<&'static str>>,
 }
 
 impl PlanPicture {
@@ -40,6 +42,13 @@ impl PlanPicture {
         for (i, a) in actions.iter().enumerate() {
             pic.pushes
                 .push(points(&a["waypoints"]).map_err(|e| format!("action {i}: waypoints: {e}"))?);
+            pic.marks.push(if a["jammed"].as_bool() == Some(true) {
+                Some("jammed")
+            } else if a["stalled"].as_bool() == Some(true) {
+                Some("stalled")
+            } else {
+                None
+            });
             let st = &a["state_after"];
             if !st.is_null() {
                 pic.states.push(Config {
@@ -260,8 +269,30 @@ fn scene_panel(
             chart
                 .draw_series(LineSeries::new(wps.iter().map(|w| (w.x, w.y)), style))
                 .map_err(draw_err)?
-                .label(format!("push {}", k + 1))
+                .label(match p.marks.get(k).copied().flatten() {
+                    Some(m) => format!("push {} ({m})", k + 1),
+                    None => format!("push {}", k + 1),
+                })
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+            // A jam or stall is marked with a cross where the sweep ends.
+            let end = wps.len().checked_sub(2).and_then(|i| wps.get(i));
+            if let (Some(m), Some(e)) = (p.marks.get(k).copied().flatten(), end) {
+                let red = ShapeStyle::from(&RED).stroke_width(3);
+                let d = 0.015;
+                chart
+                    .draw_series([
+                        PathElement::new(vec![(e.x - d, e.y - d), (e.x + d, e.y + d)], red),
+                        PathElement::new(vec![(e.x - d, e.y + d), (e.x + d, e.y - d)], red),
+                    ])
+                    .map_err(draw_err)?;
+                chart
+                    .draw_series(std::iter::once(Text::new(
+                        m.to_string(),
+                        (e.x + d, e.y + d),
+                        ("sans-serif", 16).into_font().color(&RED),
+                    )))
+                    .map_err(draw_err)?;
+            }
             if let Some(w) = wps.get(2) {
                 chart
                     .draw_series(std::iter::once(Text::new(
