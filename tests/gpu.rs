@@ -2,6 +2,9 @@
 //! it, and on a real adapter (lavapipe in CI) the same answers as the exact
 //! CPU copy of the model, agreement with rapier, planning parity end to end,
 //! backend choice and the CPU fallback on a lost device.
+mod common;
+
+use common::suite;
 use phpush::scene::{Scene, load_scene, scene_files};
 use phpush::sim::gpu::{AdapterChoice, GpuJob, GpuParams, GpuResult, PUSH_SIM_WGSL};
 use phpush::sim::{GpuSim, Job, PhysicsParams, QuasiStaticSim, Simulator};
@@ -68,13 +71,6 @@ fn gpu() -> Option<GpuSim> {
     }
 }
 
-fn suite() -> Vec<Scene> {
-    scene_files(&["scenes".into()])
-        .unwrap()
-        .iter()
-        .map(|f| load_scene(f).unwrap())
-        .collect()
-}
 
 fn jobs_of<'a>(candidates: &'a [phpush::planner::Candidate]) -> Vec<Job<'a>> {
     candidates.iter().map(|c| c.job()).collect()

@@ -2,18 +2,11 @@
 //! other cylinders. Both 2D backends flag them, and flag the same pushes.
 mod common;
 
-use common::scene;
+use common::{scene, suite};
 use glam::DVec2;
-use phpush::scene::{Scene, load_scene, scene_files};
+use phpush::scene::Scene;
 use phpush::sim::{Job, QuasiStaticSim, RapierSim, Simulator};
 
-fn suite() -> Vec<Scene> {
-    scene_files(&["scenes".into()])
-        .unwrap()
-        .iter()
-        .map(|f| load_scene(f).unwrap())
-        .collect()
-}
 
 /// One disc 1 cm off the N wall, swept north by the arm inserted beside it to
 /// a lateral end `end_y`.

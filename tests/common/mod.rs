@@ -1,7 +1,16 @@
 // Shared helpers for the integration tests (`mod common;`).
 #![allow(dead_code)]
 
-use phpush::scene::{Arm, Scene, Shelf};
+use phpush::scene::{Arm, Scene, Shelf, load_scene, scene_files};
+
+/// Every bundled scene under `scenes/`.
+pub fn suite() -> Vec<Scene> {
+    scene_files(&["scenes".into()])
+        .unwrap()
+        .iter()
+        .map(|f| load_scene(f).unwrap())
+        .collect()
+}
 
 /// A 0.6 m × 0.6 m shelf with r = 0.03 and the default arm, so w = 0.07.
 pub fn scene(target: [f64; 2], obstacles: &[[f64; 2]]) -> Scene {
