@@ -71,7 +71,6 @@ fn gpu() -> Option<GpuSim> {
     }
 }
 
-
 fn jobs_of<'a>(candidates: &'a [phpush::planner::Candidate]) -> Vec<Job<'a>> {
     candidates.iter().map(|c| c.job()).collect()
 }

@@ -7,7 +7,6 @@ use glam::DVec2;
 use phpush::scene::Scene;
 use phpush::sim::{Job, QuasiStaticSim, RapierSim, Simulator};
 
-
 /// One disc 1 cm off the N wall, swept north by the arm inserted beside it to
 /// a lateral end `end_y`.
 fn wall_sweep(end_y: f64) -> (Scene, Vec<DVec2>) {

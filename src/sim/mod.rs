@@ -59,9 +59,6 @@ pub struct PhysicsParams {
     /// overlap exceeds `jam_depth`, to tell a long pushed chain (which
     /// relaxes) from a jam (which does not).
     pub jam_iterations: u32,
-    /// Floor-friction torque on a spinning cylinder, as a fraction of
-    /// μ·m·g·r: 2/3 for a flat base with uniform pressure.
-    pub spin_friction: f64,
 }
 
 impl Default for PhysicsParams {
@@ -77,7 +74,6 @@ impl Default for PhysicsParams {
             iterations: 2,
             jam_depth: 0.002,
             jam_iterations: 32,
-            spin_friction: 2.0 / 3.0,
         }
     }
 }

@@ -14,10 +14,19 @@ const WALL: f32 = 0.05;
 /// Discs slower than this are at rest (m/s).
 const REST_SPEED: f32 = 1e-4;
 
-/// The 2D physics: rapier2d with dynamic discs that may spin, Coulomb floor
-/// friction on their sliding and spinning, and a kinematic capsule arm, one
-/// world per job, jobs spread with rayon. A push whose contact depth passes
-/// `jam_depth` has jammed and stops there.
+/// The 2D physics: rapier2d with dynamic discs, Coulomb floor friction and a
+/// kinematic capsule arm, one world per job, jobs spread with rayon. A push
+/// whose contact depth passes `jam_depth` has jammed and stops there.
+///
+/// Discs do not spin. A cylinder pushed at mid-height cannot roll along the
+/// arm: the contact's friction torque, at most μ_c·N·r, stays below the
+/// floor's, (2/3)·μ_f·m·g·r, with N about μ_f·m·g; so it sticks to the tip
+/// inside the friction cone and slides off it outside, which a disc that
+/// cannot spin does too. Letting rapier2d spin discs, with that torque
+/// applied between steps or as a torque-capped motor inside the solve, made
+/// its pushes drag discs round the tip that the 3D evaluator carries
+/// straight: 2D and 3D verdicts then agreed on 89% of `phia+` plans on
+/// `random`, against 96% this way (BENCHMARKS.md).
 #[derive(Clone, Debug, Default)]
 pub struct RapierSim {
     /// Physical constants.
@@ -96,7 +105,6 @@ struct World {
     discs: Vec<RigidBodyHandle>,
     arm: RigidBodyHandle,
     slow_down: f32,
-    spin_down: f32,
 }
 
 impl World {
@@ -115,8 +123,9 @@ impl World {
         let density = p.disc_mass as f32 / (std::f32::consts::PI * r * r);
         let mut discs = Vec::with_capacity(job.start.obstacles.len() + 1);
         for c in std::iter::once(&job.start.target).chain(&job.start.obstacles) {
-            // Free to spin: a disc hit off-centre by the rounded tip slides off it.
-            let body = RigidBodyBuilder::dynamic().translation(v2(*c));
+            let body = RigidBodyBuilder::dynamic()
+                .translation(v2(*c))
+                .lock_rotations();
             let collider = ColliderBuilder::ball(r)
                 .density(density)
                 .friction(p.contact_friction as f32)
@@ -134,9 +143,6 @@ impl World {
             discs,
             arm,
             slow_down: (p.floor_friction * p.gravity * p.dt) as f32,
-            // Torque k·μ·m·g·r over the inertia m·r²/2.
-            spin_down: (2.0 * p.spin_friction * p.floor_friction * p.gravity * p.dt
-                / s.object_radius) as f32,
         }
     }
 
@@ -156,10 +162,6 @@ impl World {
                     let keep = (speed - self.slow_down).max(0.0) / speed;
                     b.set_linvel(v * keep, false);
                 }
-                let w = b.angvel();
-                if w != 0.0 {
-                    b.set_angvel(w.signum() * (w.abs() - self.spin_down).max(0.0), false);
-                }
             }
         }
         if let Some(b) = self.world.bodies.get_mut(self.arm) {
@@ -169,11 +171,11 @@ impl World {
     }
 
     fn at_rest(&self) -> bool {
-        let r = self.spin_down.max(f32::MIN_POSITIVE);
         self.discs.iter().all(|&h| {
-            self.world.bodies.get(h).is_none_or(|b| {
-                b.linvel().length() < REST_SPEED && b.angvel().abs() < REST_SPEED.max(r)
-            })
+            self.world
+                .bodies
+                .get(h)
+                .is_none_or(|b| b.linvel().length() < REST_SPEED)
         })
     }
 
