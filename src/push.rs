@@ -13,6 +13,8 @@ use crate::walls::{WALL_CLEARANCE, arm_clearance, outside_x};
 pub const LANE_MARGIN: f64 = 0.005;
 /// How far the arm's rounded end stops short of the target's surface (m).
 pub const TARGET_STANDOFF: f64 = 0.005;
+/// How far past Π(X)'s edge a short sweep leaves the centres it pushes (m).
+pub const SHORT_MARGIN: f64 = 0.01;
 /// Room left beyond the packed rows of a sweep that leaves room (m).
 pub const ROOM_MARGIN: f64 = 0.005;
 /// Centroids closer than this count as equal in the direction rule.
@@ -122,7 +124,27 @@ pub fn sweep_at_depth(
     dir: Direction,
     reach: f64,
 ) -> Vec<DVec2> {
-    sweep_ending(scene, region, rect, dir, reach, WALL_CLEARANCE)
+    let past = scene.arm.radius + scene.object_radius;
+    sweep_ending(scene, region, rect, dir, reach, past, WALL_CLEARANCE)
+}
+
+/// The sweep at depth `reach` stopped as soon as the cylinders it pushes
+/// ahead of the arm are [`SHORT_MARGIN`] past Π(X)'s far edge: the arm's
+/// axis ends a + r − margin inside the band instead of r + a beyond it, so
+/// the group moves no further than it must, and is not driven into the
+/// cylinders beyond the band. `None` when that end is not past the lane.
+pub fn short_sweep(
+    scene: &Scene,
+    region: &PathRegion,
+    rect: &Rect,
+    dir: Direction,
+    reach: f64,
+) -> Option<Vec<DVec2>> {
+    let past = SHORT_MARGIN - (scene.arm.radius + scene.object_radius);
+    let w = sweep_ending(scene, region, rect, dir, reach, past, WALL_CLEARANCE);
+    let f = &region.frame;
+    let (lane, end) = (f.to_local(w[2]).y, f.to_local(w[3]).y);
+    (dir.sign() * (end - lane) > LANE_MARGIN).then_some(w)
 }
 
 /// The sweep at depth `reach` stopped short of the wall it heads for, so
@@ -141,20 +163,23 @@ pub fn sweep_leaving_room(
 ) -> Option<Vec<DVec2>> {
     let room = WALL_CLEARANCE + 2.0 * scene.object_radius * rows as f64 + ROOM_MARGIN;
     let full = sweep_at_depth(scene, region, rect, dir, reach);
-    let short = sweep_ending(scene, region, rect, dir, reach, room);
+    let past = scene.arm.radius + scene.object_radius;
+    let short = sweep_ending(scene, region, rect, dir, reach, past, room);
     let f = &region.frame;
     let (end, end_full) = (f.to_local(short[3]).y, f.to_local(full[3]).y);
     let past_centre = dir.sign() * (end - region.centre_y()) > LANE_MARGIN;
     (past_centre && (end - end_full).abs() > 1e-3).then_some(short)
 }
 
-/// The sweep whose end keeps the capsule `clearance` off every wall.
+/// The sweep whose arm axis ends `past` beyond Π(X)'s far edge (negative:
+/// inside it), kept `clearance` off every wall.
 fn sweep_ending(
     scene: &Scene,
     region: &PathRegion,
     rect: &Rect,
     dir: Direction,
     reach: f64,
+    past: f64,
     clearance: f64,
 ) -> Vec<DVec2> {
     let (a, r) = (scene.arm.radius, scene.object_radius);
@@ -176,7 +201,7 @@ fn sweep_ending(
         &region.frame,
         reach,
         centre,
-        far + s * (r + a),
+        far + s * past,
         clearance,
     );
     let f = &region.frame;

@@ -142,8 +142,11 @@ fn budgets_stop_a_solve_with_status_budget() {
             "{name} time"
         );
     }
-    // fig1 needs two greedy pushes of PHIA+; the two-disc lane needs two of OOA.
-    assert_eq!(plan("phia+", &s, &sim, &one_push).status, Status::Budget);
+    // The two-disc lane needs two pushes of OOA.
+    assert_eq!(
+        plan("ooa", &two_in_lane(), &sim, &one_push).status,
+        Status::Budget
+    );
     assert_eq!(
         plan("ooa", &two_in_lane(), &sim, &one_node).status,
         Status::Budget

@@ -53,9 +53,10 @@ fn solve_json(scene: &str, planner: &str) -> serde_json::Value {
 #[test]
 fn scene_picture_shows_discs_target_region_diagram_and_every_push() {
     let scene = load_scene("scenes/fig1/fig1.json".as_ref()).unwrap();
-    let doc = solve_json("scenes/fig1/fig1.json", "phia+");
+    // GRTC pushes fig1's blockers one at a time: a plan of several pushes.
+    let doc = solve_json("scenes/fig1/fig1.json", "grtc");
     let plan = PlanPicture::from_solve_json(&doc).unwrap();
-    assert_eq!(plan.pushes.len(), 2);
+    assert!(plan.pushes.len() >= 2, "{} pushes", plan.pushes.len());
     let svg = Svg(render_scene(&scene, None, Some(&plan)).unwrap());
     // One disc per object in the main panel, the target in its own colour.
     let discs = svg.count("polygon", |n| points(n) == DISC_VERTICES);
@@ -103,8 +104,8 @@ fn scene_picture_shows_discs_target_region_diagram_and_every_push() {
 #[test]
 fn jammed_and_stalled_pushes_are_marked() {
     let scene = load_scene("scenes/fig1/fig1.json".as_ref()).unwrap();
-    let mut doc = solve_json("scenes/fig1/fig1.json", "phia+");
-    for k in [0, 1] {
+    let mut doc = solve_json("scenes/fig1/fig1.json", "grtc");
+    for k in 0..doc["actions"].as_array().map_or(0, Vec::len) {
         doc["actions"][k]["stalled"] = serde_json::Value::Bool(false);
         doc["actions"][k]["jammed"] = serde_json::Value::Bool(false);
     }
@@ -118,7 +119,8 @@ fn jammed_and_stalled_pushes_are_marked() {
     doc["actions"][0]["stalled"] = serde_json::Value::Bool(true);
     doc["actions"][1]["jammed"] = serde_json::Value::Bool(true);
     let plan = PlanPicture::from_solve_json(&doc).unwrap();
-    assert_eq!(plan.marks, vec![Some("stalled"), Some("jammed")]);
+    assert_eq!(plan.marks[..2], [Some("stalled"), Some("jammed")]);
+    assert!(plan.marks[2..].iter().all(Option::is_none));
     let svg = Svg(render_scene(&scene, None, Some(&plan)).unwrap());
     for label in ["stalled", "jammed", "push 1 (stalled)", "push 2 (jammed)"] {
         assert!(svg.has_text(label), "lacks '{label}'");

@@ -69,6 +69,31 @@ impl Simulator for Treadmill {
     }
 }
 
+/// Clears one blocker per push, slowly: progress a search keeps (PHIS+ drops
+/// pushes that leave no fewer blockers, so the treadmill would end it at once),
+/// but too slow to reach the goal within the time limit.
+struct Creeper;
+
+impl Simulator for Creeper {
+    fn info(&self) -> BackendInfo {
+        RapierSim::default().info()
+    }
+    fn run(&self, jobs: &[Job]) -> phpush::Result<Vec<Outcome>> {
+        sleep(Duration::from_millis(10) * jobs.len() as u32);
+        Ok(jobs
+            .iter()
+            .map(|j| {
+                let region = phpush::region::path_region(j.scene, j.start);
+                let mut end = j.start.clone();
+                if let Some(&i) = region.obstacles.first() {
+                    end.obstacles[i].y = region.band.max.y + 0.05;
+                }
+                Outcome::from_states(j, end, 1)
+            })
+            .collect())
+    }
+}
+
 /// Explodes: every state it returns is NaN.
 struct Exploding;
 
@@ -105,10 +130,15 @@ fn time_limits_hold_within_ten_percent_and_report_budget() {
     // GRTC gives up on a blocker that stays in Π(X), so it ends infeasible here;
     // its time limit is tested with a zero budget in tests/planners.rs.
     for name in ["phia", "phia+", "phis", "phis+", "ooa", "random"] {
+        let sim: &dyn Simulator = if name == "phis+" {
+            &Creeper
+        } else {
+            &Treadmill
+        };
         let t = Instant::now();
         let plan = planner_by_name(name)
             .unwrap()
-            .plan(&scene, &Treadmill, &settings)
+            .plan(&scene, sim, &settings)
             .unwrap();
         let took = t.elapsed();
         assert_eq!(plan.status, Status::Budget, "{name}");

@@ -21,6 +21,10 @@ pub enum Primitive {
     /// leaving room for the swept group packed against that wall: the paper's
     /// sweep ends 1 mm off the wall, and jams what it carries there.
     RoomSweep,
+    /// A sweep (paper depth or deep) stopped once the cylinders it pushes
+    /// are just past Π(X)'s far edge, so it drives them no further into the
+    /// cylinders or the wall beyond.
+    ShortSweep,
     /// A straight push of one object towards a sampled goal (GRTC).
     Straight,
 }

@@ -72,6 +72,29 @@ pub struct PhisSearch<'a> {
     rejected: super::Rejections,
     /// When the search ran out of work; in lock-step runs it finishes later.
     done_at: Option<std::time::Duration>,
+    /// The cheapest arm path length that reached each configuration (on a
+    /// 0.1 mm grid): different pushes often leave the same state, and a
+    /// state reached again at no less cost has nothing new below it.
+    reached: std::collections::HashMap<Vec<[i64; 2]>, f64>,
+}
+
+/// How far a configuration is from the goal: obstacles in Π(X), then
+/// obstacles on the straight reach.
+fn progress(scene: &Scene, c: &Config) -> (usize, usize) {
+    let in_region = crate::region::path_region(scene, c).obstacles.len();
+    (in_region, crate::reach::reach_blockers(scene, c).len())
+}
+
+/// A configuration on a grid of [`crate::sim::MOVE_TOL`].
+fn state_key(c: &Config) -> Vec<[i64; 2]> {
+    let q = |p: &DVec2| {
+        let g = crate::sim::MOVE_TOL;
+        [(p.x / g).round() as i64, (p.y / g).round() as i64]
+    };
+    std::iter::once(&c.target)
+        .chain(&c.obstacles)
+        .map(q)
+        .collect()
 }
 
 impl<'a> PhisSearch<'a> {
@@ -98,6 +121,7 @@ impl<'a> PhisSearch<'a> {
             budget_hit: false,
             rejected: super::Rejections::new(),
             done_at: None,
+            reached: std::collections::HashMap::from([(state_key(&scene.config()), 0.0)]),
         }
     }
 
@@ -169,9 +193,31 @@ impl<'a> PhisSearch<'a> {
                 super::note(&mut self.rejected, judge(self.scene, &self.settings, &out))
             {
                 let parent = &self.nodes[n];
+                // The plus set's many sweeps move clusters about without
+                // clearing them; a child that leaves no fewer blockers than
+                // its parent is not searched below (the paper set keeps the
+                // paper's full tree).
+                if self.set == PrimitiveSet::Plus
+                    && progress(self.scene, &config) >= progress(self.scene, &parent.config)
+                {
+                    *self.rejected.entry("no fewer blockers").or_default() += 1;
+                    continue;
+                }
+                let cost = parent.cost + a.path_length(parent.at);
+                match self.reached.entry(state_key(&config)) {
+                    std::collections::hash_map::Entry::Occupied(mut e) => {
+                        if *e.get() <= cost {
+                            continue;
+                        }
+                        e.insert(cost);
+                    }
+                    std::collections::hash_map::Entry::Vacant(e) => {
+                        e.insert(cost);
+                    }
+                }
                 let node = Node {
                     config,
-                    cost: parent.cost + a.path_length(parent.at),
+                    cost,
                     at: a.end(parent.at),
                     parent: Some(n),
                     depth: parent.depth + 1,

@@ -1,7 +1,9 @@
 use crate::analysis::Analysis;
 use crate::planner::action::{Action, Primitive};
 use crate::push::TARGET_STANDOFF;
-use crate::push::{Direction, Push, cluster_push, sweep, sweep_at_depth, sweep_leaving_room};
+use crate::push::{
+    Direction, Push, cluster_push, short_sweep, sweep, sweep_at_depth, sweep_leaving_room,
+};
 use crate::scene::{Config, Scene};
 
 /// Which pushes a planner may choose among.
@@ -57,9 +59,29 @@ pub fn candidate_actions(
             // Each depth again, stopped short of the wall with room for the group.
             for depth in [shallow, deep] {
                 out.extend(leaving_room(scene, analysis, &p, dir, depth, heading));
+                if let Some(w) = short_sweep(scene, &analysis.region, &rect, dir, depth) {
+                    let mut q = p.clone();
+                    q.waypoints = w;
+                    out.push(Action::from_push(q, Primitive::ShortSweep, heading));
+                }
             }
         }
     }
+    // Where the cluster lies well short of the target, the deep and the
+    // paper depth are one depth: keep one of each arm path.
+    let mut seen = Vec::<&[glam::DVec2]>::new();
+    let keep: Vec<bool> = out
+        .iter()
+        .map(|a| {
+            let dup = seen.iter().any(|w| same_path(w, &a.waypoints));
+            if !dup {
+                seen.push(&a.waypoints);
+            }
+            !dup
+        })
+        .collect();
+    let mut keep = keep.into_iter();
+    out.retain(|_| keep.next().unwrap_or(true));
     out
 }
 
@@ -86,6 +108,11 @@ fn leaving_room(
             Some(Action::from_push(p, Primitive::RoomSweep, heading))
         })
         .collect()
+}
+
+/// Two arm paths within a micrometre of each other, waypoint by waypoint.
+fn same_path(a: &[glam::DVec2], b: &[glam::DVec2]) -> bool {
+    a.len() == b.len() && a.iter().zip(b).all(|(p, q)| p.distance(*q) < 1e-6)
 }
 
 /// The paper sweep at one radius (`None`: the whole region).
