@@ -519,3 +519,26 @@ fn bench_sim_json_follows_the_design() {
         assert!(String::from_utf8_lossy(&too_wide.stderr).contains("--workgroup-size 999"));
     }
 }
+
+#[test]
+fn the_vulkan_loader_stays_quiet_without_xdg_runtime_dir() {
+    // Mesa's loader complains on stderr when XDG_RUNTIME_DIR is unset or not a
+    // directory; phpush points it at a private directory first.
+    for value in [None, Some("/nonexistent/phpush-test")] {
+        let mut cmd = Command::new(env!("CARGO_BIN_EXE_phpush"));
+        cmd.args([
+            "solve",
+            "scenes/simple/simple-001.json",
+            "--planner",
+            "phia+",
+        ]);
+        match value {
+            None => cmd.env_remove("XDG_RUNTIME_DIR"),
+            Some(v) => cmd.env("XDG_RUNTIME_DIR", v),
+        };
+        let out = cmd.output().expect("binary runs");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!err.contains("XDG_RUNTIME_DIR"), "{value:?}: {err}");
+        assert!(err.contains("backend:"), "it ran: {err}");
+    }
+}
