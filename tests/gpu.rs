@@ -166,13 +166,21 @@ fn kernel_agrees_with_rapier_on_which_obstacles_leave_the_region() {
         }
     }
     let rate = agree as f64 / jobs.len() as f64;
+    let same_jam = g
+        .iter()
+        .zip(&r)
+        .filter(|(a, b)| a.jammed == b.jammed)
+        .count();
+    let jam_rate = same_jam as f64 / jobs.len() as f64;
     println!(
-        "kernel vs rapier over {} root pushes: {:.1}% agree on which obstacles end outside Π, mean position difference {:.1} mm",
+        "kernel vs rapier over {} root pushes: {:.1}% agree on which obstacles end outside Π, mean position difference {:.1} mm; {:.1}% the same jam flag",
         jobs.len(),
         100.0 * rate,
-        1e3 * diff / count as f64
+        1e3 * diff / count as f64,
+        100.0 * jam_rate
     );
     assert!(rate >= 0.9, "agreement {rate}");
+    assert!(jam_rate >= 0.9, "jam flags agree on {jam_rate}");
 }
 
 #[test]
