@@ -11,6 +11,7 @@ use phpush::sim::{GpuSim, Job, PhysicsParams, QuasiStaticSim, Simulator};
 
 #[test]
 fn shader_parses_and_validates_with_naga() {
+    let _serial = serial();
     let module = naga::front::wgsl::parse_str(PUSH_SIM_WGSL).expect("WGSL parses");
     let mut v = naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
@@ -21,6 +22,7 @@ fn shader_parses_and_validates_with_naga() {
 
 #[test]
 fn host_structs_match_the_wgsl_layout() {
+    let _serial = serial();
     let module = naga::front::wgsl::parse_str(PUSH_SIM_WGSL).unwrap();
     let mut layouter = naga::proc::Layouter::default();
     layouter.update(module.to_ctx()).unwrap();
@@ -60,6 +62,14 @@ fn host_structs_match_the_wgsl_layout() {
 
 /// The GPU simulator on any adapter, or `None` (with the reason printed) when
 /// there is none and PHPUSH_REQUIRE_GPU is not set.
+/// lavapipe spreads each dispatch over every core, so GPU tests run one at
+/// a time: the time-limit test calibrates on one search and then times
+/// another, which a second test's dispatches in between would skew.
+fn serial() -> std::sync::MutexGuard<'static, ()> {
+    static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    SERIAL.lock().unwrap_or_else(|e| e.into_inner())
+}
+
 fn gpu() -> Option<GpuSim> {
     match GpuSim::new(PhysicsParams::default(), AdapterChoice::Any) {
         Ok(g) => Some(g),
@@ -77,6 +87,7 @@ fn jobs_of<'a>(candidates: &'a [phpush::planner::Candidate]) -> Vec<Job<'a>> {
 
 #[test]
 fn kernel_matches_the_exact_cpu_copy_within_0_1_mm() {
+    let _serial = serial();
     let Some(gpu) = gpu() else { return };
     let scenes = suite();
     let candidates = phpush::planner::root_candidates(&scenes);
@@ -129,6 +140,7 @@ fn kernel_matches_the_exact_cpu_copy_within_0_1_mm() {
 
 #[test]
 fn batches_larger_than_before_grow_the_buffers_and_repeat_exactly() {
+    let _serial = serial();
     let Some(gpu) = gpu() else { return };
     let scenes = suite();
     let candidates = phpush::planner::root_candidates(&scenes);
@@ -143,6 +155,7 @@ fn batches_larger_than_before_grow_the_buffers_and_repeat_exactly() {
 
 #[test]
 fn kernel_agrees_with_rapier_on_which_obstacles_leave_the_region() {
+    let _serial = serial();
     let Some(gpu) = gpu() else { return };
     let scenes = suite();
     let candidates = phpush::planner::root_candidates(&scenes);
@@ -185,6 +198,7 @@ fn kernel_agrees_with_rapier_on_which_obstacles_leave_the_region() {
 
 #[test]
 fn phis_planned_on_the_gpu_succeeds_in_3d_like_phis_planned_on_the_cpu() {
+    let _serial = serial();
     use phpush::execute::{ExecuteParams, execute};
     use phpush::planner::{PlanSettings, planner_by_name};
     let Some(gpu) = gpu() else { return };
@@ -219,6 +233,7 @@ fn phis_planned_on_the_gpu_succeeds_in_3d_like_phis_planned_on_the_cpu() {
 
 #[test]
 fn backend_choice_follows_the_design() {
+    let _serial = serial();
     use phpush::backend::{BackendChoice, select};
     let cpu = select(BackendChoice::Cpu, PhysicsParams::default()).unwrap();
     assert_eq!(cpu.info.name, "cpu");
@@ -242,6 +257,7 @@ fn backend_choice_follows_the_design() {
 
 #[test]
 fn a_lost_device_falls_back_to_the_cpu_with_the_same_model() {
+    let _serial = serial();
     use phpush::backend::Fallback;
     let Some(gpu) = gpu() else { return };
     let scenes = suite();
@@ -261,6 +277,7 @@ fn a_lost_device_falls_back_to_the_cpu_with_the_same_model() {
 
 #[test]
 fn batches_beyond_a_dispatch_are_split_with_the_same_results() {
+    let _serial = serial();
     let Some(gpu) = gpu() else { return };
     let scenes = suite();
     let candidates = phpush::planner::root_candidates(&scenes);
@@ -273,6 +290,7 @@ fn batches_beyond_a_dispatch_are_split_with_the_same_results() {
 
 #[test]
 fn more_than_65535_jobs_use_a_2d_dispatch_and_keep_their_order() {
+    let _serial = serial();
     use glam::DVec2;
     let Some(gpu) = gpu() else { return };
     let scene = load_scene("scenes/fig1/fig1.json".as_ref()).unwrap();
@@ -365,6 +383,7 @@ fn odd_scenes() -> Vec<Scene> {
 
 #[test]
 fn kernel_matches_the_exact_cpu_copy_on_odd_scenes() {
+    let _serial = serial();
     let Some(gpu) = gpu() else { return };
     let scenes = odd_scenes();
     for n in [100, 255, 300] {
@@ -438,6 +457,7 @@ fn dense_scene() -> Scene {
 
 #[test]
 fn phis_on_the_gpu_keeps_its_time_limit() {
+    let _serial = serial();
     use phpush::planner::{Budget, PlanSettings, planner_by_name};
     let Some(warm) = gpu() else { return };
     let scene = dense_scene();
@@ -486,6 +506,7 @@ fn phis_on_the_gpu_keeps_its_time_limit() {
 
 #[test]
 fn every_workgroup_width_matches_the_exact_copy() {
+    let _serial = serial();
     if gpu().is_none() {
         return;
     }
