@@ -111,9 +111,14 @@ pub fn cluster_push(
 /// The DESIGN sweep: sideways to the lane outside the shelf, insert, sweep
 /// across until the trailing edge clears Π(X) by r, retract.
 pub fn sweep(scene: &Scene, region: &PathRegion, rect: &Rect, dir: Direction) -> Vec<DVec2> {
+    sweep_at_depth(scene, region, rect, dir, paper_reach(scene, region, rect))
+}
+
+/// The paper's insertion depth (local x): past the rectangle by r, but the
+/// arm's rounded end [`TARGET_STANDOFF`] short of the target.
+pub fn paper_reach(scene: &Scene, region: &PathRegion, rect: &Rect) -> f64 {
     let (a, r) = (scene.arm.radius, scene.object_radius);
-    let reach = (rect.max.x + r).min(region.target_local.x - (r + a + TARGET_STANDOFF));
-    sweep_at_depth(scene, region, rect, dir, reach)
+    (rect.max.x + r).min(region.target_local.x - (r + a + TARGET_STANDOFF))
 }
 
 /// The same sweep with the tip inserted to local depth `reach`.

@@ -52,6 +52,9 @@ struct Node {
     parent: Option<usize>,
     action: Option<Action>,
     depth: usize,
+    /// [`progress`] of `config`, kept so each child compares against it
+    /// without recomputing its parent's region and reach.
+    progress: (usize, usize),
 }
 
 /// One PHIS search as a state machine, so a bench can put the layers of many
@@ -100,8 +103,10 @@ fn state_key(c: &Config) -> Vec<[i64; 2]> {
 impl<'a> PhisSearch<'a> {
     /// A search from the scene's initial configuration.
     pub fn new(scene: &'a Scene, settings: PlanSettings, set: PrimitiveSet) -> Self {
+        let config = scene.config();
         let root = Node {
-            config: scene.config(),
+            progress: progress(scene, &config),
+            config,
             cost: 0.0,
             at: home(scene),
             parent: None,
@@ -197,9 +202,8 @@ impl<'a> PhisSearch<'a> {
                 // clearing them; a child that leaves no fewer blockers than
                 // its parent is not searched below (the paper set keeps the
                 // paper's full tree).
-                if self.set == PrimitiveSet::Plus
-                    && progress(self.scene, &config) >= progress(self.scene, &parent.config)
-                {
+                let reached = progress(self.scene, &config);
+                if self.set == PrimitiveSet::Plus && reached >= parent.progress {
                     *self.rejected.entry("no fewer blockers").or_default() += 1;
                     continue;
                 }
@@ -216,6 +220,7 @@ impl<'a> PhisSearch<'a> {
                     }
                 }
                 let node = Node {
+                    progress: reached,
                     config,
                     cost,
                     at: a.end(parent.at),

@@ -1,8 +1,7 @@
 use crate::analysis::Analysis;
 use crate::planner::action::{Action, Primitive};
-use crate::push::TARGET_STANDOFF;
 use crate::push::{
-    Direction, Push, cluster_push, short_sweep, sweep, sweep_at_depth, sweep_leaving_room,
+    Direction, cluster_push, paper_reach, short_sweep, sweep_at_depth, sweep_leaving_room,
 };
 use crate::scene::{Config, Scene};
 
@@ -33,81 +32,51 @@ pub fn candidate_actions(
         if set == PrimitiveSet::Paper {
             continue;
         }
-        let (a, r) = (scene.arm.radius, scene.object_radius);
-        let shallow =
-            (rect.max.x + r).min(analysis.region.target_local.x - (r + a + TARGET_STANDOFF));
-        let deep = rect.max.x + r;
+        let region = &analysis.region;
+        let shallow = paper_reach(scene, region, &rect);
+        let deep = rect.max.x + scene.object_radius;
         for dir in [Direction::Up, Direction::Down] {
             let mut p = push.clone();
             p.direction = dir;
-            let depths = if dir == push.direction {
-                vec![(Primitive::DeepSweep, deep)]
-            } else {
-                vec![
-                    (Primitive::ReverseSweep, shallow),
-                    (Primitive::DeepSweep, deep),
-                ]
+            let mut add = |primitive, waypoints| {
+                let mut q = p.clone();
+                q.waypoints = waypoints;
+                out.push(Action::from_push(q, primitive, heading));
             };
-            for (primitive, depth) in depths {
-                if primitive == Primitive::ReverseSweep {
-                    p.waypoints = sweep(scene, &analysis.region, &rect, dir);
-                } else {
-                    p.waypoints = sweep_at_depth(scene, &analysis.region, &rect, dir, depth);
-                }
-                out.push(Action::from_push(p.clone(), primitive, heading));
+            if dir != push.direction {
+                add(
+                    Primitive::ReverseSweep,
+                    sweep_at_depth(scene, region, &rect, dir, shallow),
+                );
             }
-            // Each depth again, stopped short of the wall with room for the group.
+            add(
+                Primitive::DeepSweep,
+                sweep_at_depth(scene, region, &rect, dir, deep),
+            );
+            // Each depth again, stopped short of the wall with room for the
+            // group, and stopped once the group is just out of Π(X).
             for depth in [shallow, deep] {
-                out.extend(leaving_room(scene, analysis, &p, dir, depth, heading));
-                if let Some(w) = short_sweep(scene, &analysis.region, &rect, dir, depth) {
-                    let mut q = p.clone();
-                    q.waypoints = w;
-                    out.push(Action::from_push(q, Primitive::ShortSweep, heading));
+                let most = push.objects.len().clamp(1, 3);
+                for k in std::iter::once(1).chain((most > 1).then_some(most)) {
+                    if let Some(w) = sweep_leaving_room(scene, region, &rect, dir, depth, k) {
+                        add(Primitive::RoomSweep, w);
+                    }
+                }
+                if let Some(w) = short_sweep(scene, region, &rect, dir, depth) {
+                    add(Primitive::ShortSweep, w);
                 }
             }
         }
     }
     // Where the cluster lies well short of the target, the deep and the
     // paper depth are one depth: keep one of each arm path.
-    let mut seen = Vec::<&[glam::DVec2]>::new();
-    let keep: Vec<bool> = out
-        .iter()
-        .map(|a| {
-            let dup = seen.iter().any(|w| same_path(w, &a.waypoints));
-            if !dup {
-                seen.push(&a.waypoints);
-            }
-            !dup
-        })
-        .collect();
-    let mut keep = keep.into_iter();
-    out.retain(|_| keep.next().unwrap_or(true));
-    out
-}
-
-/// The sweep of `push` at `depth` towards `dir`, stopped with room for one
-/// row of the group against the wall, and for as many rows as it has
-/// objects (up to three): the simulator judges which, if any, clears Π(X)
-/// without a jam.
-fn leaving_room(
-    scene: &Scene,
-    analysis: &Analysis,
-    push: &Push,
-    dir: Direction,
-    depth: f64,
-    heading: glam::DVec2,
-) -> Vec<Action> {
-    let mut rows = vec![1, push.objects.len().clamp(1, 3)];
-    rows.dedup();
-    rows.into_iter()
-        .filter_map(|k| {
-            let waypoints = sweep_leaving_room(scene, &analysis.region, &push.rect, dir, depth, k)?;
-            let mut p = push.clone();
-            p.direction = dir;
-            p.waypoints = waypoints;
-            Some(Action::from_push(p, Primitive::RoomSweep, heading))
-        })
-        .collect()
+    let mut unique: Vec<Action> = Vec::with_capacity(out.len());
+    for a in out {
+        if !unique.iter().any(|u| same_path(&u.waypoints, &a.waypoints)) {
+            unique.push(a);
+        }
+    }
+    unique
 }
 
 /// Two arm paths within a micrometre of each other, waypoint by waypoint.

@@ -27,9 +27,6 @@ use crate::error::Result;
 use crate::scene::{Config, Scene};
 use crate::walls::arm_clearance;
 
-/// Why a jammed push failed, in planner rejections and execution failures.
-pub const JAMMED: &str = "the arm jammed a cylinder";
-
 /// A disc whose centre moved less than this did not move (m).
 pub const MOVE_TOL: f64 = 1e-4;
 
@@ -200,7 +197,7 @@ impl Outcome {
         } else if self.arm_hit_wall {
             Some("the arm touched a wall")
         } else if self.jammed {
-            Some(JAMMED)
+            Some("the arm jammed a cylinder")
         } else if self.toppled {
             Some("a cylinder toppled")
         } else {

@@ -57,10 +57,7 @@ impl QuasiStaticSim {
         let mut substeps = 0u64;
         let mut executed = 0u64;
         let mut jammed = false;
-        for w in path.windows(2) {
-            if jammed {
-                break;
-            }
+        'path: for w in path.windows(2) {
             let (a, b) = (w[0], w[1]);
             let seg = b - a;
             let len = seg.length();
@@ -118,12 +115,9 @@ impl QuasiStaticSim {
                     }
                     if !moved || it >= self.params.jam_iterations || deepest > before - RELAX_TOL {
                         jammed = true;
-                        break;
+                        break 'path;
                     }
                     before = deepest;
-                }
-                if jammed {
-                    break;
                 }
                 k += 1;
             }

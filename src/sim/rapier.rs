@@ -25,8 +25,8 @@ const REST_SPEED: f32 = 1e-4;
 /// cannot spin does too. Letting rapier2d spin discs, with that torque
 /// applied between steps or as a torque-capped motor inside the solve, made
 /// its pushes drag discs round the tip that the 3D evaluator carries
-/// straight: 2D and 3D verdicts then agreed on 89% of `phia+` plans on
-/// `random`, against 96% this way (BENCHMARKS.md).
+/// straight: 2D and 3D verdicts then agreed on 94.9% of the suite's plans,
+/// against 97.0% this way (BENCHMARKS.md).
 #[derive(Clone, Debug, Default)]
 pub struct RapierSim {
     /// Physical constants.

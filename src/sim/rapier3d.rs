@@ -48,11 +48,11 @@ impl Rapier3dSim {
         let step = job.scene.arm.speed * self.params.dt;
         let max_force = job.scene.arm.max_force as f32;
         let mut substeps = 0u64;
-        let mut sampler = PathSampler::new(job.path, step, outside_x(job.scene));
+        let sampler = PathSampler::new(job.path, step, outside_x(job.scene));
         let mut tip = sampler.start().unwrap_or(DVec2::ZERO);
         world.place_arm(tip);
         let mut stalled = false;
-        for next in sampler.by_ref() {
+        for next in sampler {
             let force = world.step(next);
             substeps += 1;
             let moved = next - tip;
