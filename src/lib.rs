@@ -21,6 +21,7 @@ pub mod render;
 pub mod scene;
 pub mod sim;
 pub mod topology;
+pub mod uncertainty;
 pub mod walls;
 
 pub use error::{Error, Result};

@@ -214,8 +214,7 @@ fn execution_succeeds_on_a_solved_plan_and_noise_is_seeded() {
     // Execution time counts the whole arm path at arm.speed, reach included.
     assert!(clean.execution_time > 0.0);
     let noisy = ExecuteParams {
-        pose_noise: 0.003,
-        actuation_noise: 0.003,
+        noise: phpush::uncertainty::Uncertainty::new(0.003, 0.003).unwrap(),
         seed: 5,
         ..ExecuteParams::default()
     };

@@ -10,7 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::Value;
 
-use super::solve_cmd::{PlanOpts, report, solve_one};
+use super::solve_cmd::{Context, PlanOpts, report};
 use phpush::backend::{Backend, select};
 use phpush::error::Error;
 use phpush::planner::{
@@ -230,23 +230,22 @@ impl Runner<'_> {
     /// One pair: plan (unless a lock-step wave already did), execute, record.
     fn finish(&self, &(i, name, ref plan): &(usize, &String, Option<Plan>)) -> phpush::Result<()> {
         let (path, scene) = &self.scenes[i];
-        let info = &self.backend.info;
-        let doc = match plan {
-            Some(plan) => report(scene, path, name, plan, info, self.opts),
+        let planner = planner_by_name(name)?;
+        let ctx = Context {
+            sim: self.backend.sim.as_ref(),
+            info: &self.backend.info,
+            settings: &self.settings,
+            opts: self.opts,
+        };
+        let planned;
+        let plan = match plan {
+            Some(p) => p,
             None => {
-                let planner = planner_by_name(name)?;
-                let sim = self.backend.sim.as_ref();
-                solve_one(
-                    scene,
-                    path,
-                    planner.as_ref(),
-                    sim,
-                    info,
-                    &self.settings,
-                    self.opts,
-                )?
+                planned = planner.plan(scene, ctx.sim, &self.settings)?;
+                &planned
             }
         };
+        let doc = report(scene, path, planner.as_ref(), plan, &ctx)?;
         self.sink.record(path, &scene.name, doc)
     }
 }
@@ -404,6 +403,10 @@ pub struct Row {
     success_3d: Option<f64>,
     /// Share of plans on which the two verdicts agree.
     verdicts_agree: Option<f64>,
+    /// Mean success rate of the trials under noise (when every line has them).
+    success_under_noise: Option<f64>,
+    /// Trials run per plan, when all lines ran the same number.
+    trials: Option<u64>,
     mean_actions: Option<f64>,
     mean_planning_s: f64,
     median_planning_s: f64,
@@ -447,7 +450,16 @@ pub fn summarise(lines: &[Value], planners: &[String]) -> Vec<Row> {
             let agree = (v2.len() == g.len() && v3.len() == g.len() && !g.is_empty()).then(|| {
                 v2.iter().zip(&v3).filter(|(a, b)| a == b).count() as f64 / g.len() as f64
             });
+            let rates: Vec<f64> = g
+                .iter()
+                .filter_map(|v| v["success_rate"].as_f64())
+                .collect();
+            let trials: HashSet<u64> = g.iter().filter_map(|v| v["trials"].as_u64()).collect();
             Row {
+                success_under_noise: (rates.len() == g.len()).then(|| mean(rates)).flatten(),
+                trials: (trials.len() == 1)
+                    .then(|| trials.into_iter().next())
+                    .flatten(),
                 evaluator: g[0]["evaluator"].as_str().unwrap_or("2d").to_string(),
                 success_2d: rate(&v2),
                 success_3d: rate(&v3),
@@ -481,13 +493,13 @@ pub fn print_table(rows: &[Row]) {
 /// The table as Markdown text.
 pub fn table_markdown(rows: &[Row]) -> String {
     let mut out = String::from(
-        "| folder | planner | scenes | success | 3d | 2d | verdicts agree | mean actions | mean planning (s) | median planning (s) | mean execution (s) |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| folder | planner | scenes | success | 3d | 2d | verdicts agree | success under noise | mean actions | mean planning (s) | median planning (s) | mean execution (s) |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let opt = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |x| format!("{x:.p$}"));
     let pct = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{:.0}%", 100.0 * x));
     for r in rows {
         out += &format!(
-            "| {} | {} | {} | {:.0}% ({}) | {} | {} | {} | {} | {:.3} | {:.3} | {} |\n",
+            "| {} | {} | {} | {:.0}% ({}) | {} | {} | {} | {} | {} | {:.3} | {:.3} | {} |\n",
             r.folder,
             r.planner,
             r.scenes,
@@ -496,6 +508,10 @@ pub fn table_markdown(rows: &[Row]) -> String {
             pct(r.success_3d),
             pct(r.success_2d),
             pct(r.verdicts_agree),
+            match (r.success_under_noise, r.trials) {
+                (Some(x), Some(k)) => format!("{:.0}% ({k} trials)", 100.0 * x),
+                (x, _) => pct(x),
+            },
             opt(r.mean_actions, 2),
             r.mean_planning_s,
             r.median_planning_s,

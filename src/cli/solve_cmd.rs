@@ -6,10 +6,13 @@ use serde_json::{Value, json};
 
 use phpush::backend::{BackendChoice, select};
 use phpush::error::Error;
-use phpush::execute::{ExecuteParams, Execution, execute};
-use phpush::planner::{Action, Budget, Plan, PlanSettings, planner_by_name};
+use phpush::execute::{
+    ExecuteParams, Execution, Loop, Replanner, TrialSettings, Trials, execute, run_trials,
+};
+use phpush::planner::{Action, Budget, Plan, PlanSettings, Planner, planner_by_name};
 use phpush::scene::{Config, Scene, load_scene};
 use phpush::sim::{BackendInfo, EvaluatorChoice, Outcome, PhysicsParams, Simulator};
+use phpush::uncertainty::{NoiseSeeds, Uncertainty};
 
 /// Options shared by `solve` and `bench`.
 #[derive(clap::Args, Debug, Clone)]
@@ -30,12 +33,24 @@ pub struct PlanOpts {
     /// Seed of the sampling planners (grtc, random) and of the noise.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Std. dev. of the initial cylinder positions at execution (m).
+    /// Pose noise σ_p of the trials: std. dev. of every cylinder's x and y
+    /// in the true world (m); the planner sees the nominal poses.
     #[arg(long, default_value_t = 0.0)]
     pub pose_noise: f64,
-    /// Std. dev. of the executed arm waypoints (m).
+    /// Actuation noise σ_a of the trials: std. dev. of every executed arm
+    /// waypoint inside the shelf (m).
     #[arg(long, default_value_t = 0.0)]
     pub actuation_noise: f64,
+    /// Executions of each plan under the noise, each in its own seeded world
+    /// (run when there is noise or --closed-loop; the nominal execution is
+    /// always run as well).
+    #[arg(long, default_value_t = TrialSettings::default().trials)]
+    pub trials: usize,
+    /// Run the trials as a robot does: execute one push, observe the world
+    /// through fresh pose noise, replan from the observation with the same
+    /// planner, up to --max-depth pushes in all.
+    #[arg(long)]
+    pub closed_loop: bool,
     /// A push or an episode that moves the target further than this fails (m).
     #[arg(long, default_value_t = 0.05)]
     pub max_target_shift: f64,
@@ -59,8 +74,7 @@ impl PlanOpts {
             }
         };
         let time = ok("time-limit", self.time_limit)?;
-        ok("pose-noise", self.pose_noise)?;
-        ok("actuation-noise", self.actuation_noise)?;
+        self.trial_settings()?;
         Ok(PlanSettings {
             budget: Budget {
                 time: Duration::from_secs_f64(time),
@@ -73,16 +87,35 @@ impl PlanOpts {
         })
     }
 
-    /// Execution noise from the flags.
-    pub fn execute_params(&self) -> ExecuteParams {
-        ExecuteParams {
-            pose_noise: self.pose_noise,
-            actuation_noise: self.actuation_noise,
-            seed: self.seed,
-            max_target_shift: self.max_target_shift,
+    /// The trials from the flags; `None` when there is nothing to try (no
+    /// noise, open loop): every trial would be the nominal execution.
+    pub fn trials(&self) -> Option<TrialSettings> {
+        let t = self.trial_settings().ok()?;
+        (!t.noise.is_exact() || self.closed_loop).then_some(t)
+    }
+
+    fn trial_settings(&self) -> phpush::Result<TrialSettings> {
+        let noise = Uncertainty::new(self.pose_noise, self.actuation_noise)
+            .map_err(|e| Error::Input(format!("--pose-noise/--actuation-noise: {e}")))?;
+        if self.trials == 0 {
+            return Err(Error::Input("--trials must be at least 1".into()));
         }
+        if self.trials > MAX_TRIALS {
+            return Err(Error::Input(format!(
+                "--trials must be at most {MAX_TRIALS}, got {}",
+                self.trials
+            )));
+        }
+        Ok(TrialSettings {
+            trials: self.trials,
+            noise,
+            max_target_shift: self.max_target_shift,
+        })
     }
 }
+
+/// Most trials a plan may take: each is a full execution in 3D.
+const MAX_TRIALS: usize = 100_000;
 
 /// Plans a push sequence for one scene, then executes it on rapier.
 #[derive(clap::Args, Debug)]
@@ -108,21 +141,27 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         "backend: {} ({}); {}",
         backend.info.name, backend.info.adapter, backend.info.reason
     );
-    let doc = solve_one(
-        &scene,
-        &a.scene,
-        planner.as_ref(),
-        backend.sim.as_ref(),
-        &backend.info,
-        &settings,
-        &a.opts,
-    )?;
+    let ctx = Context {
+        sim: backend.sim.as_ref(),
+        info: &backend.info,
+        settings: &settings,
+        opts: &a.opts,
+    };
+    let plan = planner.plan(&scene, ctx.sim, &settings)?;
+    let doc = report(&scene, &a.scene, planner.as_ref(), &plan, &ctx)?;
     let success = doc["success"].as_bool() == Some(true);
     if a.json {
         super::print_json(&doc);
     } else {
+        let under_noise = doc["success_rate"].as_f64().map_or(String::new(), |r| {
+            format!(
+                ", {:.0}% of {} trials under noise",
+                100.0 * r,
+                doc["trials"]
+            )
+        });
         println!(
-            "{}: {} {} in {} pushes, planning {:.3} s, execution {:.1} s, {} nodes",
+            "{}: {} {} in {} pushes{under_noise}, planning {:.3} s, execution {:.1} s, {} nodes",
             a.scene.display(),
             a.planner,
             if success { "succeeded" } else { "failed" },
@@ -139,48 +178,72 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     })
 }
 
-/// Plans and executes one scene; the DESIGN's solve JSON.
-pub fn solve_one(
-    scene: &Scene,
-    path: &Path,
-    planner: &dyn phpush::planner::Planner,
-    sim: &dyn Simulator,
-    info: &BackendInfo,
-    settings: &PlanSettings,
-    opts: &PlanOpts,
-) -> phpush::Result<Value> {
-    let plan = planner.plan(scene, sim, settings)?;
-    Ok(report(scene, path, planner.name(), &plan, info, opts))
+/// What executing and reporting a plan needs besides the plan.
+pub struct Context<'a> {
+    /// The simulator the planner plans on (a closed loop replans on it).
+    pub sim: &'a dyn Simulator,
+    /// What that simulator is.
+    pub info: &'a BackendInfo,
+    /// The planner's settings.
+    pub settings: &'a PlanSettings,
+    /// The flags.
+    pub opts: &'a PlanOpts,
 }
 
-/// Executes `plan` on the chosen evaluator, and on the other one for its
-/// verdict too; the DESIGN's solve JSON.
+/// Executes `plan` nominally on the chosen evaluator, and on the other one
+/// for its verdict too, then runs the trials under noise if there are any;
+/// the solve JSON.
 pub fn report(
     scene: &Scene,
     path: &Path,
-    planner: &str,
+    planner: &dyn Planner,
     plan: &Plan,
-    info: &BackendInfo,
-    opts: &PlanOpts,
-) -> Value {
+    ctx: &Context,
+) -> phpush::Result<Value> {
+    let opts = ctx.opts;
     let params = PhysicsParams::default();
-    let run = |e: EvaluatorChoice| {
-        execute(
-            scene,
-            &plan.actions,
-            e.evaluator(params).as_ref(),
-            &opts.execute_params(),
-        )
+    let nominal = ExecuteParams {
+        max_target_shift: opts.max_target_shift,
+        ..ExecuteParams::default()
     };
+    let run =
+        |e: EvaluatorChoice| execute(scene, &plan.actions, e.evaluator(params).as_ref(), &nominal);
     let exec = run(opts.evaluator);
     let other = run(opts.evaluator.other());
-    let mut doc = solve_json(path, planner, plan, &exec, info);
+    let mut doc = solve_json(path, planner.name(), plan, &exec, ctx.info);
     let verdict = |e: &Execution| json!({"success": e.success, "failure": e.failure});
     doc["verdicts"] = json!({
         exec.evaluator: verdict(&exec),
         other.evaluator: verdict(&other),
     });
-    doc
+    if let Some(t) = opts.trials() {
+        let mode = if opts.closed_loop {
+            Loop::Closed(Replanner {
+                planner,
+                sim: ctx.sim,
+                settings: ctx.settings,
+            })
+        } else {
+            Loop::Open
+        };
+        let seeds = NoiseSeeds::new(opts.seed, &path.to_string_lossy(), planner.name());
+        let evaluator = opts.evaluator.evaluator(params);
+        let trials = run_trials(scene, &plan.actions, evaluator.as_ref(), &seeds, &t, mode)?;
+        add_trials(&mut doc, &t, opts.closed_loop, &trials);
+    }
+    Ok(doc)
+}
+
+/// The trial fields of a result line.
+fn add_trials(doc: &mut Value, t: &TrialSettings, closed_loop: bool, trials: &Trials) {
+    doc["noise"] = json!({"pose": t.noise.pose, "actuation": t.noise.actuation});
+    doc["closed_loop"] = json!(closed_loop);
+    doc["trials"] = json!(trials.trials);
+    doc["successes"] = json!(trials.successes);
+    doc["success_rate"] = json!(trials.success_rate());
+    doc["trial_failures"] = json!(trials.failures);
+    doc["pushes_executed"] = json!(trials.pushes);
+    doc["replans"] = json!(trials.replans);
 }
 
 fn solve_json(

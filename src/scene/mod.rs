@@ -80,6 +80,16 @@ impl Scene {
         }
     }
 
+    /// This scene with its cylinders where `c` puts them: what a planner
+    /// is given when it replans from an observation.
+    pub fn with_config(&self, c: &Config) -> Scene {
+        Scene {
+            target: c.target.into(),
+            obstacles: c.obstacles.iter().map(|&p| p.into()).collect(),
+            ..self.clone()
+        }
+    }
+
     /// Half-width w of the path region: `arm.radius + r`.
     pub fn corridor_half_width(&self) -> f64 {
         self.arm.radius + self.object_radius

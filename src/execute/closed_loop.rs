@@ -1,0 +1,45 @@
+use rand_chacha::ChaCha8Rng;
+
+use super::{ExecuteParams, Execution, Run};
+use crate::error::Result;
+use crate::planner::{Action, PlanSettings, Planner};
+use crate::reach::is_goal;
+use crate::scene::Scene;
+use crate::sim::{Evaluator, Simulator};
+
+/// Executes as a robot does: the first push of `first` (planned on the
+/// nominal poses), then an observation of the true world through fresh pose
+/// noise drawn from `observe`, a new plan from that observation with
+/// `planner` on `sim`, its first push, and so on, until the observation
+/// looks solved, the planner has nothing to offer, a rule is broken or
+/// `settings.budget.max_depth` pushes are spent. The episode is judged on
+/// the true world.
+#[allow(clippy::too_many_arguments)]
+pub fn closed_loop(
+    scene: &Scene,
+    first: &[Action],
+    planner: &dyn Planner,
+    sim: &dyn Simulator,
+    settings: &PlanSettings,
+    evaluator: &dyn Evaluator,
+    p: &ExecuteParams,
+    observe: &mut ChaCha8Rng,
+) -> Result<Execution> {
+    let mut run = Run::new(scene, evaluator, p);
+    let mut plan = first.to_vec();
+    let mut replans = 0;
+    while let Some(next) = plan.first() {
+        if run.pushes() >= settings.budget.max_depth || !run.push(next) {
+            break;
+        }
+        let seen = p.noise.sample_config(scene, &run.truth, observe);
+        if is_goal(scene, &seen) || run.pushes() >= settings.budget.max_depth {
+            break;
+        }
+        plan = planner
+            .plan(&scene.with_config(&seen), sim, settings)?
+            .actions;
+        replans += 1;
+    }
+    Ok(run.finish_with(replans))
+}

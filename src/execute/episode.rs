@@ -1,0 +1,108 @@
+use glam::DVec2;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::{ExecuteParams, Execution};
+use crate::planner::Action;
+use crate::reach::{reach_is_clear, reach_path};
+use crate::region::path_region;
+use crate::scene::{Config, Scene};
+use crate::sim::{Evaluator, Job, Outcome, polyline_length};
+
+/// One executed episode in the true world: pushes so far, where the arm is,
+/// and the first broken rule.
+pub(super) struct Run<'a> {
+    scene: &'a Scene,
+    sim: &'a dyn Evaluator,
+    params: ExecuteParams,
+    rng: ChaCha8Rng,
+    /// The world as it is (not as anyone observes it).
+    pub truth: Config,
+    start_target: DVec2,
+    at: DVec2,
+    length: f64,
+    states: Vec<Config>,
+    outcomes: Vec<Outcome>,
+    actions: Vec<Action>,
+    failure: Option<String>,
+}
+
+impl<'a> Run<'a> {
+    /// A world drawn around the scene's nominal poses.
+    pub fn new(scene: &'a Scene, sim: &'a dyn Evaluator, params: &ExecuteParams) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+        let truth = params.noise.sample_config(scene, &scene.config(), &mut rng);
+        Run {
+            scene,
+            sim,
+            params: *params,
+            rng,
+            start_target: truth.target,
+            truth,
+            at: crate::planner::home_of(scene),
+            length: 0.0,
+            states: Vec::new(),
+            outcomes: Vec::new(),
+            actions: Vec::new(),
+            failure: None,
+        }
+    }
+
+    /// Pushes executed so far.
+    pub fn pushes(&self) -> usize {
+        self.actions.len()
+    }
+
+    /// Executes `a` with actuation noise; false once a rule is broken.
+    pub fn push(&mut self, a: &Action) -> bool {
+        let path = self.params.noise.sample_path(&a.waypoints, &mut self.rng);
+        let job = Job {
+            scene: self.scene,
+            start: &self.truth,
+            path: &path,
+            heading: a.heading,
+        };
+        let out = self.sim.replay(&job);
+        self.length += a.path_length(self.at);
+        self.at = a.end(self.at);
+        self.truth = out.end.clone();
+        self.states.push(self.truth.clone());
+        self.actions.push(a.clone());
+        self.failure = out.failure().map(str::to_string);
+        self.outcomes.push(out);
+        self.failure.is_none()
+    }
+
+    /// The final reach on the true world, and the verdict.
+    pub fn finish(self) -> Execution {
+        self.finish_with(0)
+    }
+
+    /// As [`Run::finish`], for a closed loop that replanned `replans` times.
+    pub fn finish_with(mut self, replans: usize) -> Execution {
+        let (scene, cfg) = (self.scene, &self.truth);
+        let reach = reach_path(scene, cfg);
+        self.length += self.at.distance(reach[0]) + polyline_length(&reach);
+        if self.failure.is_none() {
+            self.failure = if !path_region(scene, cfg).obstacles.is_empty() {
+                Some("the path region is not empty".into())
+            } else if !reach_is_clear(scene, cfg) {
+                Some("the straight reach collides".into())
+            } else if cfg.target.distance(self.start_target) > self.params.max_target_shift {
+                Some("the target moved too far".into())
+            } else {
+                None
+            };
+        }
+        Execution {
+            success: self.failure.is_none(),
+            states: self.states,
+            outcomes: self.outcomes,
+            actions: self.actions,
+            replans,
+            evaluator: self.sim.name(),
+            execution_time: self.length / scene.arm.speed,
+            failure: self.failure,
+        }
+    }
+}

@@ -1,0 +1,76 @@
+//! Executing plans on an evaluator (the 3D reference physics, or rapier2d)
+//! and judging the episode as DESIGN.md defines it: once on the nominal
+//! world, in seeded trials under [`Uncertainty`], and closed-loop, replanning
+//! from a noisy observation after every push.
+
+mod closed_loop;
+mod episode;
+mod trials;
+
+pub use closed_loop::closed_loop;
+pub use trials::{Loop, Replanner, TrialSettings, Trials, run_trials};
+
+use crate::planner::{Action, PlanSettings};
+use crate::scene::{Config, Scene};
+use crate::sim::{Evaluator, Outcome};
+use crate::uncertainty::Uncertainty;
+use episode::Run;
+
+/// Noise and thresholds of one execution.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ExecuteParams {
+    /// The world's pose noise and the arm's actuation noise.
+    pub noise: Uncertainty,
+    /// Seed of this execution's draws.
+    pub seed: u64,
+    /// Largest allowed target displacement (m).
+    pub max_target_shift: f64,
+}
+
+impl Default for ExecuteParams {
+    fn default() -> Self {
+        ExecuteParams {
+            noise: Uncertainty::default(),
+            seed: 0,
+            max_target_shift: PlanSettings::default().max_target_shift,
+        }
+    }
+}
+
+/// What happened when a plan was replayed.
+#[derive(Clone, Debug)]
+pub struct Execution {
+    /// The episode met every condition of success.
+    pub success: bool,
+    /// The configuration after each executed push.
+    pub states: Vec<Config>,
+    /// What each executed push did (jams, stalls, topples among it).
+    pub outcomes: Vec<Outcome>,
+    /// The pushes executed, in order (a closed loop's come from its replans).
+    pub actions: Vec<Action>,
+    /// Plans made after the first (closed loop only).
+    pub replans: usize,
+    /// Which evaluator judged it (`"2d"` or `"3d"`).
+    pub evaluator: &'static str,
+    /// Arm path length / speed, including the final reach (s).
+    pub execution_time: f64,
+    /// Why the episode failed, if it did.
+    pub failure: Option<String>,
+}
+
+/// Replays `actions` on `sim` in a world drawn from `p.noise` with `p.seed`,
+/// and judges the episode.
+pub fn execute(
+    scene: &Scene,
+    actions: &[Action],
+    sim: &dyn Evaluator,
+    p: &ExecuteParams,
+) -> Execution {
+    let mut run = Run::new(scene, sim, p);
+    for a in actions {
+        if !run.push(a) {
+            break;
+        }
+    }
+    run.finish()
+}

@@ -1,0 +1,190 @@
+//! The uncertainty model (DESIGN.md, "Uncertainty"), shared by execution
+//! trials, closed-loop observation and the robust planners' particles.
+//!
+//! The planner sees the nominal poses; the world is nominal + pose noise, and
+//! every in-shelf arm waypoint is off by actuation noise. Every draw comes
+//! from a seed made by [`NoiseSeeds`], so a shard, a resume or another
+//! thread count draws the same noise.
+
+use glam::DVec2;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, Normal};
+
+use crate::error::{Error, Result};
+use crate::scene::{Config, Scene};
+
+/// Draws of a disc that overlaps a wall or another disc before it is left at
+/// its nominal pose.
+pub const MAX_REDRAWS: usize = 100;
+/// Largest accepted standard deviation (m): far beyond any camera or arm,
+/// and it keeps perturbed waypoints near the shelf, so a path stays short.
+pub const MAX_SIGMA: f64 = 0.1;
+/// Discs closer than 2r by more than this overlap (as in scene validation).
+const OVERLAP_TOL: f64 = 1e-6;
+
+/// Pose and actuation noise, as standard deviations of x and y (m).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Uncertainty {
+    /// σ_p: every cylinder's x and y, target included.
+    pub pose: f64,
+    /// σ_a: every arm waypoint inside the shelf (x > 0).
+    pub actuation: f64,
+}
+
+impl Uncertainty {
+    /// A model with both deviations checked: finite, ≥ 0 and ≤ [`MAX_SIGMA`].
+    pub fn new(pose: f64, actuation: f64) -> Result<Self> {
+        for (name, v) in [("pose noise", pose), ("actuation noise", actuation)] {
+            if !(v.is_finite() && (0.0..=MAX_SIGMA).contains(&v)) {
+                return Err(Error::Input(format!(
+                    "{name} must be a standard deviation in metres between 0 and {MAX_SIGMA}, got {v}"
+                )));
+            }
+        }
+        Ok(Uncertainty { pose, actuation })
+    }
+
+    /// Both deviations are zero: every draw is the nominal.
+    pub fn is_exact(&self) -> bool {
+        self.pose == 0.0 && self.actuation == 0.0
+    }
+
+    /// A physical draw of the world around `nominal`: each disc, in scene
+    /// order (target first), is drawn until it overlaps neither a wall nor
+    /// another disc, at most [`MAX_REDRAWS`] times, else left at its nominal
+    /// pose. Checking each draw against the others' current poses keeps the
+    /// result free of overlaps whenever `nominal` is.
+    pub fn sample_config(&self, scene: &Scene, nominal: &Config, rng: &mut ChaCha8Rng) -> Config {
+        let mut c = nominal.clone();
+        let Some(normal) = normal(self.pose) else {
+            return c;
+        };
+        let n = c.obstacles.len() + 1;
+        for i in 0..n {
+            let home = disc(&c, i);
+            for _ in 0..MAX_REDRAWS {
+                let p = home + DVec2::new(normal.sample(rng), normal.sample(rng));
+                if fits(scene, &c, i, p) {
+                    *disc_mut(&mut c, i) = p;
+                    break;
+                }
+            }
+        }
+        c
+    }
+
+    /// `path` with actuation noise on every waypoint inside the shelf.
+    pub fn sample_path(&self, path: &[DVec2], rng: &mut ChaCha8Rng) -> Vec<DVec2> {
+        let mut out = path.to_vec();
+        if let Some(normal) = normal(self.actuation) {
+            for w in out.iter_mut().filter(|w| w.x > 0.0) {
+                *w += DVec2::new(normal.sample(rng), normal.sample(rng));
+            }
+        }
+        out
+    }
+}
+
+fn normal(sigma: f64) -> Option<Normal<f64>> {
+    (sigma > 0.0)
+        .then(|| Normal::new(0.0, sigma).ok())
+        .flatten()
+}
+
+/// Disc `i` of a configuration: 0 is the target, `k + 1` obstacle `k`.
+fn disc(c: &Config, i: usize) -> DVec2 {
+    if i == 0 { c.target } else { c.obstacles[i - 1] }
+}
+
+fn disc_mut(c: &mut Config, i: usize) -> &mut DVec2 {
+    if i == 0 {
+        &mut c.target
+    } else {
+        &mut c.obstacles[i - 1]
+    }
+}
+
+/// Disc `i` at `p` lies on the shelf, inside its walls, clear of every other disc.
+fn fits(scene: &Scene, c: &Config, i: usize, p: DVec2) -> bool {
+    let r = scene.object_radius;
+    let (d, w) = (scene.shelf.depth, scene.shelf.width);
+    let inside = p.x >= r - OVERLAP_TOL
+        && p.x <= d - r + OVERLAP_TOL
+        && p.y >= r - OVERLAP_TOL
+        && p.y <= w - r + OVERLAP_TOL;
+    let min_d2 = (2.0 * r - OVERLAP_TOL).powi(2);
+    inside
+        && (0..c.obstacles.len() + 1)
+            .filter(|&j| j != i)
+            .all(|j| disc(c, j).distance_squared(p) >= min_d2)
+}
+
+/// What a seed is for: the executor's noise, the closed loop's observations
+/// and a planner's particles never share one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stream {
+    /// The world of an execution trial and its actuation noise.
+    Execution,
+    /// What a closed-loop executor observes between pushes.
+    Observation,
+    /// A robust planner's particles.
+    Particles,
+}
+
+impl Stream {
+    fn tag(self) -> &'static str {
+        match self {
+            Stream::Execution => "execution",
+            Stream::Observation => "observation",
+            Stream::Particles => "particles",
+        }
+    }
+}
+
+/// The seeds of one scene × planner: from the run's seed, the scene file's
+/// name (not its path, so `./scenes/x.json` draws as `scenes/x.json` does)
+/// and the planner's name.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct NoiseSeeds {
+    base: u64,
+}
+
+impl NoiseSeeds {
+    /// Seeds for `seed`, the scene file named `scene_file` and `planner`.
+    pub fn new(seed: u64, scene_file: &str, planner: &str) -> Self {
+        let name = std::path::Path::new(scene_file)
+            .file_name()
+            .map_or_else(|| scene_file.into(), |n| n.to_string_lossy());
+        let mut h = fnv(0xcbf2_9ce4_8422_2325, name.as_bytes());
+        h = fnv(h, &[0]);
+        h = fnv(h, planner.as_bytes());
+        NoiseSeeds {
+            base: splitmix(h ^ splitmix(seed)),
+        }
+    }
+
+    /// The seed of draw `index` of `stream` (a trial, or a trial's step).
+    pub fn seed(&self, stream: Stream, index: u64) -> u64 {
+        splitmix(fnv(self.base, stream.tag().as_bytes()) ^ splitmix(index))
+    }
+
+    /// A generator for draw `index` of `stream`.
+    pub fn rng(&self, stream: Stream, index: u64) -> ChaCha8Rng {
+        ChaCha8Rng::seed_from_u64(self.seed(stream, index))
+    }
+}
+
+fn fnv(mut h: u64, bytes: &[u8]) -> u64 {
+    for &b in bytes {
+        h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+    }
+    h
+}
+
+fn splitmix(x: u64) -> u64 {
+    let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+    z ^ (z >> 31)
+}

@@ -1,0 +1,327 @@
+//! The uncertainty model, execution trials and closed-loop execution.
+mod common;
+
+use std::process::{Command, Output};
+use std::sync::Mutex;
+
+use phpush::execute::{Loop, Replanner, TrialSettings, closed_loop, run_trials};
+use phpush::planner::{Plan, PlanSettings, Planner, Status, planner_by_name};
+use phpush::scene::{Config, Scene, load_scene};
+use phpush::sim::{RapierSim, Simulator};
+use phpush::uncertainty::{MAX_SIGMA, NoiseSeeds, Stream, Uncertainty};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+fn overlaps(s: &Scene, c: &Config) -> Option<String> {
+    let r = s.object_radius;
+    let discs: Vec<_> = std::iter::once(c.target)
+        .chain(c.obstacles.clone())
+        .collect();
+    for (i, p) in discs.iter().enumerate() {
+        let inside = p.x >= r - 1e-6
+            && p.x <= s.shelf.depth - r + 1e-6
+            && p.y >= r - 1e-6
+            && p.y <= s.shelf.width - r + 1e-6;
+        if !inside {
+            return Some(format!("disc {i} at {p} is outside the shelf"));
+        }
+        for (j, q) in discs.iter().enumerate().skip(i + 1) {
+            if p.distance(*q) < 2.0 * r - 1e-6 {
+                return Some(format!("discs {i} and {j} overlap: {p} {q}"));
+            }
+        }
+    }
+    None
+}
+
+#[test]
+fn perturbed_configurations_never_overlap() {
+    // Property test over the suite, dense scenes included, at noise levels
+    // from a camera's error to one larger than the discs themselves.
+    let mut moved = 0;
+    for s in common::suite() {
+        for (k, sigma) in [0.002, 0.005, 0.02, 0.1].into_iter().enumerate() {
+            let u = Uncertainty::new(sigma, 0.0).unwrap();
+            for seed in 0..5u64 {
+                let mut rng = ChaCha8Rng::seed_from_u64(seed * 7 + k as u64);
+                let c = u.sample_config(&s, &s.config(), &mut rng);
+                if let Some(why) = overlaps(&s, &c) {
+                    panic!("{} at σ = {sigma}, seed {seed}: {why}", s.name);
+                }
+                moved += (c != s.config()) as usize;
+            }
+        }
+    }
+    assert!(
+        moved > 100,
+        "the noise moved almost nothing ({moved} draws)"
+    );
+}
+
+#[test]
+fn draws_in_a_tight_corner_stay_physical() {
+    // Discs packed against the S wall and each other: most draws overlap, so
+    // redrawing (or keeping the nominal pose) is what keeps them apart.
+    let s = common::scene(
+        [0.5, 0.3],
+        &[[0.1, 0.03], [0.16, 0.03], [0.13, 0.082], [0.22, 0.03]],
+    );
+    let u = Uncertainty::new(0.02, 0.0).unwrap();
+    for seed in 0..50 {
+        let c = u.sample_config(&s, &s.config(), &mut ChaCha8Rng::seed_from_u64(seed));
+        assert!(overlaps(&s, &c).is_none(), "seed {seed}");
+    }
+}
+
+#[test]
+fn noise_out_of_range_is_refused() {
+    for bad in [-0.001, f64::NAN, f64::INFINITY, MAX_SIGMA * 2.0] {
+        assert!(Uncertainty::new(bad, 0.0).is_err(), "{bad}");
+        assert!(Uncertainty::new(0.0, bad).is_err(), "{bad}");
+    }
+    assert!(Uncertainty::new(0.0, 0.0).unwrap().is_exact());
+}
+
+#[test]
+fn the_streams_never_share_a_seed() {
+    let seeds = NoiseSeeds::new(3, "scenes/random/random-001.json", "rphis");
+    let mut all = std::collections::HashSet::new();
+    for stream in [Stream::Execution, Stream::Observation, Stream::Particles] {
+        for k in 0..1000 {
+            assert!(all.insert(seeds.seed(stream, k)), "{stream:?} {k}");
+        }
+    }
+    // The file's name, not its path, picks the seeds; the planner does too.
+    let same = NoiseSeeds::new(3, "./scenes/random/../random/random-001.json", "rphis");
+    assert_eq!(
+        same.seed(Stream::Execution, 0),
+        seeds.seed(Stream::Execution, 0)
+    );
+    let other = NoiseSeeds::new(3, "scenes/random/random-001.json", "phis+");
+    assert_ne!(
+        other.seed(Stream::Execution, 0),
+        seeds.seed(Stream::Execution, 0)
+    );
+}
+
+fn fig1() -> Scene {
+    load_scene(std::path::Path::new("scenes/fig1/fig1.json")).unwrap()
+}
+
+fn noisy(sigma: f64, trials: usize) -> TrialSettings {
+    TrialSettings {
+        trials,
+        noise: Uncertainty::new(sigma, sigma).unwrap(),
+        ..TrialSettings::default()
+    }
+}
+
+#[test]
+fn trials_are_reproducible_across_thread_counts() {
+    let s = fig1();
+    let sim = RapierSim::default();
+    let plan = planner_by_name("phis+")
+        .unwrap()
+        .plan(&s, &sim, &PlanSettings::default())
+        .unwrap();
+    let seeds = NoiseSeeds::new(0, "fig1.json", "phis+");
+    let t = noisy(0.005, 8);
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| run_trials(&s, &plan.actions, &sim, &seeds, &t, Loop::Open).unwrap())
+    };
+    let (one, two) = (on(1), on(2));
+    assert_eq!(one, two);
+    assert_eq!(one.trials, 8);
+    // Different seeds draw different worlds: at 2 cm some trial must differ.
+    let wide = noisy(0.02, 8);
+    let a = run_trials(&s, &plan.actions, &sim, &seeds, &wide, Loop::Open).unwrap();
+    let b = run_trials(
+        &s,
+        &plan.actions,
+        &sim,
+        &NoiseSeeds::new(1, "fig1.json", "phis+"),
+        &wide,
+        Loop::Open,
+    )
+    .unwrap();
+    assert!(a.successes < 8 || b.successes < 8 || a != b, "{a:?} {b:?}");
+}
+
+/// A planner that records every configuration it is asked to plan from, and
+/// plans with phis+.
+struct Recorder {
+    inner: Box<dyn Planner>,
+    seen: Mutex<Vec<Config>>,
+}
+
+impl Planner for Recorder {
+    fn name(&self) -> &'static str {
+        "recorder"
+    }
+
+    fn plan(&self, scene: &Scene, sim: &dyn Simulator, s: &PlanSettings) -> phpush::Result<Plan> {
+        self.seen.lock().unwrap().push(scene.config());
+        self.inner.plan(scene, sim, s)
+    }
+}
+
+#[test]
+fn the_closed_loop_replans_from_the_observation_not_the_truth() {
+    // phia+ clears random-007 in two pushes, so the loop replans after the first.
+    let s = load_scene(std::path::Path::new("scenes/random/random-007.json")).unwrap();
+    let sim = RapierSim::default();
+    let rec = Recorder {
+        inner: planner_by_name("phia+").unwrap(),
+        seen: Mutex::new(Vec::new()),
+    };
+    let settings = PlanSettings::default();
+    let first = rec.plan(&s, &sim, &settings).unwrap();
+    assert_eq!(
+        rec.seen.lock().unwrap()[0],
+        s.config(),
+        "plans from the nominal"
+    );
+    assert!(first.actions.len() >= 2, "{:?}", first.status);
+    let params = phpush::execute::ExecuteParams {
+        noise: Uncertainty::new(0.004, 0.0).unwrap(),
+        seed: 11,
+        ..Default::default()
+    };
+    let mut observe = ChaCha8Rng::seed_from_u64(12);
+    let e = closed_loop(
+        &s,
+        &first.actions,
+        &rec,
+        &sim,
+        &settings,
+        &sim,
+        &params,
+        &mut observe,
+    )
+    .unwrap();
+    let seen = rec.seen.lock().unwrap();
+    assert!(e.replans >= 1, "no replan: {:?}", e.failure);
+    assert_eq!(seen.len(), 1 + e.replans);
+    let truth = &e.states[0];
+    let observed = &seen[1];
+    assert_ne!(observed, truth, "the replan saw the true world");
+    for (o, t) in observed.obstacles.iter().zip(&truth.obstacles) {
+        assert!(
+            o.distance(*t) < 0.004 * 6.0,
+            "{o} is not a noisy view of {t}"
+        );
+    }
+    assert_eq!(e.actions.len(), e.states.len());
+    assert!(e.actions.len() <= settings.budget.max_depth);
+}
+
+#[test]
+fn the_closed_loop_runs_as_trials() {
+    let s = fig1();
+    let sim = RapierSim::default();
+    let planner = planner_by_name("phia+").unwrap();
+    let settings = PlanSettings::default();
+    let plan = planner.plan(&s, &sim, &settings).unwrap();
+    assert_eq!(plan.status, Status::Solved);
+    let seeds = NoiseSeeds::new(0, "fig1.json", "phia+");
+    let r = Replanner {
+        planner: planner.as_ref(),
+        sim: &sim,
+        settings: &settings,
+    };
+    let t = noisy(0.005, 4);
+    let a = run_trials(&s, &plan.actions, &sim, &seeds, &t, Loop::Closed(r)).unwrap();
+    let b = run_trials(&s, &plan.actions, &sim, &seeds, &t, Loop::Closed(r)).unwrap();
+    assert_eq!(a, b);
+    assert_eq!(a.trials, 4);
+    assert!(a.pushes >= 4, "every trial pushed at least once: {a:?}");
+}
+
+fn phpush(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_phpush"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
+fn lines(path: &std::path::Path) -> Vec<serde_json::Value> {
+    let mut v: Vec<serde_json::Value> = std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    v.sort_by_key(|l| (l["scene"].to_string(), l["planner"].to_string()));
+    v
+}
+
+#[test]
+fn bench_trials_are_the_same_across_jobs_and_shards() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let run = |name: &str, extra: &[&str]| {
+        let out = dir.join(name);
+        let _ = std::fs::remove_file(&out);
+        let mut args = vec![
+            "bench",
+            "scenes/papallas",
+            "--planners",
+            "phia,grtc",
+            "--backend",
+            "cpu",
+            "--pose-noise",
+            "0.005",
+            "--actuation-noise",
+            "0.005",
+            "--trials",
+            "3",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        args.extend_from_slice(extra);
+        let o = phpush(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        lines(&out)
+    };
+    let strip = |v: Vec<serde_json::Value>| -> Vec<serde_json::Value> {
+        v.into_iter()
+            .map(|mut l| {
+                l.as_object_mut().unwrap().remove("planning_time_s");
+                l
+            })
+            .collect()
+    };
+    let full = strip(run("trials-full.jsonl", &["--jobs", "2"]));
+    let one = strip(run("trials-one.jsonl", &["--jobs", "1"]));
+    let mut shards = run("trials-s1.jsonl", &["--shard", "1/2"]);
+    shards.extend(run("trials-s2.jsonl", &["--shard", "2/2"]));
+    shards.sort_by_key(|l| (l["scene"].to_string(), l["planner"].to_string()));
+    let shards = strip(shards);
+    assert_eq!(full.len(), 20);
+    assert!(
+        full.iter()
+            .all(|l| l["trials"] == 3 && l["success_rate"].is_number())
+    );
+    assert_eq!(full, one, "--jobs changed the draws");
+    assert_eq!(full, shards, "sharding changed the draws");
+}
+
+#[test]
+fn bad_trial_settings_exit_2() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["--pose-noise=-0.01"], "pose noise must be"),
+        (&["--actuation-noise", "NaN"], "actuation noise must be"),
+        (&["--actuation-noise", "1e4"], "actuation noise must be"),
+        (&["--trials", "0"], "--trials must be at least 1"),
+    ];
+    for (extra, want) in cases {
+        let mut args = vec!["solve", "scenes/fig1/fig1.json", "--backend", "cpu"];
+        args.extend_from_slice(extra);
+        let o = phpush(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(err.contains(want), "{extra:?}: wanted '{want}' in {err}");
+    }
+}
