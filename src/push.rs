@@ -111,7 +111,8 @@ pub fn cluster_push(
 /// The DESIGN sweep: sideways to the lane outside the shelf, insert, sweep
 /// across until the trailing edge clears Π(X) by r, retract.
 pub fn sweep(scene: &Scene, region: &PathRegion, rect: &Rect, dir: Direction) -> Vec<DVec2> {
-    sweep_at_depth(scene, region, rect, dir, paper_reach(scene, region, rect))
+    let reach = paper_reach(scene, region, rect);
+    sweep_at_depth(scene, region, rect, dir, reach, WALL_CLEARANCE)
 }
 
 /// The paper's insertion depth (local x): past the rectangle by r, but the
@@ -121,16 +122,26 @@ pub fn paper_reach(scene: &Scene, region: &PathRegion, rect: &Rect) -> f64 {
     (rect.max.x + r).min(region.target_local.x - (r + a + TARGET_STANDOFF))
 }
 
-/// The same sweep with the tip inserted to local depth `reach`.
+/// The same sweep with the tip inserted to local depth `reach`, the arm
+/// kept `clearance` off every wall ([`WALL_CLEARANCE`] for the paper's).
 pub fn sweep_at_depth(
     scene: &Scene,
     region: &PathRegion,
     rect: &Rect,
     dir: Direction,
     reach: f64,
+    clearance: f64,
 ) -> Vec<DVec2> {
     let past = scene.arm.radius + scene.object_radius;
-    sweep_ending(scene, region, rect, dir, reach, past, WALL_CLEARANCE)
+    sweep_ending(
+        scene,
+        region,
+        rect,
+        dir,
+        reach,
+        past,
+        (clearance, clearance),
+    )
 }
 
 /// The sweep at depth `reach` stopped as soon as the cylinders it pushes
@@ -144,9 +155,18 @@ pub fn short_sweep(
     rect: &Rect,
     dir: Direction,
     reach: f64,
+    clearance: f64,
 ) -> Option<Vec<DVec2>> {
     let past = SHORT_MARGIN - (scene.arm.radius + scene.object_radius);
-    let w = sweep_ending(scene, region, rect, dir, reach, past, WALL_CLEARANCE);
+    let w = sweep_ending(
+        scene,
+        region,
+        rect,
+        dir,
+        reach,
+        past,
+        (clearance, clearance),
+    );
     let f = &region.frame;
     let (lane, end) = (f.to_local(w[2]).y, f.to_local(w[3]).y);
     (dir.sign() * (end - lane) > LANE_MARGIN).then_some(w)
@@ -165,11 +185,12 @@ pub fn sweep_leaving_room(
     dir: Direction,
     reach: f64,
     rows: usize,
+    clearance: f64,
 ) -> Option<Vec<DVec2>> {
-    let room = WALL_CLEARANCE + 2.0 * scene.object_radius * rows as f64 + ROOM_MARGIN;
-    let full = sweep_at_depth(scene, region, rect, dir, reach);
+    let room = clearance + 2.0 * scene.object_radius * rows as f64 + ROOM_MARGIN;
+    let full = sweep_at_depth(scene, region, rect, dir, reach, clearance);
     let past = scene.arm.radius + scene.object_radius;
-    let short = sweep_ending(scene, region, rect, dir, reach, past, room);
+    let short = sweep_ending(scene, region, rect, dir, reach, past, (clearance, room));
     let f = &region.frame;
     let (end, end_full) = (f.to_local(short[3]).y, f.to_local(full[3]).y);
     let past_centre = dir.sign() * (end - region.centre_y()) > LANE_MARGIN;
@@ -177,7 +198,8 @@ pub fn sweep_leaving_room(
 }
 
 /// The sweep whose arm axis ends `past` beyond Π(X)'s far edge (negative:
-/// inside it), kept `clearance` off every wall.
+/// inside it), its insertion lane kept `clearance.0` and its end
+/// `clearance.1` off every wall.
 fn sweep_ending(
     scene: &Scene,
     region: &PathRegion,
@@ -185,7 +207,7 @@ fn sweep_ending(
     dir: Direction,
     reach: f64,
     past: f64,
-    clearance: f64,
+    clearance: (f64, f64),
 ) -> Vec<DVec2> {
     let (a, r) = (scene.arm.radius, scene.object_radius);
     let s = dir.sign();
@@ -194,12 +216,13 @@ fn sweep_ending(
         Direction::Down => (rect.max.y, region.band.min.y),
     };
     let centre = region.centre_y();
-    let lane = clamp_lateral(
+    let lane = clamp_lateral_to(
         scene,
         &region.frame,
         reach,
         centre,
         near - s * (a + r + LANE_MARGIN),
+        clearance.0,
     );
     let end = clamp_lateral_to(
         scene,
@@ -207,7 +230,7 @@ fn sweep_ending(
         reach,
         centre,
         far + s * past,
-        clearance,
+        clearance.1,
     );
     let f = &region.frame;
     vec![

@@ -46,6 +46,14 @@ pub struct PlanOpts {
     /// always run as well).
     #[arg(long, default_value_t = TrialSettings::default().trials)]
     pub trials: usize,
+    /// Particles per belief of the robust planners (rphia, rphis): each
+    /// candidate push is simulated on every one.
+    #[arg(long, default_value_t = PlanSettings::default().particles)]
+    pub particles: usize,
+    /// Share of their particles the robust planners must bring to the goal,
+    /// in (0, 1].
+    #[arg(long, default_value_t = PlanSettings::default().confidence)]
+    pub confidence: f64,
     /// Run the trials as a robot does: execute one push, observe the world
     /// through fresh pose noise, replan from the observation with the same
     /// planner, up to --max-depth pushes in all.
@@ -74,8 +82,23 @@ impl PlanOpts {
             }
         };
         let time = ok("time-limit", self.time_limit)?;
-        self.trial_settings()?;
+        let trials = self.trial_settings()?;
+        if self.particles == 0 || self.particles > MAX_PARTICLES {
+            return Err(Error::Input(format!(
+                "--particles must be between 1 and {MAX_PARTICLES}, got {}",
+                self.particles
+            )));
+        }
+        if !(self.confidence > 0.0 && self.confidence <= 1.0) {
+            return Err(Error::Input(format!(
+                "--confidence must be in (0, 1], got {}",
+                self.confidence
+            )));
+        }
         Ok(PlanSettings {
+            uncertainty: trials.noise,
+            particles: self.particles,
+            confidence: self.confidence,
             budget: Budget {
                 time: Duration::from_secs_f64(time),
                 max_nodes: self.max_nodes,
@@ -116,13 +139,15 @@ impl PlanOpts {
 
 /// Most trials a plan may take: each is a full execution in 3D.
 const MAX_TRIALS: usize = 100_000;
+/// Most particles per belief: each multiplies every search layer's batch.
+const MAX_PARTICLES: usize = 4096;
 
 /// Plans a push sequence for one scene, then executes it on rapier.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// The scene file.
     scene: PathBuf,
-    /// phia, phis, phia+, phis+, ooa, grtc or random.
+    /// phia, phis, phia+, phis+, rphia, rphis, ooa, grtc or random.
     #[arg(long, default_value = "phis+")]
     planner: String,
     #[command(flatten)]
@@ -270,6 +295,7 @@ fn solve_json(
         "execution_time_s": exec.execution_time,
         "nodes_expanded": plan.nodes_expanded,
         "rejected_pushes": plan.rejected,
+        "plan_probability": plan.probability,
         "backend": info,
         "evaluator": exec.evaluator,
     })

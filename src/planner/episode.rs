@@ -59,6 +59,7 @@ impl<'a> Episode<'a> {
             nodes_expanded: self.nodes,
             planning_time: self.clock.elapsed(),
             rejected: self.rejected,
+            probability: None,
         }
     }
 }

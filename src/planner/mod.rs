@@ -5,11 +5,13 @@
 //! solve and a [`Status`] for outcomes that are not errors.
 
 mod action;
+mod belief;
 mod episode;
 mod greedy;
 mod grtc;
 mod phis;
 mod primitives;
+mod rphia;
 mod transition;
 
 pub use action::{Action, Primitive};
@@ -17,7 +19,10 @@ pub(crate) use greedy::home as home_of;
 pub use greedy::{Greedy, GreedyRule};
 pub use grtc::Grtc;
 pub use phis::{Phis, PhisSearch};
-pub use primitives::{Candidate, PrimitiveSet, candidate_actions, root_candidates};
+pub use primitives::{
+    Candidate, PrimitiveSet, candidate_actions, robust_candidates, root_candidates,
+};
+pub use rphia::Rphia;
 pub use transition::{Transition, judge};
 
 use std::time::{Duration, Instant};
@@ -29,6 +34,7 @@ use crate::analysis::TopologyParams;
 use crate::error::{Error, Result};
 use crate::scene::Scene;
 use crate::sim::{Job, Outcome, Simulator};
+use crate::uncertainty::Uncertainty;
 
 /// Limits that stop a solve.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -60,8 +66,19 @@ pub struct PlanSettings {
     pub topology: TopologyParams,
     /// A push that moves the target further than this from its start fails (m).
     pub max_target_shift: f64,
-    /// Seed of the planners that sample (GRTC, random).
+    /// Seed of the planners that sample (GRTC, random, and the robust
+    /// planners' particles).
     pub seed: u64,
+    /// The noise the robust planners (`rphia`, `rphis`) plan against: the
+    /// same model execution trials draw from.
+    pub uncertainty: Uncertainty,
+    /// Particles per belief of the robust planners (K).
+    pub particles: usize,
+    /// Share of particles a robust plan must bring to the goal, in (0, 1].
+    pub confidence: f64,
+    /// Most nodes of a layer `rphis` expands, the likeliest first: each
+    /// costs a batch of candidates × particles.
+    pub beam: usize,
 }
 
 impl Default for PlanSettings {
@@ -71,6 +88,10 @@ impl Default for PlanSettings {
             topology: TopologyParams::default(),
             max_target_shift: 0.05,
             seed: 0,
+            uncertainty: Uncertainty::default(),
+            particles: 16,
+            confidence: 0.9,
+            beam: 4,
         }
     }
 }
@@ -100,6 +121,9 @@ pub struct Plan {
     pub planning_time: Duration,
     /// Simulated pushes the planner rejected, by reason.
     pub rejected: Rejections,
+    /// The robust planners' estimate that the plan succeeds: the share of
+    /// their particles it brings to the goal (`None` for the others).
+    pub probability: Option<f64>,
 }
 
 /// Counts of rejected pushes by reason, for diagnosing failures.
@@ -129,7 +153,9 @@ pub trait Planner: Send + Sync {
 }
 
 /// Every planner name, in table order.
-pub const PLANNER_NAMES: &[&str] = &["phia", "phis", "phia+", "phis+", "ooa", "grtc", "random"];
+pub const PLANNER_NAMES: &[&str] = &[
+    "phia", "phis", "phia+", "phis+", "rphia", "rphis", "ooa", "grtc", "random",
+];
 
 /// The planner called `name`.
 pub fn planner_by_name(name: &str) -> Result<Box<dyn Planner>> {
@@ -140,6 +166,8 @@ pub fn planner_by_name(name: &str) -> Result<Box<dyn Planner>> {
         "random" => Box::new(Greedy::new(GreedyRule::Random, PrimitiveSet::Paper)),
         "phis" => Box::new(Phis::new(PrimitiveSet::Paper)),
         "phis+" => Box::new(Phis::new(PrimitiveSet::Plus)),
+        "rphia" => Box::new(Rphia),
+        "rphis" => Box::new(Phis::robust()),
         "grtc" => Box::new(Grtc::default()),
         _ => {
             return Err(Error::Input(format!(

@@ -1,39 +1,62 @@
 use glam::DVec2;
 
+use super::belief::{Belief, Model, particle_seeds};
 use super::greedy::home;
-use super::{Action, Clock, Plan, PlanSettings, Planner, PrimitiveSet, Status, judge};
+use super::{Action, Clock, Plan, PlanSettings, Planner, PrimitiveSet, Status, Transition, judge};
 use crate::analysis::Analysis;
 use crate::error::Result;
-use crate::planner::candidate_actions;
-use crate::reach::{is_goal, reach_path};
+use crate::reach::reach_path;
 use crate::scene::{Config, Scene};
 use crate::sim::{Job, Outcome, Simulator, polyline_length};
+use crate::uncertainty::{NoiseSeeds, Stream};
 
 /// PHIS (Algorithm 5): breadth-first over every radius of R_{ν,h}, each layer
 /// one simulator batch; the answer is the successful path with the least
 /// execution time.
+///
+/// Robust PHIS (`rphis`) searches the same tree over beliefs: every node
+/// holds K particles ([`PlanSettings::particles`]) drawn from
+/// [`PlanSettings::uncertainty`], each candidate push is simulated on every
+/// particle with its own actuation noise, and a node is a goal when the
+/// share of particles with an empty Π(X) and a clear reach reaches
+/// [`PlanSettings::confidence`]. It returns the cheapest such plan, and
+/// otherwise the most likely one, with its probability.
 #[derive(Clone, Debug)]
 pub struct Phis {
     set: PrimitiveSet,
+    robust: bool,
 }
 
 impl Phis {
     /// PHIS over `set`.
     pub fn new(set: PrimitiveSet) -> Self {
-        Phis { set }
+        Phis { set, robust: false }
+    }
+
+    /// Robust PHIS over the improved primitive set.
+    pub fn robust() -> Self {
+        Phis {
+            set: PrimitiveSet::Plus,
+            robust: true,
+        }
     }
 }
 
 impl Planner for Phis {
     fn name(&self) -> &'static str {
-        match self.set {
-            PrimitiveSet::Paper => "phis",
-            PrimitiveSet::Plus => "phis+",
+        match (self.robust, self.set) {
+            (true, _) => "rphis",
+            (false, PrimitiveSet::Paper) => "phis",
+            (false, PrimitiveSet::Plus) => "phis+",
         }
     }
 
     fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan> {
-        let mut search = PhisSearch::new(scene, *settings, self.set);
+        let mut search = if self.robust {
+            PhisSearch::robust(scene, *settings)
+        } else {
+            PhisSearch::new(scene, *settings, self.set)
+        };
         while search.expand() > 0 {
             let outcomes = sim.run_within(&search.jobs(), search.clock.deadline())?;
             search.absorb(outcomes);
@@ -44,7 +67,7 @@ impl Planner for Phis {
 
 #[derive(Clone, Debug)]
 struct Node {
-    config: Config,
+    belief: Belief,
     /// Arm path length so far (m).
     cost: f64,
     /// Where the arm is.
@@ -52,9 +75,41 @@ struct Node {
     parent: Option<usize>,
     action: Option<Action>,
     depth: usize,
-    /// [`progress`] of `config`, kept so each child compares against it
+    /// [`Belief::progress`], kept so each child compares against it
     /// without recomputing its parent's region and reach.
-    progress: (usize, usize),
+    progress: (f64, f64),
+}
+
+/// A candidate push of a node, its path on each of the node's alive
+/// particles, and the outcomes simulated so far. A robust search screens:
+/// it simulates a candidate on its node's first particle, and on the others
+/// only if that broke no rule, so pushes that fail outright cost one
+/// rollout, not K.
+#[derive(Clone, Debug)]
+struct Pending {
+    node: usize,
+    action: Action,
+    paths: Vec<Vec<DVec2>>,
+    done: Vec<Outcome>,
+}
+
+impl Pending {
+    /// The particles to simulate this round: the first, then the rest.
+    fn wanted(&self) -> std::ops::Range<usize> {
+        if self.done.is_empty() {
+            0..1
+        } else {
+            self.done.len()..self.paths.len()
+        }
+    }
+}
+
+/// A goal node's share of particles at the goal and its total arm path.
+#[derive(Clone, Copy, Debug)]
+struct Found {
+    share: f64,
+    cost: f64,
+    node: usize,
 }
 
 /// One PHIS search as a state machine, so a bench can put the layers of many
@@ -66,10 +121,19 @@ pub struct PhisSearch<'a> {
     settings: PlanSettings,
     set: PrimitiveSet,
     clock: Clock,
+    model: Model,
+    seeds: NoiseSeeds,
     nodes: Vec<Node>,
     layer: Vec<usize>,
-    pending: Vec<(usize, Action)>,
-    best: Option<(f64, usize)>,
+    /// Candidates to simulate now.
+    pending: Vec<Pending>,
+    /// Candidates that passed the screen, to simulate on their other
+    /// particles next round.
+    screened: Vec<Pending>,
+    /// The cheapest node that meets the confidence.
+    best: Option<Found>,
+    /// The likeliest node short of it (robust searches only).
+    likely: Option<Found>,
     expanded: usize,
     budget_hit: bool,
     rejected: super::Rejections,
@@ -79,13 +143,6 @@ pub struct PhisSearch<'a> {
     /// 0.1 mm grid): different pushes often leave the same state, and a
     /// state reached again at no less cost has nothing new below it.
     reached: std::collections::HashMap<Vec<[i64; 2]>, f64>,
-}
-
-/// How far a configuration is from the goal: obstacles in Π(X), then
-/// obstacles on the straight reach.
-fn progress(scene: &Scene, c: &Config) -> (usize, usize) {
-    let in_region = crate::region::path_region(scene, c).obstacles.len();
-    (in_region, crate::reach::reach_blockers(scene, c).len())
 }
 
 /// A configuration on a grid of [`crate::sim::MOVE_TOL`].
@@ -103,10 +160,32 @@ fn state_key(c: &Config) -> Vec<[i64; 2]> {
 impl<'a> PhisSearch<'a> {
     /// A search from the scene's initial configuration.
     pub fn new(scene: &'a Scene, settings: PlanSettings, set: PrimitiveSet) -> Self {
-        let config = scene.config();
+        let name = if set == PrimitiveSet::Plus {
+            "phis+"
+        } else {
+            "phis"
+        };
+        Self::with_model(scene, settings, set, Model::exact(), name)
+    }
+
+    /// A robust PHIS search (`rphis`) over beliefs.
+    pub fn robust(scene: &'a Scene, settings: PlanSettings) -> Self {
+        let model = Model::robust(&settings);
+        Self::with_model(scene, settings, PrimitiveSet::Plus, model, "rphis")
+    }
+
+    fn with_model(
+        scene: &'a Scene,
+        settings: PlanSettings,
+        set: PrimitiveSet,
+        model: Model,
+        name: &str,
+    ) -> Self {
+        let seeds = particle_seeds(scene, &settings, name);
+        let belief = Belief::root(scene, &model, &seeds);
         let root = Node {
-            progress: progress(scene, &config),
-            config,
+            progress: belief.progress(scene),
+            belief,
             cost: 0.0,
             at: home(scene),
             parent: None,
@@ -118,10 +197,14 @@ impl<'a> PhisSearch<'a> {
             settings,
             set,
             clock: Clock::start(settings.budget.time),
+            model,
+            seeds,
             nodes: vec![root],
             layer: vec![0],
             pending: Vec::new(),
+            screened: Vec::new(),
             best: None,
+            likely: None,
             expanded: 0,
             budget_hit: false,
             rejected: super::Rejections::new(),
@@ -131,30 +214,94 @@ impl<'a> PhisSearch<'a> {
     }
 
     fn beaten(&self, cost: f64) -> bool {
-        self.best.is_some_and(|(b, _)| cost >= b)
+        self.best.is_some_and(|b| cost >= b.cost)
+    }
+
+    /// A belief that keeps this share of its particles alive can still
+    /// give a better plan than the ones found.
+    fn promising(&self, alive_share: f64) -> bool {
+        match (self.best, self.likely) {
+            (Some(_), _) => alive_share >= self.model.confidence,
+            (None, Some(l)) => alive_share > l.share,
+            (None, None) => true,
+        }
+    }
+
+    /// Records `n` if some of its particles are at the goal; true when it
+    /// meets the confidence (a goal: not expanded further).
+    fn goal_test(&mut self, n: usize) -> bool {
+        let node = &self.nodes[n];
+        let share = node.belief.goal_share(self.scene);
+        if share <= 0.0 {
+            return false;
+        }
+        let reach = reach_path(self.scene, &node.belief.nominal);
+        let cost = node.cost + node.at.distance(reach[0]) + polyline_length(&reach);
+        let found = Found {
+            share,
+            cost,
+            node: n,
+        };
+        if share >= self.model.confidence {
+            if !self.beaten(cost) {
+                self.best = Some(found);
+            }
+            return true;
+        }
+        let better = self
+            .likely
+            .is_none_or(|l| (share, -cost) > (l.share, -l.cost));
+        if better {
+            self.likely = Some(found);
+        }
+        false
+    }
+
+    /// The nodes of a layer a robust search expands: at most
+    /// [`Model::beam`], the likeliest first, then those with the fewest
+    /// blockers, then the cheapest. Cutting a layer makes the search
+    /// incomplete, so it counts as a budget.
+    fn beam(&mut self, mut open: Vec<usize>) -> Vec<usize> {
+        if open.len() <= self.model.beam {
+            return open;
+        }
+        let key = |n: &Node| {
+            let (a, b) = n.progress;
+            [-n.belief.alive_share(), a, b, n.cost]
+        };
+        open.sort_by(|&x, &y| {
+            let (kx, ky) = (key(&self.nodes[x]), key(&self.nodes[y]));
+            kx.iter()
+                .zip(&ky)
+                .map(|(a, b)| a.total_cmp(b))
+                .find(|o| o.is_ne())
+                .unwrap_or(std::cmp::Ordering::Equal)
+        });
+        open.truncate(self.model.beam);
+        self.budget_hit = true;
+        open
     }
 
     /// Goal-tests the current layer and expands what is left of it; returns
     /// the number of children to simulate, 0 when the search is over.
     pub fn expand(&mut self) -> usize {
         if self.clock.expired() {
-            self.budget_hit |= !self.layer.is_empty();
+            self.budget_hit |= !self.layer.is_empty() || !self.screened.is_empty();
             self.layer.clear();
+            self.screened.clear();
+        }
+        if !self.screened.is_empty() {
+            self.pending = std::mem::take(&mut self.screened);
+            return self.pending.iter().map(|p| p.wanted().len()).sum();
         }
         let budget = self.settings.budget;
-        for n in std::mem::take(&mut self.layer) {
+        let layer = std::mem::take(&mut self.layer);
+        let open: Vec<usize> = layer
+            .into_iter()
+            .filter(|&n| !(self.beaten(self.nodes[n].cost) || self.goal_test(n)))
+            .collect();
+        for n in self.beam(open) {
             let node = &self.nodes[n];
-            if self.beaten(node.cost) {
-                continue;
-            }
-            if is_goal(self.scene, &node.config) {
-                let reach = reach_path(self.scene, &node.config);
-                let total = node.cost + node.at.distance(reach[0]) + polyline_length(&reach);
-                if !self.beaten(total) {
-                    self.best = Some((total, n));
-                }
-                continue;
-            }
             // The clock is checked per node too, so a wide layer cannot overrun it.
             let out_of_time = self.clock.expired();
             if out_of_time || node.depth >= budget.max_depth || self.expanded >= budget.max_nodes {
@@ -162,18 +309,28 @@ impl<'a> PhisSearch<'a> {
                 continue;
             }
             self.expanded += 1;
-            let an = Analysis::new(self.scene, &node.config, &self.settings.topology);
+            let an = Analysis::new(self.scene, &node.belief.nominal, &self.settings.topology);
             let (cost, at) = (node.cost, node.at);
-            for a in candidate_actions(self.scene, &node.config, &an, self.set) {
+            // Each node draws its pushes' actuation noise from its own seed,
+            // so the draws do not depend on how layers are batched.
+            let mut rng = self.seeds.rng(Stream::Particles, 1 + n as u64);
+            let nominal = &node.belief.nominal;
+            for a in self.model.candidates(self.scene, nominal, &an, self.set) {
                 if !self.beaten(cost + a.path_length(at)) {
-                    self.pending.push((n, a));
+                    let paths = node.belief.paths(&a, &self.model.noise, &mut rng);
+                    self.pending.push(Pending {
+                        node: n,
+                        action: a,
+                        paths,
+                        done: Vec::new(),
+                    });
                 }
             }
         }
         if self.pending.is_empty() && self.done_at.is_none() {
             self.done_at = Some(self.clock.elapsed());
         }
-        self.pending.len()
+        self.pending.iter().map(|p| p.wanted().len()).sum()
     }
 
     /// The simulator jobs of the children [`PhisSearch::expand`] found; they
@@ -181,7 +338,14 @@ impl<'a> PhisSearch<'a> {
     pub fn jobs(&self) -> Vec<Job<'_>> {
         self.pending
             .iter()
-            .map(|(n, a)| a.job(self.scene, &self.nodes[*n].config))
+            .flat_map(|p| {
+                let range = p.wanted();
+                let belief = &self.nodes[p.node].belief;
+                belief
+                    .jobs(self.scene, &p.action, &p.paths)
+                    .skip(range.start)
+                    .take(range.len())
+            })
             .collect()
     }
 
@@ -189,48 +353,72 @@ impl<'a> PhisSearch<'a> {
     /// `None` (or a missing outcome) is a job the time limit cut off.
     pub fn absorb(&mut self, outcomes: Vec<Option<Outcome>>) {
         let pending = std::mem::take(&mut self.pending);
-        if outcomes.len() < pending.len() || outcomes.iter().any(Option::is_none) {
+        let wanted: usize = pending.iter().map(|p| p.wanted().len()).sum();
+        if outcomes.len() < wanted || outcomes.iter().any(Option::is_none) {
             self.budget_hit = true;
         }
-        for ((n, a), out) in pending.into_iter().zip(outcomes) {
-            let Some(out) = out else { continue };
-            if let Some(config) =
-                super::note(&mut self.rejected, judge(self.scene, &self.settings, &out))
-            {
-                let parent = &self.nodes[n];
-                // The plus set's many sweeps move clusters about without
-                // clearing them; a child that leaves no fewer blockers than
-                // its parent is not searched below (the paper set keeps the
-                // paper's full tree).
-                let reached = progress(self.scene, &config);
-                if self.set == PrimitiveSet::Plus && reached >= parent.progress {
-                    *self.rejected.entry("no fewer blockers").or_default() += 1;
-                    continue;
+        let mut outcomes = outcomes.into_iter();
+        for mut p in pending {
+            let range = p.wanted();
+            let outs: Option<Vec<Outcome>> = outcomes.by_ref().take(range.len()).collect();
+            let Some(outs) = outs.filter(|o| o.len() == range.len()) else {
+                continue;
+            };
+            p.done.extend(outs);
+            if p.done.len() < p.paths.len() {
+                let first = judge(self.scene, &self.settings, &p.done[0]);
+                if matches!(first, Transition::Failed(_)) {
+                    super::note(&mut self.rejected, first);
+                } else {
+                    self.screened.push(p);
                 }
-                let cost = parent.cost + a.path_length(parent.at);
-                match self.reached.entry(state_key(&config)) {
-                    std::collections::hash_map::Entry::Occupied(mut e) => {
-                        if *e.get() <= cost {
-                            continue;
-                        }
-                        e.insert(cost);
-                    }
-                    std::collections::hash_map::Entry::Vacant(e) => {
-                        e.insert(cost);
-                    }
-                }
-                let node = Node {
-                    progress: reached,
-                    config,
-                    cost,
-                    at: a.end(parent.at),
-                    parent: Some(n),
-                    depth: parent.depth + 1,
-                    action: Some(a),
-                };
-                self.layer.push(self.nodes.len());
-                self.nodes.push(node);
+                continue;
             }
+            let (n, a) = (p.node, p.action);
+            let parent = &self.nodes[n];
+            let Some(belief) =
+                parent
+                    .belief
+                    .after(self.scene, &self.settings, &p.done, &mut self.rejected)
+            else {
+                continue;
+            };
+            if !self.promising(belief.alive_share()) {
+                *self.rejected.entry("too likely to fail").or_default() += 1;
+                continue;
+            }
+            // The plus set's many sweeps move clusters about without
+            // clearing them; a child that leaves no fewer blockers than its
+            // parent is not searched below (the paper set keeps the paper's
+            // full tree).
+            let reached = belief.progress(self.scene);
+            if self.set == PrimitiveSet::Plus && reached >= parent.progress {
+                *self.rejected.entry("no fewer blockers").or_default() += 1;
+                continue;
+            }
+            let cost = parent.cost + a.path_length(parent.at);
+            match self.reached.entry(state_key(&belief.nominal)) {
+                std::collections::hash_map::Entry::Occupied(mut e) => {
+                    if *e.get() <= cost {
+                        continue;
+                    }
+                    e.insert(cost);
+                }
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    e.insert(cost);
+                }
+            }
+            let node = Node {
+                progress: reached,
+                belief,
+                cost,
+                at: a.end(parent.at),
+                parent: Some(n),
+                depth: parent.depth + 1,
+                action: Some(a),
+            };
+            self.layer.push(self.nodes.len());
+            self.nodes.push(node);
         }
     }
 
@@ -241,8 +429,9 @@ impl<'a> PhisSearch<'a> {
             (None, true) => Status::Budget,
             (None, false) => Status::Infeasible,
         };
+        let answer = self.best.or(self.likely);
         let mut actions = Vec::new();
-        let mut cur = self.best.map(|(_, n)| n);
+        let mut cur = answer.map(|f| f.node);
         while let Some(n) = cur {
             if let Some(a) = &self.nodes[n].action {
                 actions.push(a.clone());
@@ -256,6 +445,7 @@ impl<'a> PhisSearch<'a> {
             nodes_expanded: self.expanded,
             planning_time: self.done_at.unwrap_or_else(|| self.clock.elapsed()),
             rejected: self.rejected,
+            probability: (self.model != Model::exact()).then(|| answer.map_or(0.0, |f| f.share)),
         }
     }
 }

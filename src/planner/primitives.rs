@@ -4,6 +4,7 @@ use crate::push::{
     Direction, cluster_push, paper_reach, short_sweep, sweep_at_depth, sweep_leaving_room,
 };
 use crate::scene::{Config, Scene};
+use crate::walls::WALL_CLEARANCE;
 
 /// Which pushes a planner may choose among.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -23,6 +24,37 @@ pub fn candidate_actions(
     analysis: &Analysis,
     set: PrimitiveSet,
 ) -> Vec<Action> {
+    candidates(scene, config, analysis, set, &[WALL_CLEARANCE])
+}
+
+/// The plus set, and every sweep of it again with the arm kept
+/// `wall_margin` further off the walls: the plans of the robust planners,
+/// whose arm misses its waypoints by the actuation noise (they take three
+/// standard deviations). With no margin, the plus set itself.
+pub fn robust_candidates(
+    scene: &Scene,
+    config: &Config,
+    analysis: &Analysis,
+    wall_margin: f64,
+) -> Vec<Action> {
+    let clearances = [WALL_CLEARANCE, WALL_CLEARANCE + wall_margin];
+    let n = if wall_margin > 0.0 { 2 } else { 1 };
+    candidates(
+        scene,
+        config,
+        analysis,
+        PrimitiveSet::Plus,
+        &clearances[..n],
+    )
+}
+
+fn candidates(
+    scene: &Scene,
+    config: &Config,
+    analysis: &Analysis,
+    set: PrimitiveSet,
+    clearances: &[f64],
+) -> Vec<Action> {
     let heading = analysis.region.frame.heading();
     let mut out = Vec::new();
     for push in analysis.pushes(scene, config) {
@@ -32,40 +64,14 @@ pub fn candidate_actions(
         if set == PrimitiveSet::Paper {
             continue;
         }
-        let region = &analysis.region;
-        let shallow = paper_reach(scene, region, &rect);
-        let deep = rect.max.x + scene.object_radius;
-        for dir in [Direction::Up, Direction::Down] {
+        for &c in &clearances[1..] {
             let mut p = push.clone();
-            p.direction = dir;
-            let mut add = |primitive, waypoints| {
-                let mut q = p.clone();
-                q.waypoints = waypoints;
-                out.push(Action::from_push(q, primitive, heading));
-            };
-            if dir != push.direction {
-                add(
-                    Primitive::ReverseSweep,
-                    sweep_at_depth(scene, region, &rect, dir, shallow),
-                );
-            }
-            add(
-                Primitive::DeepSweep,
-                sweep_at_depth(scene, region, &rect, dir, deep),
-            );
-            // Each depth again, stopped short of the wall with room for the
-            // group, and stopped once the group is just out of Π(X).
-            for depth in [shallow, deep] {
-                let most = push.objects.len().clamp(1, 3);
-                for k in std::iter::once(1).chain((most > 1).then_some(most)) {
-                    if let Some(w) = sweep_leaving_room(scene, region, &rect, dir, depth, k) {
-                        add(Primitive::RoomSweep, w);
-                    }
-                }
-                if let Some(w) = short_sweep(scene, region, &rect, dir, depth) {
-                    add(Primitive::ShortSweep, w);
-                }
-            }
+            let reach = paper_reach(scene, &analysis.region, &rect);
+            p.waypoints = sweep_at_depth(scene, &analysis.region, &rect, p.direction, reach, c);
+            out.push(Action::from_push(p, Primitive::Sweep, heading));
+        }
+        for &c in clearances {
+            plus_primitives(scene, analysis, &push, c, &mut out);
         }
     }
     // Where the cluster lies well short of the target, the deep and the
@@ -77,6 +83,55 @@ pub fn candidate_actions(
         }
     }
     unique
+}
+
+/// The improved primitives for one cluster push, the arm kept `clearance`
+/// off the walls.
+fn plus_primitives(
+    scene: &Scene,
+    analysis: &Analysis,
+    push: &crate::push::Push,
+    clearance: f64,
+    out: &mut Vec<Action>,
+) {
+    let heading = analysis.region.frame.heading();
+    let rect = push.rect;
+    let region = &analysis.region;
+    let shallow = paper_reach(scene, region, &rect);
+    let deep = rect.max.x + scene.object_radius;
+    for dir in [Direction::Up, Direction::Down] {
+        let mut p = push.clone();
+        p.direction = dir;
+        let mut add = |primitive, waypoints| {
+            let mut q = p.clone();
+            q.waypoints = waypoints;
+            out.push(Action::from_push(q, primitive, heading));
+        };
+        if dir != push.direction {
+            add(
+                Primitive::ReverseSweep,
+                sweep_at_depth(scene, region, &rect, dir, shallow, clearance),
+            );
+        }
+        add(
+            Primitive::DeepSweep,
+            sweep_at_depth(scene, region, &rect, dir, deep, clearance),
+        );
+        // Each depth again, stopped short of the wall with room for the
+        // group, and stopped once the group is just out of Π(X).
+        for depth in [shallow, deep] {
+            let most = push.objects.len().clamp(1, 3);
+            for k in std::iter::once(1).chain((most > 1).then_some(most)) {
+                if let Some(w) = sweep_leaving_room(scene, region, &rect, dir, depth, k, clearance)
+                {
+                    add(Primitive::RoomSweep, w);
+                }
+            }
+            if let Some(w) = short_sweep(scene, region, &rect, dir, depth, clearance) {
+                add(Primitive::ShortSweep, w);
+            }
+        }
+    }
 }
 
 /// Two arm paths within a micrometre of each other, waypoint by waypoint.

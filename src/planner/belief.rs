@@ -1,0 +1,211 @@
+use glam::DVec2;
+use rand_chacha::ChaCha8Rng;
+
+use super::{Action, PlanSettings, PrimitiveSet, Rejections, Transition, judge, note};
+use crate::analysis::Analysis;
+use crate::reach::is_goal;
+use crate::scene::{Config, Scene};
+use crate::sim::{Job, Outcome};
+use crate::uncertainty::{NoiseSeeds, Stream, Uncertainty};
+
+/// How a search models the world: the exact nominal (the paper's planners
+/// and the `+` ones), or a belief of particles (`rphia`, `rphis`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Model {
+    /// Particles drawn at the root.
+    pub particles: usize,
+    /// The noise they are drawn with, and each push's actuation noise.
+    pub noise: Uncertainty,
+    /// Share of particles that must reach the goal.
+    pub confidence: f64,
+    /// Most nodes of a PHIS layer expanded (unbounded for the exact model).
+    pub beam: usize,
+}
+
+/// How many actuation standard deviations the robust planners' extra sweeps
+/// keep off the walls, beyond the paper's 1 mm.
+pub(crate) const WALL_MARGIN_SIGMAS: f64 = 3.0;
+
+impl Model {
+    /// One exact particle: success is the nominal's.
+    pub fn exact() -> Self {
+        Model {
+            particles: 1,
+            noise: Uncertainty::default(),
+            confidence: 1.0,
+            beam: usize::MAX,
+        }
+    }
+
+    /// The candidate pushes from `config`: `set` for an exact model; for a
+    /// noisy one the plus set, and its sweeps again kept
+    /// [`WALL_MARGIN_SIGMAS`] actuation deviations further off the walls.
+    pub fn candidates(
+        &self,
+        scene: &Scene,
+        config: &Config,
+        an: &Analysis,
+        set: PrimitiveSet,
+    ) -> Vec<Action> {
+        if self.noise.is_exact() {
+            super::candidate_actions(scene, config, an, set)
+        } else {
+            let margin = WALL_MARGIN_SIGMAS * self.noise.actuation;
+            super::robust_candidates(scene, config, an, margin)
+        }
+    }
+
+    /// The robust planners' model from the settings. Without noise every
+    /// particle would be the nominal, so one is drawn.
+    pub fn robust(s: &PlanSettings) -> Self {
+        Model {
+            particles: if s.uncertainty.is_exact() {
+                1
+            } else {
+                s.particles.max(1)
+            },
+            noise: s.uncertainty,
+            confidence: s.confidence,
+            beam: if s.uncertainty.is_exact() {
+                usize::MAX
+            } else {
+                s.beam.max(1)
+            },
+        }
+    }
+}
+
+/// What a search knows of one configuration: the particles that broke no
+/// rule so far, out of those drawn at the root, and the nominal that
+/// candidate pushes are generated from (the alive particles' mean).
+#[derive(Clone, Debug)]
+pub(crate) struct Belief {
+    pub alive: Vec<Config>,
+    pub drawn: usize,
+    pub nominal: Config,
+}
+
+/// The seeds of a planner's own draws: the Particles stream, never the
+/// executor's.
+pub(crate) fn particle_seeds(scene: &Scene, s: &PlanSettings, planner: &str) -> NoiseSeeds {
+    NoiseSeeds::new(s.seed, &scene.name, planner)
+}
+
+impl Belief {
+    /// The root: the scene's nominal poses and `model.particles` draws
+    /// around them (particle draw 0 of `seeds`).
+    pub fn root(scene: &Scene, model: &Model, seeds: &NoiseSeeds) -> Self {
+        let nominal = scene.config();
+        let mut rng = seeds.rng(Stream::Particles, 0);
+        let alive = (0..model.particles)
+            .map(|_| model.noise.sample_config(scene, &nominal, &mut rng))
+            .collect();
+        Belief {
+            alive,
+            drawn: model.particles,
+            nominal,
+        }
+    }
+
+    /// Share of the drawn particles still alive: no descendant can reach
+    /// the goal on more.
+    pub fn alive_share(&self) -> f64 {
+        self.alive.len() as f64 / self.drawn as f64
+    }
+
+    /// Share of the drawn particles with an empty Π(X) and a clear reach.
+    pub fn goal_share(&self, scene: &Scene) -> f64 {
+        let n = self.alive.iter().filter(|c| is_goal(scene, c)).count();
+        n as f64 / self.drawn as f64
+    }
+
+    /// Mean over the alive particles of (obstacles in Π(X), reach blockers).
+    pub fn progress(&self, scene: &Scene) -> (f64, f64) {
+        let (mut a, mut b) = (0.0, 0.0);
+        for c in &self.alive {
+            a += crate::region::path_region(scene, c).obstacles.len() as f64;
+            b += crate::reach::reach_blockers(scene, c).len() as f64;
+        }
+        let n = self.alive.len().max(1) as f64;
+        (a / n, b / n)
+    }
+
+    /// `action`'s waypoints as each alive particle's arm executes them.
+    pub fn paths(
+        &self,
+        action: &Action,
+        noise: &Uncertainty,
+        rng: &mut ChaCha8Rng,
+    ) -> Vec<Vec<DVec2>> {
+        self.alive
+            .iter()
+            .map(|_| noise.sample_path(&action.waypoints, rng))
+            .collect()
+    }
+
+    /// One job per alive particle, on its own path.
+    pub fn jobs<'a>(
+        &'a self,
+        scene: &'a Scene,
+        action: &Action,
+        paths: &'a [Vec<DVec2>],
+    ) -> impl Iterator<Item = Job<'a>> {
+        let heading = action.heading;
+        self.alive.iter().zip(paths).map(move |(start, path)| Job {
+            scene,
+            start,
+            path,
+            heading,
+        })
+    }
+
+    /// The belief after a push with these outcomes (one per alive particle,
+    /// in order): a particle on which it broke a rule dies. `None` when none
+    /// is left, or when nothing moved on any (a failure in the paper's
+    /// sense); the reasons go to `rejected`.
+    pub fn after(
+        &self,
+        scene: &Scene,
+        settings: &PlanSettings,
+        outcomes: &[Outcome],
+        rejected: &mut Rejections,
+    ) -> Option<Belief> {
+        let mut alive = Vec::with_capacity(outcomes.len());
+        let mut moved = false;
+        for (c, out) in self.alive.iter().zip(outcomes) {
+            match judge(scene, settings, out) {
+                Transition::Moved(next) => {
+                    moved = true;
+                    alive.push(next);
+                }
+                Transition::Unchanged => alive.push(c.clone()),
+                failed => {
+                    note(rejected, failed);
+                }
+            }
+        }
+        if alive.is_empty() {
+            return None;
+        }
+        if !moved {
+            note(rejected, Transition::Unchanged);
+            return None;
+        }
+        Some(Belief {
+            nominal: mean(&alive),
+            alive,
+            drawn: self.drawn,
+        })
+    }
+}
+
+/// The per-disc mean of some configurations.
+fn mean(cs: &[Config]) -> Config {
+    let n = cs.len() as f64;
+    let mut m = cs[0].clone();
+    m.target = cs.iter().map(|c| c.target).sum::<DVec2>() / n;
+    for (i, p) in m.obstacles.iter_mut().enumerate() {
+        *p = cs.iter().map(|c| c.obstacles[i]).sum::<DVec2>() / n;
+    }
+    m
+}

@@ -1,0 +1,135 @@
+use super::belief::{Belief, Model, particle_seeds};
+use super::{
+    Clock, Plan, PlanSettings, Planner, PrimitiveSet, Rejections, Status, Transition, judge, note,
+};
+use crate::analysis::Analysis;
+use crate::error::Result;
+use crate::scene::Scene;
+use crate::sim::{Job, Simulator};
+use crate::uncertainty::Stream;
+
+/// Robust PHIA (`rphia`): PHIA+'s greedy step over a belief of K particles.
+///
+/// Each step generates the improved primitive set's candidates from the
+/// belief's nominal (the mean of its alive particles), simulates every
+/// candidate on every alive particle with its own actuation noise (in two
+/// batches: the first particle, then the rest for the candidates that broke
+/// no rule on it), and takes, among the candidates that keep at least
+/// [`PlanSettings::confidence`] of the particles alive, the one that leaves
+/// the fewest obstacles in Π(X) on average; when none keeps that many, the
+/// one that keeps the most. It stops when the share of particles at the goal
+/// reaches the confidence. With one exact particle this is PHIA+.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Rphia;
+
+impl Planner for Rphia {
+    fn name(&self) -> &'static str {
+        "rphia"
+    }
+
+    fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan> {
+        let model = Model::robust(settings);
+        let seeds = particle_seeds(scene, settings, self.name());
+        let clock = Clock::start(settings.budget.time);
+        let mut belief = Belief::root(scene, &model, &seeds);
+        let mut actions = Vec::new();
+        let mut rejected = Rejections::new();
+        let mut nodes = 0;
+        let status = loop {
+            if belief.goal_share(scene) >= model.confidence {
+                break Status::Solved;
+            }
+            let b = &settings.budget;
+            if clock.expired() || nodes >= b.max_nodes || actions.len() >= b.max_depth {
+                break Status::Budget;
+            }
+            nodes += 1;
+            let an = Analysis::new(scene, &belief.nominal, &settings.topology);
+            if an.blockers.is_empty() {
+                break Status::Infeasible;
+            }
+            let mut rng = seeds.rng(Stream::Particles, 1 + actions.len() as u64);
+            let tries = model.candidates(scene, &belief.nominal, &an, PrimitiveSet::Plus);
+            let paths: Vec<_> = tries
+                .iter()
+                .map(|a| belief.paths(a, &model.noise, &mut rng))
+                .collect();
+            // Screen on the first particle, then simulate the survivors on
+            // the rest, so a push that fails outright costs one rollout.
+            let first: Vec<Job> = tries
+                .iter()
+                .zip(&paths)
+                .flat_map(|(a, p)| belief.jobs(scene, a, p).take(1))
+                .collect();
+            let screen = sim.run(&first)?;
+            let keep: Vec<bool> = screen
+                .iter()
+                .map(|o| !matches!(judge(scene, settings, o), Transition::Failed(_)))
+                .collect();
+            for (o, _) in screen.iter().zip(&keep).filter(|(_, k)| !**k) {
+                note(&mut rejected, judge(scene, settings, o));
+            }
+            let rest: Vec<Job> = tries
+                .iter()
+                .zip(&paths)
+                .zip(&keep)
+                .filter(|(_, k)| **k)
+                .flat_map(|((a, p), _)| belief.jobs(scene, a, p).skip(1))
+                .collect();
+            let mut rest = sim.run(&rest)?.into_iter();
+            let k = belief.alive.len();
+            let outcomes: Vec<Option<Vec<_>>> = screen
+                .into_iter()
+                .zip(&keep)
+                .map(|(o, &kept)| {
+                    kept.then(|| {
+                        std::iter::once(o)
+                            .chain(rest.by_ref().take(k - 1))
+                            .collect()
+                    })
+                })
+                .collect();
+            let next = tries
+                .into_iter()
+                .zip(outcomes)
+                .filter_map(|(a, outs)| {
+                    belief
+                        .after(scene, settings, &outs?, &mut rejected)
+                        .map(|b| (a, b))
+                })
+                .map(|(a, b)| {
+                    let safe = b.alive_share() >= model.confidence;
+                    let left = b.progress(scene).0;
+                    (a, b, safe, left)
+                })
+                // The first best in candidate order, as PHIA+ takes it.
+                .reduce(|x, y| if better(&y, &x) { y } else { x });
+            match next {
+                Some((a, b, _, _)) => {
+                    actions.push(a);
+                    belief = b;
+                }
+                None => break Status::Infeasible,
+            }
+        };
+        Ok(Plan {
+            status,
+            probability: Some(belief.goal_share(scene)),
+            actions,
+            nodes_expanded: nodes,
+            planning_time: clock.elapsed(),
+            rejected,
+        })
+    }
+}
+
+/// `y` beats `x`: safe before unsafe; among safe ones fewer obstacles left
+/// in Π(X); among unsafe ones more particles alive.
+fn better<A>(y: &(A, Belief, bool, f64), x: &(A, Belief, bool, f64)) -> bool {
+    match (y.2, x.2) {
+        (true, false) => true,
+        (false, true) => false,
+        (true, true) => y.3 < x.3,
+        (false, false) => y.1.alive_share() > x.1.alive_share(),
+    }
+}

@@ -1,0 +1,174 @@
+//! The robust planners rphia and rphis: beliefs of particles, their batches,
+//! and what they reduce to without noise.
+mod common;
+
+use std::process::Command;
+use std::sync::Mutex;
+
+use phpush::execute::{Loop, TrialSettings, run_trials};
+use phpush::planner::{Plan, PlanSettings, Status, planner_by_name};
+use phpush::scene::{Scene, load_scene};
+use phpush::sim::{BackendInfo, Job, Outcome, RapierSim, Simulator};
+use phpush::uncertainty::{NoiseSeeds, Uncertainty};
+
+fn plan(name: &str, s: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Plan {
+    planner_by_name(name)
+        .unwrap()
+        .plan(s, sim, settings)
+        .unwrap()
+}
+
+fn same(a: &Plan, b: &Plan) -> bool {
+    a.status == b.status
+        && a.actions.len() == b.actions.len()
+        && a.actions
+            .iter()
+            .zip(&b.actions)
+            .all(|(x, y)| x.waypoints == y.waypoints)
+}
+
+#[test]
+fn without_noise_one_particle_is_the_plus_search() {
+    // σ = 0 with K = 1 (and K = 16, which collapses to one particle: every
+    // draw would be the nominal) plans exactly as phis+ and phia+ do.
+    let sim = RapierSim::default();
+    let scenes: Vec<Scene> = common::suite().into_iter().step_by(4).collect();
+    assert!(scenes.len() > 25);
+    for k in [1, 16] {
+        let settings = PlanSettings {
+            particles: k,
+            ..PlanSettings::default()
+        };
+        for s in &scenes {
+            let (r, p) = (
+                plan("rphis", s, &sim, &settings),
+                plan("phis+", s, &sim, &settings),
+            );
+            assert!(
+                same(&r, &p),
+                "{}: rphis (K = {k}) differs from phis+",
+                s.name
+            );
+            let (r, p) = (
+                plan("rphia", s, &sim, &settings),
+                plan("phia+", s, &sim, &settings),
+            );
+            assert!(
+                same(&r, &p),
+                "{}: rphia (K = {k}) differs from phia+",
+                s.name
+            );
+            assert!(r.probability.is_some() && p.probability.is_none());
+        }
+    }
+}
+
+/// Records the size of every batch.
+#[derive(Default)]
+struct Counting {
+    inner: RapierSim,
+    batches: Mutex<Vec<usize>>,
+}
+
+impl Simulator for Counting {
+    fn info(&self) -> BackendInfo {
+        self.inner.info()
+    }
+    fn run(&self, jobs: &[Job]) -> phpush::Result<Vec<Outcome>> {
+        self.batches.lock().unwrap().push(jobs.len());
+        self.inner.run(jobs)
+    }
+    // Like the GPU backend: the whole layer in one call.
+    fn run_within(
+        &self,
+        jobs: &[Job],
+        _deadline: std::time::Instant,
+    ) -> phpush::Result<Vec<Option<Outcome>>> {
+        Ok(self.run(jobs)?.into_iter().map(Some).collect())
+    }
+}
+
+fn noisy(k: usize) -> PlanSettings {
+    PlanSettings {
+        uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
+        particles: k,
+        ..PlanSettings::default()
+    }
+}
+
+fn scene(name: &str) -> Scene {
+    load_scene(std::path::Path::new(name)).unwrap()
+}
+
+#[test]
+fn a_layer_simulates_each_surviving_candidate_on_every_particle() {
+    let s = scene("scenes/random/random-007.json");
+    let sim = Counting::default();
+    let p = plan("rphis", &s, &sim, &noisy(16));
+    let batches = sim.batches.lock().unwrap().clone();
+    // Screens (one job per candidate) alternate with the survivors' other
+    // 15 particles each.
+    assert!(batches.len() >= 2, "{batches:?}");
+    assert!(
+        batches.iter().skip(1).step_by(2).all(|b| b % 15 == 0),
+        "{batches:?}"
+    );
+    assert!(batches.iter().any(|&b| b >= 15 * 3), "{batches:?}");
+    let prob = p.probability.unwrap();
+    assert!((0.0..=1.0).contains(&prob));
+    if p.status == Status::Solved {
+        assert!(prob >= 0.9, "solved below the confidence: {prob}");
+    }
+}
+
+fn under_noise(name: &str, s: &Scene, file: &str) -> (f64, Plan) {
+    let sim = RapierSim::default();
+    let settings = noisy(16);
+    let p = plan(name, s, &sim, &settings);
+    let t = TrialSettings {
+        trials: 20,
+        noise: settings.uncertainty,
+        ..TrialSettings::default()
+    };
+    let seeds = NoiseSeeds::new(0, file, name);
+    let r = run_trials(s, &p.actions, &sim, &seeds, &t, Loop::Open).unwrap();
+    (r.success_rate(), p)
+}
+
+#[test]
+fn rphis_plans_off_the_walls_where_phis_plus_touches_them() {
+    // random-007's phis+ plan sweeps 1 mm off the S wall: 5 mm of actuation
+    // noise makes the arm touch it in most trials. rphis sees that on its
+    // particles and keeps the arm further off.
+    let file = "scenes/random/random-007.json";
+    let s = scene(file);
+    let (plus, _) = under_noise("phis+", &s, file);
+    let (robust, p) = under_noise("rphis", &s, file);
+    println!(
+        "phis+ {plus:.2}, rphis {robust:.2} (plan probability {:?})",
+        p.probability
+    );
+    assert!(robust >= plus + 0.2, "phis+ {plus}, rphis {robust}");
+    assert!(robust >= 0.8, "rphis {robust}");
+}
+
+#[test]
+fn bad_robust_settings_exit_2() {
+    let cases: &[(&[&str], &str)] = &[
+        (&["--particles", "0"], "--particles must be between 1"),
+        (&["--confidence", "0"], "--confidence must be in (0, 1]"),
+        (&["--confidence", "1.5"], "--confidence must be in (0, 1]"),
+        (&["--confidence", "NaN"], "--confidence must be in (0, 1]"),
+    ];
+    for (extra, want) in cases {
+        let mut args = vec!["solve", "scenes/fig1/fig1.json", "--planner", "rphis"];
+        args.extend_from_slice(extra);
+        let o = Command::new(env!("CARGO_BIN_EXE_phpush"))
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{extra:?}: {err}");
+        assert!(err.contains(want), "{extra:?}: wanted '{want}' in {err}");
+    }
+}
