@@ -172,3 +172,58 @@ fn bad_robust_settings_exit_2() {
         assert!(err.contains(want), "{extra:?}: wanted '{want}' in {err}");
     }
 }
+
+#[test]
+fn rphis_runs_in_lockstep_waves_with_the_same_plans() {
+    if std::env::var("PHPUSH_REQUIRE_GPU").as_deref() != Ok("1")
+        && phpush::sim::gpu::list_adapters().is_empty()
+    {
+        eprintln!("skipping: wgpu finds no adapter");
+        return;
+    }
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
+    let run = |wave: &str| {
+        let out = dir.join(format!("rphis-wave{wave}.jsonl"));
+        let _ = std::fs::remove_file(&out);
+        let o = Command::new(env!("CARGO_BIN_EXE_phpush"))
+            .args([
+                "bench",
+                "scenes/papallas/s2.json",
+                "scenes/papallas/s7.json",
+                "scenes/papallas/s9.json",
+                "--planners",
+                "rphis",
+                "--backend",
+                "gpu",
+                "--pose-noise",
+                "0.005",
+                "--actuation-noise",
+                "0.005",
+                "--trials",
+                "2",
+                "--wave",
+                wave,
+                "--out",
+                out.to_str().unwrap(),
+            ])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr).to_string();
+        assert!(o.status.success(), "{err}");
+        assert!(err.contains("lock-step:"), "rphis did not run in lock-step: {err}");
+        let mut lines: Vec<String> = std::fs::read_to_string(&out)
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+                v["planning_time_s"] = serde_json::Value::Null;
+                v.to_string()
+            })
+            .collect();
+        lines.sort();
+        lines
+    };
+    let (all, one) = (run("1024"), run("1"));
+    assert_eq!(all.len(), 3);
+    assert_eq!(all, one, "waves changed rphis' plans");
+}

@@ -14,8 +14,8 @@ use super::solve_cmd::{Context, PlanOpts, report};
 use phpush::backend::{Backend, select};
 use phpush::error::Error;
 use phpush::planner::{
-    LockstepStats, PLANNER_NAMES, PhisSearch, Plan, PlanSettings, PrimitiveSet, phis_lockstep,
-    phis_primitives, planner_by_name,
+    DEFAULT_PLANNERS, LockstepStats, Plan, PlanSettings, phis_lockstep, phis_search,
+    planner_by_name,
 };
 use phpush::render::{BarChart, bar_chart};
 use phpush::scene::{Scene, load_scene, scene_files};
@@ -28,8 +28,8 @@ pub struct Args {
     /// Scene files or directories (searched recursively).
     #[arg(required = true)]
     scenes: Vec<PathBuf>,
-    /// Comma-separated planners.
-    #[arg(long, value_delimiter = ',', default_values_t = PLANNER_NAMES.iter().map(|s| s.to_string()))]
+    /// Comma-separated planners (the robust rphia and rphis too when named).
+    #[arg(long, value_delimiter = ',', default_values_t = DEFAULT_PLANNERS.iter().map(|s| s.to_string()))]
     planners: Vec<String>,
     /// JSONL results file; each finished pair is appended and flushed at once.
     #[arg(long, default_value = "results.jsonl")]
@@ -134,7 +134,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     // layer across a wave; everything else runs pair by pair.
     let (lockstep, single): (Vec<_>, Vec<_>) = todo
         .iter()
-        .partition(|(_, p)| backend.is_gpu() && phis_primitives(p).is_some());
+        .partition(|(i, p)| backend.is_gpu() && phis_search(p, &scenes[*i].1, settings).is_some());
     let result = runner
         .waves(&lockstep, a.wave as usize, &mut stages)
         .and_then(|()| runner.pairs(&single, &mut stages));
@@ -195,10 +195,7 @@ impl Runner<'_> {
             let t = Instant::now();
             let searches = wave
                 .iter()
-                .map(|&&(i, p)| {
-                    let set = phis_primitives(p).unwrap_or(PrimitiveSet::Paper);
-                    PhisSearch::new(&self.scenes[i].1, self.settings, set)
-                })
+                .filter_map(|&&(i, p)| phis_search(p, &self.scenes[i].1, self.settings))
                 .collect();
             let sim = self.backend.sim.as_ref();
             let (plans, stats) = self.pool.install(|| phis_lockstep(searches, sim))?;

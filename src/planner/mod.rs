@@ -152,6 +152,10 @@ pub trait Planner: Send + Sync {
     fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan>;
 }
 
+/// The planners `bench` runs unless told: all but the robust ones, which
+/// plan K particles at a time and are asked for by name.
+pub const DEFAULT_PLANNERS: &[&str] = &["phia", "phis", "phia+", "phis+", "ooa", "grtc", "random"];
+
 /// Every planner name, in table order.
 pub const PLANNER_NAMES: &[&str] = &[
     "phia", "phis", "phia+", "phis+", "rphia", "rphis", "ooa", "grtc", "random",
@@ -178,12 +182,17 @@ pub fn planner_by_name(name: &str) -> Result<Box<dyn Planner>> {
     })
 }
 
-/// The primitive set of a PHIS planner name (`phis`, `phis+`), for running
-/// many searches in lock-step with [`PhisSearch`].
-pub fn phis_primitives(name: &str) -> Option<PrimitiveSet> {
+/// A PHIS search (`phis`, `phis+` or `rphis`) by planner name, for running
+/// many searches in lock-step with [`phis_lockstep`]; `None` for the others.
+pub fn phis_search<'a>(
+    name: &str,
+    scene: &'a Scene,
+    settings: PlanSettings,
+) -> Option<PhisSearch<'a>> {
     match name {
-        "phis" => Some(PrimitiveSet::Paper),
-        "phis+" => Some(PrimitiveSet::Plus),
+        "phis" => Some(PhisSearch::new(scene, settings, PrimitiveSet::Paper)),
+        "phis+" => Some(PhisSearch::new(scene, settings, PrimitiveSet::Plus)),
+        "rphis" => Some(PhisSearch::robust(scene, settings)),
         _ => None,
     }
 }
