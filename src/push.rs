@@ -112,7 +112,7 @@ pub fn cluster_push(
 /// across until the trailing edge clears Π(X) by r, retract.
 pub fn sweep(scene: &Scene, region: &PathRegion, rect: &Rect, dir: Direction) -> Vec<DVec2> {
     let reach = paper_reach(scene, region, rect);
-    sweep_at_depth(scene, region, rect, dir, reach, WALL_CLEARANCE)
+    sweep_at_depth(scene, region, rect, dir, reach, Margins::default())
 }
 
 /// The paper's insertion depth (local x): past the rectangle by r, but the
@@ -122,26 +122,38 @@ pub fn paper_reach(scene: &Scene, region: &PathRegion, rect: &Rect) -> f64 {
     (rect.max.x + r).min(region.target_local.x - (r + a + TARGET_STANDOFF))
 }
 
-/// The same sweep with the tip inserted to local depth `reach`, the arm
-/// kept `clearance` off every wall ([`WALL_CLEARANCE`] for the paper's).
+/// How far a sweep keeps the arm off the walls, and how much further than
+/// its rule it pushes past Π(X)'s far edge. The paper's sweeps use the
+/// default: [`WALL_CLEARANCE`] and no overshoot; the robust planners add
+/// margins for the noise.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Margins {
+    /// Least clearance between the arm capsule and any wall (m).
+    pub wall: f64,
+    /// Extra distance the sweep's end goes past its rule's end (m).
+    pub overshoot: f64,
+}
+
+impl Default for Margins {
+    fn default() -> Self {
+        Margins {
+            wall: WALL_CLEARANCE,
+            overshoot: 0.0,
+        }
+    }
+}
+
+/// The same sweep with the tip inserted to local depth `reach`.
 pub fn sweep_at_depth(
     scene: &Scene,
     region: &PathRegion,
     rect: &Rect,
     dir: Direction,
     reach: f64,
-    clearance: f64,
+    m: Margins,
 ) -> Vec<DVec2> {
-    let past = scene.arm.radius + scene.object_radius;
-    sweep_ending(
-        scene,
-        region,
-        rect,
-        dir,
-        reach,
-        past,
-        (clearance, clearance),
-    )
+    let past = scene.arm.radius + scene.object_radius + m.overshoot;
+    sweep_ending(scene, region, rect, dir, reach, past, (m.wall, m.wall))
 }
 
 /// The sweep at depth `reach` stopped as soon as the cylinders it pushes
@@ -155,18 +167,10 @@ pub fn short_sweep(
     rect: &Rect,
     dir: Direction,
     reach: f64,
-    clearance: f64,
+    m: Margins,
 ) -> Option<Vec<DVec2>> {
-    let past = SHORT_MARGIN - (scene.arm.radius + scene.object_radius);
-    let w = sweep_ending(
-        scene,
-        region,
-        rect,
-        dir,
-        reach,
-        past,
-        (clearance, clearance),
-    );
+    let past = SHORT_MARGIN + m.overshoot - (scene.arm.radius + scene.object_radius);
+    let w = sweep_ending(scene, region, rect, dir, reach, past, (m.wall, m.wall));
     let f = &region.frame;
     let (lane, end) = (f.to_local(w[2]).y, f.to_local(w[3]).y);
     (dir.sign() * (end - lane) > LANE_MARGIN).then_some(w)
@@ -185,12 +189,12 @@ pub fn sweep_leaving_room(
     dir: Direction,
     reach: f64,
     rows: usize,
-    clearance: f64,
+    m: Margins,
 ) -> Option<Vec<DVec2>> {
-    let room = clearance + 2.0 * scene.object_radius * rows as f64 + ROOM_MARGIN;
-    let full = sweep_at_depth(scene, region, rect, dir, reach, clearance);
-    let past = scene.arm.radius + scene.object_radius;
-    let short = sweep_ending(scene, region, rect, dir, reach, past, (clearance, room));
+    let room = m.wall + 2.0 * scene.object_radius * rows as f64 + ROOM_MARGIN;
+    let full = sweep_at_depth(scene, region, rect, dir, reach, m);
+    let past = scene.arm.radius + scene.object_radius + m.overshoot;
+    let short = sweep_ending(scene, region, rect, dir, reach, past, (m.wall, room));
     let f = &region.frame;
     let (end, end_full) = (f.to_local(short[3]).y, f.to_local(full[3]).y);
     let past_centre = dir.sign() * (end - region.centre_y()) > LANE_MARGIN;

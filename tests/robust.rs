@@ -210,7 +210,10 @@ fn rphis_runs_in_lockstep_waves_with_the_same_plans() {
             .unwrap();
         let err = String::from_utf8_lossy(&o.stderr).to_string();
         assert!(o.status.success(), "{err}");
-        assert!(err.contains("lock-step:"), "rphis did not run in lock-step: {err}");
+        assert!(
+            err.contains("lock-step:"),
+            "rphis did not run in lock-step: {err}"
+        );
         let mut lines: Vec<String> = std::fs::read_to_string(&out)
             .unwrap()
             .lines()

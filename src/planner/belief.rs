@@ -3,6 +3,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::{Action, PlanSettings, PrimitiveSet, Rejections, Transition, judge, note};
 use crate::analysis::Analysis;
+use crate::push::Margins;
 use crate::reach::is_goal;
 use crate::scene::{Config, Scene};
 use crate::sim::{Job, Outcome};
@@ -22,9 +23,10 @@ pub(crate) struct Model {
     pub beam: usize,
 }
 
-/// How many actuation standard deviations the robust planners' extra sweeps
-/// keep off the walls, beyond the paper's 1 mm.
-pub(crate) const WALL_MARGIN_SIGMAS: f64 = 3.0;
+/// How many standard deviations the robust planners' extra sweeps keep off
+/// the walls (of the actuation noise, beyond the paper's 1 mm) and push
+/// further past Π(X) (of the pose noise).
+pub(crate) const MARGIN_SIGMAS: f64 = 3.0;
 
 impl Model {
     /// One exact particle: success is the nominal's.
@@ -38,8 +40,9 @@ impl Model {
     }
 
     /// The candidate pushes from `config`: `set` for an exact model; for a
-    /// noisy one the plus set, and its sweeps again kept
-    /// [`WALL_MARGIN_SIGMAS`] actuation deviations further off the walls.
+    /// noisy one the plus set, and its sweeps again kept [`MARGIN_SIGMAS`]
+    /// actuation deviations further off the walls, pushed as many pose
+    /// deviations further past Π(X), and both.
     pub fn candidates(
         &self,
         scene: &Scene,
@@ -50,8 +53,20 @@ impl Model {
         if self.noise.is_exact() {
             super::candidate_actions(scene, config, an, set)
         } else {
-            let margin = WALL_MARGIN_SIGMAS * self.noise.actuation;
-            super::robust_candidates(scene, config, an, margin)
+            let base = Margins::default();
+            let wall = base.wall + MARGIN_SIGMAS * self.noise.actuation;
+            let overshoot = MARGIN_SIGMAS * self.noise.pose;
+            let mut extra = Vec::new();
+            for m in [
+                Margins { wall, ..base },
+                Margins { overshoot, ..base },
+                Margins { wall, overshoot },
+            ] {
+                if m != base && !extra.contains(&m) {
+                    extra.push(m);
+                }
+            }
+            super::robust_candidates(scene, config, an, &extra)
         }
     }
 

@@ -1,10 +1,9 @@
 use crate::analysis::Analysis;
 use crate::planner::action::{Action, Primitive};
 use crate::push::{
-    Direction, cluster_push, paper_reach, short_sweep, sweep_at_depth, sweep_leaving_room,
+    Direction, Margins, cluster_push, paper_reach, short_sweep, sweep_at_depth, sweep_leaving_room,
 };
 use crate::scene::{Config, Scene};
-use crate::walls::WALL_CLEARANCE;
 
 /// Which pushes a planner may choose among.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -24,28 +23,23 @@ pub fn candidate_actions(
     analysis: &Analysis,
     set: PrimitiveSet,
 ) -> Vec<Action> {
-    candidates(scene, config, analysis, set, &[WALL_CLEARANCE])
+    candidates(scene, config, analysis, set, &[Margins::default()])
 }
 
-/// The plus set, and every sweep of it again with the arm kept
-/// `wall_margin` further off the walls: the plans of the robust planners,
-/// whose arm misses its waypoints by the actuation noise (they take three
-/// standard deviations). With no margin, the plus set itself.
+/// The plus set, and every sweep of it again with each of `extra` margins:
+/// the candidates of the robust planners, whose arm misses its waypoints and
+/// whose cylinders are not quite where they are seen. With no extra
+/// margins, the plus set itself.
 pub fn robust_candidates(
     scene: &Scene,
     config: &Config,
     analysis: &Analysis,
-    wall_margin: f64,
+    extra: &[Margins],
 ) -> Vec<Action> {
-    let clearances = [WALL_CLEARANCE, WALL_CLEARANCE + wall_margin];
-    let n = if wall_margin > 0.0 { 2 } else { 1 };
-    candidates(
-        scene,
-        config,
-        analysis,
-        PrimitiveSet::Plus,
-        &clearances[..n],
-    )
+    let margins: Vec<Margins> = std::iter::once(Margins::default())
+        .chain(extra.iter().copied())
+        .collect();
+    candidates(scene, config, analysis, PrimitiveSet::Plus, &margins)
 }
 
 fn candidates(
@@ -53,7 +47,7 @@ fn candidates(
     config: &Config,
     analysis: &Analysis,
     set: PrimitiveSet,
-    clearances: &[f64],
+    margins: &[Margins],
 ) -> Vec<Action> {
     let heading = analysis.region.frame.heading();
     let mut out = Vec::new();
@@ -64,14 +58,14 @@ fn candidates(
         if set == PrimitiveSet::Paper {
             continue;
         }
-        for &c in &clearances[1..] {
+        for &c in &margins[1..] {
             let mut p = push.clone();
             let reach = paper_reach(scene, &analysis.region, &rect);
             p.waypoints = sweep_at_depth(scene, &analysis.region, &rect, p.direction, reach, c);
             out.push(Action::from_push(p, Primitive::Sweep, heading));
         }
-        for &c in clearances {
-            plus_primitives(scene, analysis, &push, c, &mut out);
+        for &m in margins {
+            plus_primitives(scene, analysis, &push, m, &mut out);
         }
     }
     // Where the cluster lies well short of the target, the deep and the
@@ -85,13 +79,12 @@ fn candidates(
     unique
 }
 
-/// The improved primitives for one cluster push, the arm kept `clearance`
-/// off the walls.
+/// The improved primitives for one cluster push, with `margins`.
 fn plus_primitives(
     scene: &Scene,
     analysis: &Analysis,
     push: &crate::push::Push,
-    clearance: f64,
+    margins: Margins,
     out: &mut Vec<Action>,
 ) {
     let heading = analysis.region.frame.heading();
@@ -110,24 +103,23 @@ fn plus_primitives(
         if dir != push.direction {
             add(
                 Primitive::ReverseSweep,
-                sweep_at_depth(scene, region, &rect, dir, shallow, clearance),
+                sweep_at_depth(scene, region, &rect, dir, shallow, margins),
             );
         }
         add(
             Primitive::DeepSweep,
-            sweep_at_depth(scene, region, &rect, dir, deep, clearance),
+            sweep_at_depth(scene, region, &rect, dir, deep, margins),
         );
         // Each depth again, stopped short of the wall with room for the
         // group, and stopped once the group is just out of Π(X).
         for depth in [shallow, deep] {
             let most = push.objects.len().clamp(1, 3);
             for k in std::iter::once(1).chain((most > 1).then_some(most)) {
-                if let Some(w) = sweep_leaving_room(scene, region, &rect, dir, depth, k, clearance)
-                {
+                if let Some(w) = sweep_leaving_room(scene, region, &rect, dir, depth, k, margins) {
                     add(Primitive::RoomSweep, w);
                 }
             }
-            if let Some(w) = short_sweep(scene, region, &rect, dir, depth, clearance) {
+            if let Some(w) = short_sweep(scene, region, &rect, dir, depth, margins) {
                 add(Primitive::ShortSweep, w);
             }
         }
