@@ -325,3 +325,56 @@ fn bad_trial_settings_exit_2() {
         assert!(err.contains(want), "{extra:?}: wanted '{want}' in {err}");
     }
 }
+
+#[test]
+fn bench_noise_levels_make_a_robustness_curve() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("curve");
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join("curve.jsonl");
+    let report = dir.join("report");
+    let args = [
+        "bench",
+        "scenes/simple/simple-001.json",
+        "scenes/simple/simple-002.json",
+        "--planners",
+        "phia,ooa",
+        "--backend",
+        "cpu",
+        "--noise",
+        "0,0.005,0.01",
+        "--trials",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+        "--report",
+        report.to_str().unwrap(),
+    ];
+    let o = phpush(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let got = lines(&out);
+    assert_eq!(got.len(), 2 * 2 * 3, "one line per scene × planner × level");
+    for sigma in [0.0, 0.005, 0.01] {
+        let at: Vec<_> = got
+            .iter()
+            .filter(|l| l["noise"]["pose"] == sigma && l["noise"]["actuation"] == sigma)
+            .collect();
+        assert_eq!(at.len(), 4, "σ = {sigma}");
+        // Trials run only where there is noise to draw.
+        assert!(at.iter().all(|l| l["trials"].is_number() == (sigma > 0.0)));
+    }
+    let svg = std::fs::read_to_string(report.join("robustness.svg")).unwrap();
+    assert!(svg.contains("phia") && svg.contains("ooa"));
+    // A resume keeps the levels apart: nothing is left to run.
+    let mut resume = args.to_vec();
+    resume.push("--resume");
+    let o = phpush(&resume);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("0 pairs to run, 12 already"));
+    // --noise sets both noises, once each.
+    let mut both = args.to_vec();
+    both.extend_from_slice(&["--pose-noise", "0.01"]);
+    assert_eq!(phpush(&both).status.code(), Some(2));
+    let mut twice = args.to_vec();
+    twice[8] = "0.005,0.005";
+    assert_eq!(phpush(&twice).status.code(), Some(2));
+}

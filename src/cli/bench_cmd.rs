@@ -17,7 +17,7 @@ use phpush::planner::{
     DEFAULT_PLANNERS, LockstepStats, Plan, PlanSettings, phis_lockstep, phis_search,
     planner_by_name,
 };
-use phpush::render::{BarChart, bar_chart};
+use phpush::render::{BarChart, LineChart, bar_chart, line_chart};
 use phpush::scene::{Scene, load_scene, scene_files};
 use phpush::sim::PhysicsParams;
 
@@ -48,6 +48,11 @@ pub struct Args {
     shard: Option<Shard>,
     #[command(flatten)]
     opts: PlanOpts,
+    /// Robustness curve: run everything at each of these noise levels
+    /// (σ_p = σ_a, m; comma-separated, e.g. 0,0.0025,0.005,0.01,0.02), with
+    /// --trials trials each; --report then adds a chart of success against σ.
+    #[arg(long, value_delimiter = ',', value_name = "SIGMAS")]
+    noise: Option<Vec<f64>>,
     /// Also write DIR/report.md (the table) and one SVG bar chart each for
     /// success rate, mean actions, planning time and execution time.
     #[arg(long, value_name = "DIR")]
@@ -63,9 +68,59 @@ pub struct Args {
     json: bool,
 }
 
+/// One noise level of a run: its flags and the planner settings from them.
+struct Level {
+    opts: PlanOpts,
+    settings: PlanSettings,
+}
+
+/// The levels a run covers: the flags as given, or one per `--noise` value.
+fn levels(a: &Args) -> phpush::Result<Vec<Level>> {
+    let opts = match &a.noise {
+        None => vec![a.opts.clone()],
+        Some(sigmas) => {
+            if a.opts.pose_noise != 0.0 || a.opts.actuation_noise != 0.0 {
+                return Err(Error::Input(
+                    "--noise sets both noises; leave out --pose-noise and --actuation-noise".into(),
+                ));
+            }
+            let mut seen = Vec::new();
+            for &s in sigmas {
+                if seen.contains(&s) {
+                    return Err(Error::Input(format!("--noise lists {s} twice")));
+                }
+                seen.push(s);
+            }
+            seen.into_iter()
+                .map(|s| PlanOpts {
+                    pose_noise: s,
+                    actuation_noise: s,
+                    ..a.opts.clone()
+                })
+                .collect()
+        }
+    };
+    opts.into_iter()
+        .map(|o| {
+            Ok(Level {
+                settings: o.settings()?,
+                opts: o,
+            })
+        })
+        .collect()
+}
+
+/// The condition string of a level, as [`condition`] reads it from a line.
+fn level_condition(o: &PlanOpts) -> String {
+    condition(&serde_json::json!({
+        "noise": {"pose": o.pose_noise, "actuation": o.actuation_noise},
+        "closed_loop": o.closed_loop,
+    }))
+}
+
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let started = Instant::now();
-    let settings = a.opts.settings()?;
+    let levels = levels(&a)?;
     for p in &a.planners {
         planner_by_name(p)?;
     }
@@ -92,15 +147,22 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         Vec::new()
     };
     rewrite(&a.out, &lines)?;
-    let done: HashSet<(String, String)> = lines.iter().filter_map(key).collect();
-    let todo: Vec<(usize, &String)> = scenes
-        .iter()
-        .enumerate()
-        .flat_map(|(i, _)| a.planners.iter().map(move |p| (i, p)))
+    let done: HashSet<PairKey> = lines.iter().filter_map(key).collect();
+    let conditions: Vec<String> = levels.iter().map(|l| level_condition(&l.opts)).collect();
+    let planners = &a.planners;
+    let todo: Vec<(usize, usize, &String)> = (0..levels.len())
+        .flat_map(|l| (0..scenes.len()).flat_map(move |i| planners.iter().map(move |p| (l, i, p))))
         .enumerate()
         .filter(|(k, _)| a.shard.is_none_or(|s| s.owns(*k)))
         .map(|(_, pair)| pair)
-        .filter(|(i, p)| !done.contains(&(files[*i].display().to_string(), p.to_string())))
+        .filter(|(l, i, p)| {
+            let k = (
+                files[*i].display().to_string(),
+                p.to_string(),
+                conditions[*l].clone(),
+            );
+            !done.contains(&k)
+        })
         .collect();
     eprintln!(
         "{} pairs to run, {} already in {}",
@@ -120,8 +182,6 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let runner = Runner {
         scenes: &scenes,
         backend: &backend,
-        settings,
-        opts: &a.opts,
         pool: &pool,
         sink: Sink {
             out: &a.out,
@@ -130,14 +190,26 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
             bar: &bar,
         },
     };
-    // On the GPU the PHIS searches run in lock-step waves, one batch per
-    // layer across a wave; everything else runs pair by pair.
-    let (lockstep, single): (Vec<_>, Vec<_>) = todo
-        .iter()
-        .partition(|(i, p)| backend.is_gpu() && phis_search(p, &scenes[*i].1, settings).is_some());
-    let result = runner
-        .waves(&lockstep, a.wave as usize, &mut stages)
-        .and_then(|()| runner.pairs(&single, &mut stages));
+    let mut result = Ok(());
+    for (l, level) in levels.iter().enumerate() {
+        // On the GPU the PHIS searches run in lock-step waves, one batch per
+        // layer across a wave; everything else runs pair by pair.
+        let (lockstep, single): (Vec<Pair>, Vec<Pair>) = todo
+            .iter()
+            .filter(|t| t.0 == l)
+            .map(|&(_, i, p)| (i, p))
+            .partition(|(i, p)| {
+                backend.is_gpu() && phis_search(p, &scenes[*i].1, level.settings).is_some()
+            });
+        let lockstep: Vec<&Pair> = lockstep.iter().collect();
+        let single: Vec<&Pair> = single.iter().collect();
+        result = runner
+            .waves(level, &lockstep, a.wave as usize, &mut stages)
+            .and_then(|()| runner.pairs(level, &single, &mut stages));
+        if result.is_err() {
+            break;
+        }
+    }
     bar.finish_and_clear();
     result?;
     let sink = runner.sink;
@@ -174,8 +246,6 @@ type Pair<'a> = (usize, &'a String);
 struct Runner<'a> {
     scenes: &'a [(PathBuf, Scene)],
     backend: &'a Backend,
-    settings: PlanSettings,
-    opts: &'a PlanOpts,
     pool: &'a rayon::ThreadPool,
     sink: Sink<'a>,
 }
@@ -183,7 +253,13 @@ struct Runner<'a> {
 impl Runner<'_> {
     /// Plans the PHIS pairs in lock-step waves of `size` searches; each
     /// wave's plans are executed and recorded before the next wave starts.
-    fn waves(&self, pairs: &[&Pair], size: usize, stages: &mut Stages) -> phpush::Result<()> {
+    fn waves(
+        &self,
+        level: &Level,
+        pairs: &[&Pair],
+        size: usize,
+        stages: &mut Stages,
+    ) -> phpush::Result<()> {
         let waves: Vec<_> = pairs.chunks(size.max(1)).collect();
         for (k, wave) in waves.iter().enumerate() {
             self.sink.bar.set_message(format!(
@@ -195,7 +271,7 @@ impl Runner<'_> {
             let t = Instant::now();
             let searches = wave
                 .iter()
-                .filter_map(|&&(i, p)| phis_search(p, &self.scenes[i].1, self.settings))
+                .filter_map(|&&(i, p)| phis_search(p, &self.scenes[i].1, level.settings))
                 .collect();
             let sim = self.backend.sim.as_ref();
             let (plans, stats) = self.pool.install(|| phis_lockstep(searches, sim))?;
@@ -208,37 +284,41 @@ impl Runner<'_> {
                 .map(|(&&(i, p), plan)| (i, p, Some(plan)))
                 .collect();
             self.pool
-                .install(|| work.par_iter().try_for_each(|w| self.finish(w)))?;
+                .install(|| work.par_iter().try_for_each(|w| self.finish(level, w)))?;
             stages.pairs += t.elapsed();
         }
         Ok(())
     }
 
     /// Plans, executes and records the other pairs, in parallel.
-    fn pairs(&self, pairs: &[&Pair], stages: &mut Stages) -> phpush::Result<()> {
+    fn pairs(&self, level: &Level, pairs: &[&Pair], stages: &mut Stages) -> phpush::Result<()> {
         let t = Instant::now();
         let work: Vec<_> = pairs.iter().map(|&&(i, p)| (i, p, None)).collect();
         self.pool
-            .install(|| work.par_iter().try_for_each(|w| self.finish(w)))?;
+            .install(|| work.par_iter().try_for_each(|w| self.finish(level, w)))?;
         stages.pairs += t.elapsed();
         Ok(())
     }
 
     /// One pair: plan (unless a lock-step wave already did), execute, record.
-    fn finish(&self, &(i, name, ref plan): &(usize, &String, Option<Plan>)) -> phpush::Result<()> {
+    fn finish(
+        &self,
+        level: &Level,
+        &(i, name, ref plan): &(usize, &String, Option<Plan>),
+    ) -> phpush::Result<()> {
         let (path, scene) = &self.scenes[i];
         let planner = planner_by_name(name)?;
         let ctx = Context {
             sim: self.backend.sim.as_ref(),
             info: &self.backend.info,
-            settings: &self.settings,
-            opts: self.opts,
+            settings: &level.settings,
+            opts: &level.opts,
         };
         let planned;
         let plan = match plan {
             Some(p) => p,
             None => {
-                planned = planner.plan(scene, ctx.sim, &self.settings)?;
+                planned = planner.plan(scene, ctx.sim, &level.settings)?;
                 &planned
             }
         };
@@ -325,11 +405,34 @@ fn folder_of(path: &Path) -> String {
         .map_or_else(|| ".".into(), |n| n.to_string_lossy().into_owned())
 }
 
-fn key(v: &Value) -> Option<(String, String)> {
+/// What makes a result line one run: the scene, the planner and the
+/// conditions (noise, open or closed loop), so a resume or a merge keeps
+/// the lines of each noise level apart.
+pub type PairKey = (String, String, String);
+
+/// The key of a result line; `None` for a line that is not one.
+pub fn key(v: &Value) -> Option<PairKey> {
     Some((
         v["scene"].as_str()?.to_string(),
         v["planner"].as_str()?.to_string(),
+        condition(v),
     ))
+}
+
+/// A line's noise and loop, as the table prints them: σ_p/σ_a in mm
+/// (one number when they are equal), and "closed" for a closed loop.
+pub fn condition(v: &Value) -> String {
+    let mm = |k: &str| v["noise"][k].as_f64().unwrap_or(0.0) * 1e3;
+    let (p, a) = (mm("pose"), mm("actuation"));
+    let mut c = if p == a {
+        format!("{p}")
+    } else {
+        format!("{p}/{a}")
+    };
+    if v["closed_loop"].as_bool() == Some(true) {
+        c.push_str(" closed");
+    }
+    c
 }
 
 /// The lines of `path` that parse and name a scene and planner; others (a
@@ -385,11 +488,35 @@ fn rewrite(path: &Path, lines: &[Value]) -> phpush::Result<()> {
     std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
 }
 
+/// A σ that sorts, for grouping rows by noise level.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Sigma(f64);
+
+impl Eq for Sigma {}
+
+impl PartialOrd for Sigma {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl Ord for Sigma {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&o.0)
+    }
+}
+
 /// One row of the paper's table.
 #[derive(Debug, serde::Serialize)]
 pub struct Row {
     folder: String,
     planner: String,
+    /// Noise (mm, σ_p/σ_a or one number) and loop of the runs, as [`condition`].
+    condition: String,
+    /// σ_p (m), for the robustness chart.
+    sigma: f64,
+    /// The trials replanned after every push.
+    closed_loop: bool,
     scenes: usize,
     /// Success on the run's evaluator (`evaluator`).
     success_rate: f64,
@@ -412,17 +539,21 @@ pub struct Row {
 
 /// The table per scene folder and planner, in planner order.
 pub fn summarise(lines: &[Value], planners: &[String]) -> Vec<Row> {
-    let mut groups: BTreeMap<(String, usize), Vec<&Value>> = BTreeMap::new();
+    let mut groups: BTreeMap<(String, usize, Sigma, String), Vec<&Value>> = BTreeMap::new();
     for l in lines {
         let (Some(f), Some(p)) = (l["folder"].as_str(), l["planner"].as_str()) else {
             continue;
         };
         let order = planners.iter().position(|x| x == p).unwrap_or(usize::MAX);
-        groups.entry((f.to_string(), order)).or_default().push(l);
+        let sigma = Sigma(l["noise"]["pose"].as_f64().unwrap_or(0.0));
+        groups
+            .entry((f.to_string(), order, sigma, condition(l)))
+            .or_default()
+            .push(l);
     }
     groups
         .into_iter()
-        .map(|((folder, _), g)| {
+        .map(|((folder, _, sigma, condition), g)| {
             let ok: Vec<&&Value> = g
                 .iter()
                 .filter(|v| v["success"].as_bool() == Some(true))
@@ -453,6 +584,9 @@ pub fn summarise(lines: &[Value], planners: &[String]) -> Vec<Row> {
                 .collect();
             let trials: HashSet<u64> = g.iter().filter_map(|v| v["trials"].as_u64()).collect();
             Row {
+                condition,
+                sigma: sigma.0,
+                closed_loop: g[0]["closed_loop"].as_bool() == Some(true),
                 success_under_noise: (rates.len() == g.len()).then(|| mean(rates)).flatten(),
                 trials: (trials.len() == 1)
                     .then(|| trials.into_iter().next())
@@ -490,15 +624,16 @@ pub fn print_table(rows: &[Row]) {
 /// The table as Markdown text.
 pub fn table_markdown(rows: &[Row]) -> String {
     let mut out = String::from(
-        "| folder | planner | scenes | success | 3d | 2d | verdicts agree | success under noise | mean actions | mean planning (s) | median planning (s) | mean execution (s) |\n|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| folder | planner | noise (mm) | scenes | success | 3d | 2d | verdicts agree | success under noise | mean actions | mean planning (s) | median planning (s) | mean execution (s) |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let opt = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |x| format!("{x:.p$}"));
     let pct = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{:.0}%", 100.0 * x));
     for r in rows {
         out += &format!(
-            "| {} | {} | {} | {:.0}% ({}) | {} | {} | {} | {} | {} | {:.3} | {:.3} | {} |\n",
+            "| {} | {} | {} | {} | {:.0}% ({}) | {} | {} | {} | {} | {} | {:.3} | {:.3} | {} |\n",
             r.folder,
             r.planner,
+            r.condition,
             r.scenes,
             100.0 * r.success_rate,
             r.evaluator,
@@ -579,10 +714,62 @@ pub fn write_report(dir: &Path, rows: &[Row], planners: &[String]) -> phpush::Re
         std::fs::write(&path, bar_chart(&chart)?).map_err(|e| Error::io(&path, e))?;
         md += &format!("\n![{title}]({file}.svg)\n");
     }
+    if let Some(chart) = robustness_chart(rows, planners) {
+        let path = dir.join("robustness.svg");
+        std::fs::write(&path, line_chart(&chart)?).map_err(|e| Error::io(&path, e))?;
+        md += "\n![Success against noise](robustness.svg)\n";
+    }
     let path = dir.join("report.md");
     std::fs::write(&path, md).map_err(|e| Error::io(&path, e))?;
     eprintln!("report: {}", path.display());
     Ok(())
+}
+
+/// Success against σ per planner, open and closed loop, over every folder
+/// (weighted by scenes): the trials' success under noise, or the nominal
+/// success where no trials ran (σ = 0, open loop). `None` unless the rows
+/// cover more than one σ.
+fn robustness_chart(rows: &[Row], planners: &[String]) -> Option<LineChart> {
+    let mut sigmas: Vec<f64> = rows.iter().map(|r| r.sigma).collect();
+    sigmas.sort_by(f64::total_cmp);
+    sigmas.dedup();
+    if sigmas.len() < 2 {
+        return None;
+    }
+    let mut series = Vec::new();
+    for p in planners {
+        for closed in [false, true] {
+            let pts: Vec<(f64, f64)> = sigmas
+                .iter()
+                .filter_map(|&s| {
+                    let at: Vec<&Row> = rows
+                        .iter()
+                        .filter(|r| &r.planner == p && r.closed_loop == closed && r.sigma == s)
+                        .collect();
+                    let n: usize = at.iter().map(|r| r.scenes).sum();
+                    let ok: f64 = at
+                        .iter()
+                        .map(|r| r.scenes as f64 * r.success_under_noise.unwrap_or(r.success_rate))
+                        .sum();
+                    (n > 0).then(|| (s * 1e3, 100.0 * ok / n as f64))
+                })
+                .collect();
+            if !pts.is_empty() {
+                let name = if closed {
+                    format!("{p} (closed loop)")
+                } else {
+                    p.clone()
+                };
+                series.push((name, pts));
+            }
+        }
+    }
+    Some(LineChart {
+        title: "Success under noise".into(),
+        x_label: "σ_p = σ_a (mm)".into(),
+        y_label: "success (%)".into(),
+        series,
+    })
 }
 
 /// `--shard K/N`.

@@ -4,7 +4,7 @@ use std::process::ExitCode;
 
 use serde_json::Value;
 
-use super::bench_cmd::{print_table, read_valid, summarise, write_report};
+use super::bench_cmd::{condition, key, print_table, read_valid, summarise, write_report};
 use phpush::error::Error;
 use phpush::planner::PLANNER_NAMES;
 
@@ -37,8 +37,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         let valid = read_valid(f)?;
         eprintln!("{}: {} results", f.display(), valid.len());
         for v in valid {
-            let key = (v["scene"].to_string(), v["planner"].to_string());
-            if seen.insert(key) {
+            if key(&v).is_some_and(|k| seen.insert(k)) {
                 lines.push(v);
             }
         }
@@ -56,6 +55,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
             (
                 v["scene"].as_str().unwrap_or("").to_string(),
                 rank(v["planner"].as_str().unwrap_or("")),
+                condition(v),
             )
         };
         key(x).cmp(&key(y))

@@ -241,6 +241,8 @@ pub fn report(
         exec.evaluator: verdict(&exec),
         other.evaluator: verdict(&other),
     });
+    doc["noise"] = json!({"pose": opts.pose_noise, "actuation": opts.actuation_noise});
+    doc["closed_loop"] = json!(opts.closed_loop);
     if let Some(t) = opts.trials() {
         let mode = if opts.closed_loop {
             Loop::Closed(Replanner {
@@ -254,15 +256,13 @@ pub fn report(
         let seeds = NoiseSeeds::new(opts.seed, &path.to_string_lossy(), planner.name());
         let evaluator = opts.evaluator.evaluator(params);
         let trials = run_trials(scene, &plan.actions, evaluator.as_ref(), &seeds, &t, mode)?;
-        add_trials(&mut doc, &t, opts.closed_loop, &trials);
+        add_trials(&mut doc, &trials);
     }
     Ok(doc)
 }
 
 /// The trial fields of a result line.
-fn add_trials(doc: &mut Value, t: &TrialSettings, closed_loop: bool, trials: &Trials) {
-    doc["noise"] = json!({"pose": t.noise.pose, "actuation": t.noise.actuation});
-    doc["closed_loop"] = json!(closed_loop);
+fn add_trials(doc: &mut Value, trials: &Trials) {
     doc["trials"] = json!(trials.trials);
     doc["successes"] = json!(trials.successes);
     doc["success_rate"] = json!(trials.success_rate());

@@ -98,3 +98,61 @@ pub fn bar_chart(c: &BarChart) -> Result<String> {
     }
     Ok(svg)
 }
+
+/// A line chart: one line of (x, y) points per series.
+#[derive(Clone, Debug)]
+pub struct LineChart {
+    /// Title above the chart.
+    pub title: String,
+    /// X axis label, with units.
+    pub x_label: String,
+    /// Y axis label, with units.
+    pub y_label: String,
+    /// Series names and their points, sorted by x.
+    pub series: Vec<(String, Vec<(f64, f64)>)>,
+}
+
+/// Draws `c` as an SVG document, each series a line with marked points.
+pub fn line_chart(c: &LineChart) -> Result<String> {
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (960, 520)).into_drawing_area();
+        root.fill(&WHITE).map_err(draw_err)?;
+        let points = c.series.iter().flat_map(|(_, p)| p.iter());
+        let (x_max, y_max) = points.fold((0.0f64, 0.0f64), |(x, y), p| (x.max(p.0), y.max(p.1)));
+        let mut chart = ChartBuilder::on(&root)
+            .caption(&c.title, ("sans-serif", 22))
+            .margin(14)
+            .x_label_area_size(40)
+            .y_label_area_size(64)
+            .build_cartesian_2d(0.0..x_max.max(1e-9) * 1.05, 0.0..y_max.max(1e-9) * 1.1)
+            .map_err(draw_err)?;
+        chart
+            .configure_mesh()
+            .x_desc(&c.x_label)
+            .y_desc(&c.y_label)
+            .draw()
+            .map_err(draw_err)?;
+        for (s, (name, pts)) in c.series.iter().enumerate() {
+            let (r, g, b) = PALETTE[s % PALETTE.len()];
+            let colour = RGBColor(r, g, b);
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))
+                .map_err(draw_err)?
+                .label(name.as_str())
+                .legend(move |(x, y)| PathElement::new([(x, y), (x + 14, y)], colour));
+            chart
+                .draw_series(pts.iter().map(|&p| Circle::new(p, 4, colour.filled())))
+                .map_err(draw_err)?;
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .position(SeriesLabelPosition::LowerLeft)
+            .draw()
+            .map_err(draw_err)?;
+        root.present().map_err(draw_err)?;
+    }
+    Ok(svg)
+}
