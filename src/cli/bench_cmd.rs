@@ -10,6 +10,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 use serde_json::Value;
 
+use super::results_file::{ResultsLock, rewrite};
 use super::solve_cmd::{Context, PlanOpts, report};
 use phpush::backend::{Backend, select};
 use phpush::error::Error;
@@ -68,6 +69,21 @@ pub struct Args {
     json: bool,
 }
 
+/// Most threads `--jobs` may ask for: far beyond any machine's cores, and
+/// low enough that spawning them cannot exhaust the process's threads.
+const MAX_JOBS: usize = 1024;
+
+/// `--jobs`: at least 1 and at most [`MAX_JOBS`]; unset, every core.
+fn check_jobs(jobs: Option<usize>) -> phpush::Result<usize> {
+    match jobs {
+        None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
+        Some(n) if (1..=MAX_JOBS).contains(&n) => Ok(n),
+        Some(n) => Err(Error::Input(format!(
+            "--jobs must be between 1 and {MAX_JOBS}, got {n}"
+        ))),
+    }
+}
+
 /// One noise level of a run: its flags and the planner settings from them.
 struct Level {
     opts: PlanOpts,
@@ -121,10 +137,23 @@ fn level_condition(o: &PlanOpts) -> String {
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let started = Instant::now();
     let levels = levels(&a)?;
-    for p in &a.planners {
+    for (k, p) in a.planners.iter().enumerate() {
         planner_by_name(p)?;
+        if a.planners[..k].contains(p) {
+            return Err(Error::Input(format!(
+                "--planners names {p} twice; every pair would be counted twice"
+            )));
+        }
     }
+    let jobs = check_jobs(a.jobs)?;
     let files = scene_files(&a.scenes)?;
+    if files.is_empty() {
+        let names: Vec<String> = a.scenes.iter().map(|p| p.display().to_string()).collect();
+        return Err(Error::Input(format!(
+            "no scene files (*.json) in {}",
+            names.join(", ")
+        )));
+    }
     let scenes = files
         .iter()
         .map(|f| load_scene(f).map(|s| (f.clone(), s)))
@@ -138,6 +167,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         "backend: {} ({}); {}",
         backend.info.name, backend.info.adapter, backend.info.reason
     );
+    let _lock = ResultsLock::take(&a.out)?;
     if !a.resume {
         keep_old_results(&a.out)?;
     }
@@ -176,11 +206,12 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         .open(&a.out)
         .map_err(|e| Error::io(&a.out, e))?;
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(a.jobs.unwrap_or(0))
+        .num_threads(jobs)
         .build()
-        .map_err(|e| Error::Input(format!("cannot start {} threads: {e}", a.jobs.unwrap_or(0))))?;
+        .map_err(|e| Error::Input(format!("cannot start {jobs} threads: {e}")))?;
     let runner = Runner {
         scenes: &scenes,
+        folders: &folders(&files),
         backend: &backend,
         pool: &pool,
         sink: Sink {
@@ -245,6 +276,8 @@ type Pair<'a> = (usize, &'a String);
 /// What running pairs needs, shared by the lock-step waves and the rest.
 struct Runner<'a> {
     scenes: &'a [(PathBuf, Scene)],
+    /// The table folder of each scene.
+    folders: &'a [String],
     backend: &'a Backend,
     pool: &'a rayon::ThreadPool,
     sink: Sink<'a>,
@@ -323,7 +356,7 @@ impl Runner<'_> {
             }
         };
         let doc = report(scene, path, planner.as_ref(), plan, &ctx)?;
-        self.sink.record(path, &scene.name, doc)
+        self.sink.record(&self.folders[i], &scene.name, doc)
     }
 }
 
@@ -336,8 +369,8 @@ struct Sink<'a> {
 }
 
 impl Sink<'_> {
-    fn record(&self, scene_path: &Path, scene_name: &str, mut doc: Value) -> phpush::Result<()> {
-        doc["folder"] = Value::String(folder_of(scene_path));
+    fn record(&self, folder: &str, scene_name: &str, mut doc: Value) -> phpush::Result<()> {
+        doc["folder"] = Value::String(folder.to_string());
         let text = serde_json::to_string(&doc).map_err(|e| Error::Input(e.to_string()))?;
         {
             let mut f = self
@@ -399,10 +432,38 @@ impl std::fmt::Display for Stages {
     }
 }
 
-fn folder_of(path: &Path) -> String {
-    path.parent()
-        .and_then(|p| p.file_name())
-        .map_or_else(|| ".".into(), |n| n.to_string_lossy().into_owned())
+/// The table's folder of each scene file: its directory with the part every
+/// file's directory shares taken off (`scenes/random` is `random` when
+/// `scenes` is what was given, and `easy/random` stays apart from
+/// `hard/random`); where that leaves nothing, the directory's own name.
+pub fn folders(files: &[PathBuf]) -> Vec<String> {
+    let dirs: Vec<Vec<String>> = files
+        .iter()
+        .map(|f| {
+            f.parent()
+                .map(|d| {
+                    d.components()
+                        .filter(|c| !matches!(c, std::path::Component::CurDir))
+                        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                        .collect()
+                })
+                .unwrap_or_default()
+        })
+        .collect();
+    let shared = dirs.first().map_or(0, |first| {
+        (0..first.len())
+            .take_while(|&k| dirs.iter().all(|d| d.get(k) == first.get(k)))
+            .count()
+    });
+    dirs.iter()
+        .map(|d| {
+            if d.len() > shared {
+                d[shared..].join("/")
+            } else {
+                d.last().cloned().unwrap_or_else(|| ".".into())
+            }
+        })
+        .collect()
 }
 
 /// What makes a result line one run: the scene, the planner and the
@@ -470,22 +531,6 @@ fn keep_old_results(path: &Path) -> phpush::Result<()> {
         std::path::Path::new(&backup).display()
     );
     Ok(())
-}
-
-/// Writes `lines` to `path` through a temporary file, so a kill never leaves
-/// the file half-rewritten.
-fn rewrite(path: &Path, lines: &[Value]) -> phpush::Result<()> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    }
-    let tmp = path.with_extension("jsonl.tmp");
-    let mut text = String::new();
-    for l in lines {
-        text.push_str(&serde_json::to_string(l).unwrap_or_default());
-        text.push('\n');
-    }
-    std::fs::write(&tmp, text).map_err(|e| Error::io(&tmp, e))?;
-    std::fs::rename(&tmp, path).map_err(|e| Error::io(path, e))
 }
 
 /// A σ that sorts, for grouping rows by noise level.

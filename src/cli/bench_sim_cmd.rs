@@ -35,11 +35,21 @@ pub struct Args {
     json: bool,
 }
 
+/// Largest batch: about 4 GB of per-job state on the CPU side (0.9 kB a job,
+/// measured at 10⁵ jobs), which a 24 GiB machine holds; 10⁸ jobs would not.
+const MAX_BATCH: usize = 1 << 22;
+
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
     if a.batch == 0 || a.repeat == 0 {
         return Err(Error::Input(
             "--batch and --repeat must be at least 1".into(),
         ));
+    }
+    if a.batch > MAX_BATCH {
+        return Err(Error::Input(format!(
+            "--batch must be at most {MAX_BATCH}, got {}",
+            a.batch
+        )));
     }
     let scenes = scene_files(std::slice::from_ref(&a.scenes))?
         .iter()

@@ -7,6 +7,7 @@ mod h0_cmd;
 mod inspect_cmd;
 mod merge_cmd;
 mod render_cmd;
+mod results_file;
 mod solve_cmd;
 
 use std::process::ExitCode;

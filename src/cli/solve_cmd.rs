@@ -82,6 +82,11 @@ impl PlanOpts {
             }
         };
         let time = ok("time-limit", self.time_limit)?;
+        if time > MAX_TIME_LIMIT {
+            return Err(Error::Input(format!(
+                "--time-limit must be at most {MAX_TIME_LIMIT} s (a year), got {time}"
+            )));
+        }
         let trials = self.trial_settings()?;
         if self.particles == 0 || self.particles > MAX_PARTICLES {
             return Err(Error::Input(format!(
@@ -137,6 +142,9 @@ impl PlanOpts {
     }
 }
 
+/// Longest planning budget (s): a year, far past any run, and well inside
+/// what a `Duration` holds.
+const MAX_TIME_LIMIT: f64 = 3.15e7;
 /// Most trials a plan may take: each is a full execution in 3D.
 const MAX_TRIALS: usize = 100_000;
 /// Most particles per belief: each multiplies every search layer's batch.

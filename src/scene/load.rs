@@ -83,33 +83,75 @@ fn unknown(
 
 /// Expands files and directories into the sorted list of `*.json` scene files.
 ///
-/// Directories are walked recursively; a file given by name is taken whatever
-/// its extension, so a mistyped path still gets a clear error from the loader.
+/// Directories are walked recursively, each real directory once (so a
+/// symbolic-link loop ends), taking regular files whose name ends in `.json`
+/// in any case; anything else with such a name (a FIFO, a device) is skipped
+/// with a note on stderr. A file given by name is taken whatever its
+/// extension, so a mistyped path still gets a clear error from the loader.
+/// Paths are tidied (`./a/../b` is `b`), and a file reached twice (through
+/// a link, or given twice) is listed once.
 pub fn scene_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     let mut out = Vec::new();
+    let mut dirs = std::collections::HashSet::new();
     for p in paths {
+        let p = tidy(p);
         if p.is_dir() {
-            walk(p, &mut out)?;
+            walk(&p, &mut out, &mut dirs)?;
         } else if p.exists() {
-            out.push(p.clone());
+            out.push(p);
         } else {
-            return Err(Error::invalid(p, "No such file or directory"));
+            return Err(Error::invalid(&p, "No such file or directory"));
         }
     }
+    let mut seen = std::collections::HashSet::new();
+    out.retain(|f| seen.insert(std::fs::canonicalize(f).unwrap_or_else(|_| f.clone())));
     Ok(out)
 }
 
-fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
+/// `p` without `.` components and with `dir/..` pairs removed.
+fn tidy(p: &Path) -> PathBuf {
+    use std::path::Component;
+    let mut out: Vec<Component> = Vec::new();
+    for c in p.components() {
+        match c {
+            Component::CurDir => {}
+            Component::ParentDir if matches!(out.last(), Some(Component::Normal(_))) => {
+                out.pop();
+            }
+            c => out.push(c),
+        }
+    }
+    if out.is_empty() {
+        PathBuf::from(".")
+    } else {
+        out.iter().collect()
+    }
+}
+
+fn walk(
+    dir: &Path,
+    out: &mut Vec<PathBuf>,
+    seen: &mut std::collections::HashSet<PathBuf>,
+) -> Result<()> {
+    let real = std::fs::canonicalize(dir).map_err(|e| Error::io(dir, e))?;
+    if !seen.insert(real) {
+        return Ok(());
+    }
     let mut entries: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| Error::io(dir, e))?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .collect();
     entries.sort();
     for p in entries {
+        let is_json = p
+            .extension()
+            .is_some_and(|x| x.eq_ignore_ascii_case("json"));
         if p.is_dir() {
-            walk(&p, out)?;
-        } else if p.extension().is_some_and(|x| x == "json") {
+            walk(&p, out, seen)?;
+        } else if is_json && p.is_file() {
             out.push(p);
+        } else if is_json {
+            eprintln!("skipping {}: not a regular file", p.display());
         }
     }
     Ok(())

@@ -1,0 +1,231 @@
+//! A hostile user's bench runs: results files that are not files, two
+//! writers at once, loops in scene folders, and values no run can answer.
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+fn phpush(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_phpush"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
+fn fresh_dir(name: &str) -> PathBuf {
+    let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+fn refused(o: &Output, want: &str) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains(want), "wanted '{want}' in: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+}
+
+fn bench(out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "bench",
+        "scenes/simple",
+        "--planners",
+        "phia,ooa",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    phpush(&args)
+}
+
+#[test]
+fn a_results_path_that_is_not_a_regular_file_is_refused_and_left_alone() {
+    let d = fresh_dir("not-a-file");
+    let dir = d.join("results");
+    std::fs::create_dir(&dir).unwrap();
+    std::fs::write(dir.join("keep.txt"), "mine").unwrap();
+    refused(&bench(&dir, &[]), "is a directory");
+    assert_eq!(
+        std::fs::read_to_string(dir.join("keep.txt")).unwrap(),
+        "mine"
+    );
+    let target = d.join("real.jsonl");
+    std::fs::write(&target, "precious\n").unwrap();
+    let link = d.join("link.jsonl");
+    std::os::unix::fs::symlink(&target, &link).unwrap();
+    refused(&bench(&link, &[]), "is a symbolic link");
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink()
+    );
+    assert_eq!(std::fs::read_to_string(&target).unwrap(), "precious\n");
+    refused(&bench(Path::new("/dev/null"), &[]), "not a regular file");
+}
+
+#[test]
+fn a_second_writer_is_refused_at_once_and_the_first_keeps_every_line() {
+    let d = fresh_dir("two-writers");
+    let out = d.join("r.jsonl");
+    let o = out.to_str().unwrap();
+    let mut first = Command::new(env!("CARGO_BIN_EXE_phpush"))
+        .args([
+            "bench",
+            "scenes/random",
+            "--planners",
+            "phis+",
+            "--backend",
+            "cpu",
+            "--out",
+            o,
+            "--jobs",
+            "1",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Wait until the first run holds the file (it writes the lock at once).
+    let lock = d.join("r.jsonl.lock");
+    for _ in 0..200 {
+        if std::fs::read_to_string(&lock).is_ok_and(|s| !s.is_empty()) {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(25));
+    }
+    let started = std::time::Instant::now();
+    let second = phpush(&[
+        "bench",
+        "scenes/random",
+        "--planners",
+        "phis+",
+        "--backend",
+        "cpu",
+        "--out",
+        o,
+        "--resume",
+    ]);
+    refused(&second, "is writing this results file");
+    assert!(started.elapsed().as_secs() < 10, "the refusal waited");
+    assert!(first.wait().unwrap().success());
+    let text = std::fs::read_to_string(&out).unwrap();
+    let mut scenes: Vec<String> = text
+        .lines()
+        .map(|l| serde_json::from_str::<serde_json::Value>(l).unwrap()["scene"].to_string())
+        .collect();
+    assert_eq!(scenes.len(), 100);
+    scenes.sort();
+    scenes.dedup();
+    assert_eq!(scenes.len(), 100, "a pair is there twice");
+}
+
+#[test]
+fn a_resume_rewrites_the_file_byte_for_byte() {
+    // Floats round-trip exactly, so keeping the lines changes none of them.
+    let d = fresh_dir("roundtrip");
+    let out = d.join("r.jsonl");
+    assert!(bench(&out, &[]).status.success());
+    let before = std::fs::read(&out).unwrap();
+    let o = bench(&out, &["--resume"]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("0 pairs to run, 20 already"));
+    assert_eq!(std::fs::read(&out).unwrap(), before);
+}
+
+#[test]
+fn values_no_run_can_answer_exit_2() {
+    let d = fresh_dir("bad-values");
+    let out = d.join("r.jsonl");
+    refused(
+        &bench(&out, &["--planners", "phia,phia"]),
+        "names phia twice",
+    );
+    refused(&bench(&out, &["--jobs", "0"]), "--jobs must be between 1");
+    refused(
+        &bench(&out, &["--jobs", "20000"]),
+        "--jobs must be between 1",
+    );
+    refused(
+        &bench(&out, &["--time-limit", "1e20"]),
+        "--time-limit must be at most",
+    );
+    let empty = fresh_dir("empty-folder");
+    refused(
+        &phpush(&[
+            "bench",
+            empty.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ]),
+        "no scene files",
+    );
+    refused(
+        &phpush(&["bench-sim", "--backend", "cpu", "--batch", "100000000"]),
+        "--batch must be at most",
+    );
+    assert!(!out.exists(), "a refused run wrote results");
+}
+
+#[test]
+fn scene_folders_with_links_and_pipes_list_each_scene_once() {
+    let d = fresh_dir("links");
+    let a = d.join("suite");
+    std::fs::create_dir(&a).unwrap();
+    for f in ["simple-001.json", "simple-002.json"] {
+        std::fs::copy(Path::new("scenes/simple").join(f), a.join(f)).unwrap();
+    }
+    // A loop back to the folder itself, a link to a scene, and a FIFO.
+    std::os::unix::fs::symlink(&a, a.join("loop")).unwrap();
+    std::os::unix::fs::symlink(a.join("simple-001.json"), a.join("again.json")).unwrap();
+    let fifo = a.join("pipe.json");
+    let made = Command::new("mkfifo").arg(&fifo).status().unwrap();
+    assert!(made.success());
+    let out = d.join("r.jsonl");
+    let o = phpush(&[
+        "bench",
+        a.to_str().unwrap(),
+        "--planners",
+        "phia",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains("pipe.json: not a regular file"), "{err}");
+    assert_eq!(std::fs::read_to_string(&out).unwrap().lines().count(), 2);
+}
+
+#[test]
+fn table_rows_keep_same_named_folders_apart() {
+    let d = fresh_dir("same-names");
+    for (tier, f) in [("easy", "simple-001.json"), ("hard", "simple-002.json")] {
+        let dir = d.join(tier).join("random");
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::copy(Path::new("scenes/simple").join(f), dir.join(f)).unwrap();
+    }
+    let out = d.join("r.jsonl");
+    let o = phpush(&[
+        "bench",
+        d.join("easy").to_str().unwrap(),
+        d.join("hard").to_str().unwrap(),
+        "--planners",
+        "phia",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rows: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let folders: Vec<&str> = rows
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["folder"].as_str().unwrap())
+        .collect();
+    assert_eq!(folders, ["easy/random", "hard/random"]);
+}
