@@ -210,7 +210,7 @@ fn bench_report_writes_the_table_and_four_labelled_charts() {
         String::from_utf8_lossy(&run.stderr)
     );
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
-    assert!(md.contains("| simple | phia+ | 10 |") && md.contains("| fig1 | grtc | 1 |"));
+    assert!(md.contains("| simple | phia+ | 0 | 10 |") && md.contains("| fig1 | grtc | 0 | 1 |"));
     for (file, axis) in [
         ("success", "success (%)"),
         ("actions", "pushes"),
