@@ -12,6 +12,7 @@ pub mod error;
 pub mod execute;
 pub mod frame;
 pub mod generate;
+pub mod hash;
 pub mod planner;
 pub mod points;
 pub mod push;

@@ -156,7 +156,7 @@ impl NoiseSeeds {
         let name = std::path::Path::new(scene_file)
             .file_name()
             .map_or_else(|| scene_file.into(), |n| n.to_string_lossy());
-        let mut h = fnv(0xcbf2_9ce4_8422_2325, name.as_bytes());
+        let mut h = fnv(FNV_OFFSET, name.as_bytes());
         h = fnv(h, &[0]);
         h = fnv(h, planner.as_bytes());
         NoiseSeeds {
@@ -175,12 +175,7 @@ impl NoiseSeeds {
     }
 }
 
-fn fnv(mut h: u64, bytes: &[u8]) -> u64 {
-    for &b in bytes {
-        h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
-    }
-    h
-}
+use crate::hash::{FNV_OFFSET, fnv1a as fnv};
 
 fn splitmix(x: u64) -> u64 {
     let mut z = x.wrapping_add(0x9e37_79b9_7f4a_7c15);

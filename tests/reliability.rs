@@ -229,3 +229,110 @@ fn table_rows_keep_same_named_folders_apart() {
         .collect();
     assert_eq!(folders, ["easy/random", "hard/random"]);
 }
+
+fn line_count(p: &Path) -> usize {
+    std::fs::read_to_string(p).map_or(0, |t| t.lines().count())
+}
+
+#[test]
+fn a_resume_keeps_only_lines_of_this_run_and_these_scenes() {
+    let d = fresh_dir("resume-match");
+    let suite = d.join("suite");
+    std::fs::create_dir(&suite).unwrap();
+    for f in ["simple-001.json", "simple-002.json"] {
+        std::fs::copy(Path::new("scenes/simple").join(f), suite.join(f)).unwrap();
+    }
+    let out = d.join("r.jsonl");
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "bench",
+            suite.to_str().unwrap(),
+            "--planners",
+            "phia",
+            "--backend",
+            "cpu",
+            "--out",
+            out.to_str().unwrap(),
+            "--resume",
+        ];
+        args.extend_from_slice(extra);
+        let o = phpush(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8_lossy(&o.stderr).to_string()
+    };
+    assert!(run(&[]).contains("2 pairs to run, 0 already"));
+    assert!(run(&[]).contains("0 pairs to run, 2 already"));
+    // Another seed is another run: nothing is resumed, and the old file is kept aside.
+    let err = run(&["--seed", "3"]);
+    assert!(err.contains("2 pairs to run, 0 already"), "{err}");
+    assert!(
+        err.contains("were copied") || err.contains("copied to"),
+        "{err}"
+    );
+    // The same file spelled another way is the same scene.
+    let other = format!("{}/./", suite.display());
+    let o = phpush(&[
+        "bench",
+        &other,
+        "--planners",
+        "phia",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+        "--resume",
+        "--seed",
+        "3",
+    ]);
+    assert!(String::from_utf8_lossy(&o.stderr).contains("0 pairs to run, 2 already"));
+    // A scene whose content changed is run again; the other is kept.
+    let f = suite.join("simple-002.json");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&f).unwrap()).unwrap();
+    v["target"][1] = serde_json::json!(v["target"][1].as_f64().unwrap() + 0.001);
+    std::fs::write(&f, v.to_string()).unwrap();
+    let err = run(&["--seed", "3"]);
+    assert!(err.contains("1 pairs to run, 1 already"), "{err}");
+    assert_eq!(line_count(&out), 2);
+}
+
+#[test]
+fn merge_refuses_shards_of_different_runs_or_splits() {
+    let d = fresh_dir("merge-checks");
+    let shard = |name: &str, spec: &str, seed: &str| {
+        let out = d.join(name);
+        let o = phpush(&[
+            "bench",
+            "scenes/simple",
+            "--planners",
+            "phia,ooa",
+            "--backend",
+            "cpu",
+            "--out",
+            out.to_str().unwrap(),
+            "--shard",
+            spec,
+            "--seed",
+            seed,
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        out
+    };
+    let a = shard("a.jsonl", "1/3", "0");
+    let b = shard("b.jsonl", "2/3", "0");
+    let c = shard("c.jsonl", "2/3", "7");
+    let e = shard("e.jsonl", "2/4", "0");
+    let s = |p: &PathBuf| p.to_str().unwrap().to_string();
+    let ok = phpush(&["merge", &s(&a), &s(&b)]);
+    assert!(ok.status.success());
+    assert!(String::from_utf8_lossy(&ok.stderr).contains("missing shards: 3/3"));
+    refused(&phpush(&["merge", &s(&a), &s(&c)]), "other settings");
+    refused(&phpush(&["merge", &s(&a), &s(&e)]), "different ways");
+    refused(&phpush(&["merge", "/dev/urandom"]), "not a regular file");
+    let junk = d.join("junk.jsonl");
+    std::fs::write(&junk, "hello\n{\"a\": 1}\n").unwrap();
+    refused(
+        &phpush(&["merge", junk.to_str().unwrap()]),
+        "no phpush bench result lines",
+    );
+}

@@ -11,7 +11,7 @@ use rayon::prelude::*;
 use serde_json::Value;
 
 use super::results_file::{ResultsLock, rewrite};
-use super::solve_cmd::{Context, PlanOpts, report};
+use super::solve_cmd::{Context, PlanOpts, provenance, report};
 use phpush::backend::{Backend, select};
 use phpush::error::Error;
 use phpush::planner::{
@@ -172,7 +172,8 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         keep_old_results(&a.out)?;
     }
     let mut lines = if a.resume {
-        read_valid(&a.out)?
+        let expected = provenance(&levels[0].opts, &levels[0].settings, &backend.info.name);
+        resumable(&a.out, &scenes, &expected["fingerprint"])?
     } else {
         Vec::new()
     };
@@ -219,6 +220,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
             file: Mutex::new(file),
             fresh: Mutex::new(Vec::new()),
             bar: &bar,
+            shard: a.shard.map(|s| format!("{}/{}", s.k, s.n)),
         },
     };
     let mut result = Ok(());
@@ -366,11 +368,16 @@ struct Sink<'a> {
     file: Mutex<std::fs::File>,
     fresh: Mutex<Vec<Value>>,
     bar: &'a ProgressBar,
+    /// `K/N` when the run is one shard of N.
+    shard: Option<String>,
 }
 
 impl Sink<'_> {
     fn record(&self, folder: &str, scene_name: &str, mut doc: Value) -> phpush::Result<()> {
         doc["folder"] = Value::String(folder.to_string());
+        if let Some(s) = &self.shard {
+            doc["shard"] = Value::String(s.clone());
+        }
         let text = serde_json::to_string(&doc).map_err(|e| Error::Input(e.to_string()))?;
         {
             let mut f = self
@@ -512,6 +519,50 @@ pub fn read_valid(path: &Path) -> phpush::Result<Vec<Value>> {
         .collect())
 }
 
+/// The lines of `path` a resume keeps: made with this run's settings
+/// (`fingerprint`), on one of its scenes as it is now. If any other line is
+/// there, the file is first copied aside whole, so nothing is lost.
+fn resumable(
+    path: &Path,
+    scenes: &[(PathBuf, Scene)],
+    fingerprint: &Value,
+) -> phpush::Result<Vec<Value>> {
+    let lines = read_valid(path)?;
+    let hashes: std::collections::HashMap<String, String> = scenes
+        .iter()
+        .map(|(p, s)| (p.display().to_string(), s.content_hash()))
+        .collect();
+    let matches = |l: &Value| {
+        &l["run"]["fingerprint"] == fingerprint
+            && l["scene"]
+                .as_str()
+                .and_then(|s| hashes.get(s))
+                .is_some_and(|h| l["scene_hash"].as_str() == Some(h.as_str()))
+    };
+    let (keep, other): (Vec<Value>, Vec<Value>) = lines.into_iter().partition(matches);
+    if !other.is_empty() {
+        let backup = backup_name(path);
+        std::fs::copy(path, &backup).map_err(|e| Error::io(&backup, e))?;
+        eprintln!(
+            "{}: {} lines came from other settings, another version or other (or changed) scenes; \
+             they are not resumed (the whole file was copied to {} first)",
+            path.display(),
+            other.len(),
+            backup.display()
+        );
+    }
+    Ok(keep)
+}
+
+fn backup_name(path: &Path) -> PathBuf {
+    let secs = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.as_secs());
+    let mut backup = path.as_os_str().to_owned();
+    backup.push(format!(".{secs}.bak"));
+    PathBuf::from(backup)
+}
+
 /// A fresh run never overwrites earlier results: a non-empty `path` is moved
 /// aside to `path.<unix seconds>.bak` first.
 fn keep_old_results(path: &Path) -> phpush::Result<()> {
@@ -519,16 +570,12 @@ fn keep_old_results(path: &Path) -> phpush::Result<()> {
     if !has_results {
         return Ok(());
     }
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    let mut backup = path.as_os_str().to_owned();
-    backup.push(format!(".{secs}.bak"));
+    let backup = backup_name(path);
     std::fs::rename(path, &backup).map_err(|e| Error::io(path, e))?;
     eprintln!(
         "{} had results from an earlier run; kept them as {} (use --resume to continue a run)",
         path.display(),
-        std::path::Path::new(&backup).display()
+        backup.display()
     );
     Ok(())
 }

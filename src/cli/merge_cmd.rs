@@ -1,10 +1,12 @@
 use std::collections::HashSet;
 use std::path::PathBuf;
+
 use std::process::ExitCode;
 
 use serde_json::Value;
 
 use super::bench_cmd::{condition, key, print_table, read_valid, summarise, write_report};
+use super::results_file::regular_or_absent;
 use phpush::error::Error;
 use phpush::planner::PLANNER_NAMES;
 
@@ -30,17 +32,49 @@ pub struct Args {
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let mut seen = HashSet::new();
     let mut lines: Vec<Value> = Vec::new();
+    let mut duplicates = 0;
+    // The first file's fingerprint, and which file set it.
+    let mut settings: Option<(Value, PathBuf)> = None;
     for f in &a.inputs {
         if !f.exists() {
             return Err(Error::invalid(f, "No such file or directory"));
         }
+        regular_or_absent(f)?;
         let valid = read_valid(f)?;
+        if valid.is_empty() {
+            return Err(Error::invalid(f, "holds no phpush bench result lines"));
+        }
         eprintln!("{}: {} results", f.display(), valid.len());
         for v in valid {
+            let fp = v["run"]["fingerprint"].clone();
+            match &settings {
+                None => settings = Some((fp, f.clone())),
+                Some((first, from)) if *first != fp => {
+                    return Err(Error::invalid(
+                        f,
+                        format!(
+                            "was made with other settings than {} (run fingerprints {} and {}; \
+                             compare their \"run\" fields); merge only shards of one run",
+                            from.display(),
+                            fp,
+                            first
+                        ),
+                    ));
+                }
+                Some(_) => {}
+            }
             if key(&v).is_some_and(|k| seen.insert(k)) {
                 lines.push(v);
+            } else {
+                duplicates += 1;
             }
         }
+    }
+    check_shards(&lines)?;
+    if duplicates > 0 {
+        eprintln!(
+            "{duplicates} duplicate lines (the same scene, planner and noise) were taken once, from the first file"
+        );
     }
     // Sorted by scene, then planner, so merged output does not depend on
     // which shard finished first.
@@ -83,4 +117,41 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         print_table(&table);
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Shards must split the pairs one way (all K/N with one N); the missing
+/// ones are named.
+fn check_shards(lines: &[Value]) -> phpush::Result<()> {
+    let shards: HashSet<(usize, usize)> = lines
+        .iter()
+        .filter_map(|l| {
+            let (k, n) = l["shard"].as_str()?.split_once('/')?;
+            Some((k.parse().ok()?, n.parse().ok()?))
+        })
+        .collect();
+    let ns: HashSet<usize> = shards.iter().map(|&(_, n)| n).collect();
+    if ns.len() > 1 {
+        let mut ns: Vec<usize> = ns.into_iter().collect();
+        ns.sort();
+        return Err(Error::Input(format!(
+            "the shards split the run different ways (into {} parts); merge shards of one split",
+            ns.iter()
+                .map(|n| n.to_string())
+                .collect::<Vec<_>>()
+                .join(" and ")
+        )));
+    }
+    if let Some(&n) = ns.iter().next() {
+        let missing: Vec<String> = (1..=n)
+            .filter(|k| !shards.contains(&(*k, n)))
+            .map(|k| format!("{k}/{n}"))
+            .collect();
+        if !missing.is_empty() {
+            eprintln!(
+                "missing shards: {} (the table covers the others only)",
+                missing.join(", ")
+            );
+        }
+    }
+    Ok(())
 }

@@ -249,6 +249,8 @@ pub fn report(
         exec.evaluator: verdict(&exec),
         other.evaluator: verdict(&other),
     });
+    doc["run"] = provenance(opts, ctx.settings, &ctx.info.name);
+    doc["scene_hash"] = json!(scene.content_hash());
     doc["noise"] = json!({"pose": opts.pose_noise, "actuation": opts.actuation_noise});
     doc["closed_loop"] = json!(opts.closed_loop);
     if let Some(t) = opts.trials() {
@@ -267,6 +269,31 @@ pub fn report(
         add_trials(&mut doc, &trials);
     }
     Ok(doc)
+}
+
+/// What produced a result line, but for its noise and loop (which its key
+/// holds): the version, the backend, the evaluator and every setting that
+/// changes a plan or a verdict, with a fingerprint of them all. A resume
+/// or a merge compares fingerprints.
+pub fn provenance(opts: &PlanOpts, settings: &PlanSettings, backend: &str) -> Value {
+    let evaluator = opts.evaluator.evaluator(PhysicsParams::default()).name();
+    let b = &settings.budget;
+    let fields = json!({
+        "version": env!("CARGO_PKG_VERSION"),
+        "backend": backend,
+        "evaluator": evaluator,
+        "time_limit_s": b.time.as_secs_f64(),
+        "max_nodes": b.max_nodes,
+        "max_depth": b.max_depth,
+        "seed": settings.seed,
+        "max_target_shift": settings.max_target_shift,
+        "particles": settings.particles,
+        "confidence": settings.confidence,
+        "beam": settings.beam,
+        "trials": opts.trials,
+    });
+    let fingerprint = phpush::hash::hex_digest(fields.to_string().as_bytes());
+    json!({"fingerprint": fingerprint, "settings": fields})
 }
 
 /// The trial fields of a result line.

@@ -315,10 +315,5 @@ impl Clock {
 /// A stable per-scene seed, so sampling planners differ across scenes but
 /// repeat across runs.
 pub(crate) fn scene_seed(scene: &Scene, seed: u64) -> u64 {
-    scene
-        .name
-        .bytes()
-        .fold(0xcbf2_9ce4_8422_2325u64 ^ seed, |h, b| {
-            (h ^ b as u64).wrapping_mul(0x0100_0000_01b3)
-        })
+    crate::hash::fnv1a(crate::hash::FNV_OFFSET ^ seed, scene.name.as_bytes())
 }

@@ -90,6 +90,12 @@ impl Scene {
         }
     }
 
+    /// A fingerprint of everything the scene holds (16 hex digits), so a
+    /// result can be tied to the scene it was computed on.
+    pub fn content_hash(&self) -> String {
+        crate::hash::hex_digest(serde_json::to_string(self).unwrap_or_default().as_bytes())
+    }
+
     /// Half-width w of the path region: `arm.radius + r`.
     pub fn corridor_half_width(&self) -> f64 {
         self.arm.radius + self.object_radius
