@@ -288,7 +288,9 @@ fn bench_trials_are_the_same_across_jobs_and_shards() {
     let strip = |v: Vec<serde_json::Value>| -> Vec<serde_json::Value> {
         v.into_iter()
             .map(|mut l| {
-                l.as_object_mut().unwrap().remove("planning_time_s");
+                let o = l.as_object_mut().unwrap();
+                o.remove("planning_time_s");
+                o.remove("shard");
                 l
             })
             .collect()
