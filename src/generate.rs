@@ -7,6 +7,7 @@ use glam::DVec2;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
+use crate::error::{Error, Result};
 use crate::region::path_region;
 use crate::scene::{Arm, Scene, Shelf, parse_scene};
 
@@ -37,50 +38,163 @@ const SHELF: Shelf = Shelf {
 const RADIUS: f64 = 0.03;
 /// Extra gap between generated discs, so rounding to 0.01 mm never overlaps them.
 const SPACING: f64 = 0.002;
+/// Tries at one scene before its parameters are called impossible.
+const MAX_ATTEMPTS: usize = 2_000;
+
+/// The generator's knobs. The default is the bundled suites' shelf and
+/// radius, with each kind's own obstacle count.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GenParams {
+    /// The shelf's inner size.
+    pub shelf: Shelf,
+    /// Every cylinder's radius (m).
+    pub radius: f64,
+    /// Obstacles per scene, drawn uniformly from this inclusive range
+    /// (`None`: the kind's own, 3 for simple and 8–14 for random).
+    pub obstacles: Option<(usize, usize)>,
+}
+
+impl Default for GenParams {
+    fn default() -> Self {
+        GenParams {
+            shelf: SHELF,
+            radius: RADIUS,
+            obstacles: None,
+        }
+    }
+}
+
+impl GenParams {
+    /// Refuses knobs no scene can meet: sizes that are not positive and
+    /// finite, a shelf too small for the arm to reach a target past a
+    /// blocker, or more obstacles than half the floor holds.
+    pub fn check(&self) -> Result<()> {
+        let (d, w, r) = (self.shelf.depth, self.shelf.width, self.radius);
+        let arm = Arm::default();
+        for (name, v) in [("shelf depth", d), ("shelf width", w), ("radius", r)] {
+            if !(v.is_finite() && v > 0.0 && v <= 100.0) {
+                return Err(Error::Input(format!(
+                    "{name} must be a length in metres in (0, 100], got {v}"
+                )));
+            }
+        }
+        if w < 2.0 * (arm.radius + r) + 0.01 || d < 8.0 * r {
+            return Err(Error::Input(format!(
+                "a {d} × {w} m shelf is too small for cylinders of radius {r} m and the \
+                 arm: it needs a width of at least {:.3} m and a depth of {:.3} m",
+                2.0 * (arm.radius + r) + 0.01,
+                8.0 * r
+            )));
+        }
+        if let Some((lo, hi)) = self.obstacles {
+            let cap = (0.5 * d * w / (std::f64::consts::PI * (r + SPACING).powi(2))) as usize;
+            if lo > hi || hi < 2 || hi > cap {
+                return Err(Error::Input(format!(
+                    "--obstacles {lo}-{hi}: need 2 ≤ the count (a scene has blockers) and at \
+                     most {cap}, the discs that fill half of this shelf's floor"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
 
 /// Generates `count` scenes with seeds `seed..seed + count`.
 pub fn generate_suite(kind: Kind, count: usize, seed: u64) -> Vec<Scene> {
+    let made = generate_suite_with(kind, count, seed, &GenParams::default());
+    made.unwrap_or_default()
+}
+
+/// [`generate_suite`] with other knobs; an error when no scene meets them.
+pub fn generate_suite_with(
+    kind: Kind,
+    count: usize,
+    seed: u64,
+    p: &GenParams,
+) -> Result<Vec<Scene>> {
+    p.check()?;
+    let knobs = knob_flags(p);
     (0..count)
         .map(|i| {
-            let mut s = generate(kind, seed.wrapping_add(i as u64));
+            let mut s = generate_with(kind, seed.wrapping_add(i as u64), p)?;
             s.name = format!("{}-{:03}", kind.name(), i + 1);
             s.generator = Some(format!(
-                "phpush gen --kind {} --count {count} --seed {seed} (scene {})",
+                "phpush gen --kind {} --count {count} --seed {seed}{knobs} (scene {})",
                 kind.name(),
                 i + 1
             ));
-            s
+            Ok(s)
         })
         .collect()
+}
+
+/// The non-default knobs as `gen` flags, for the scenes' `generator` field.
+fn knob_flags(p: &GenParams) -> String {
+    let d = GenParams::default();
+    let mut out = String::new();
+    if p.shelf != d.shelf {
+        out += &format!(" --shelf {}x{}", p.shelf.depth, p.shelf.width);
+    }
+    if p.radius != d.radius {
+        out += &format!(" --radius {}", p.radius);
+    }
+    if let Some((lo, hi)) = p.obstacles {
+        out += &format!(" --obstacles {lo}-{hi}");
+    }
+    out
 }
 
 /// One scene of `kind` from `seed`; retries internally until it is valid.
 pub fn generate(kind: Kind, seed: u64) -> Scene {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     loop {
-        if let Some(scene) = attempt(kind, seed, &mut rng) {
+        if let Some(scene) = attempt(kind, seed, &GenParams::default(), &mut rng) {
             return scene;
         }
     }
 }
 
-fn attempt(kind: Kind, seed: u64, rng: &mut ChaCha8Rng) -> Option<Scene> {
-    let w = Arm::default().radius + RADIUS;
-    let (d, width) = (SHELF.depth, SHELF.width);
+/// One scene of `kind` from `seed` with knobs `p`; an error when
+/// [`MAX_ATTEMPTS`] tries find none.
+pub fn generate_with(kind: Kind, seed: u64, p: &GenParams) -> Result<Scene> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    (0..MAX_ATTEMPTS)
+        .find_map(|_| attempt(kind, seed, p, &mut rng))
+        .ok_or_else(|| {
+            Error::Input(format!(
+                "no {} scene with these knobs after {MAX_ATTEMPTS} tries (seed {seed}): \
+                 fewer or smaller obstacles, or a larger shelf",
+                kind.name()
+            ))
+        })
+}
+
+fn attempt(kind: Kind, seed: u64, p: &GenParams, rng: &mut ChaCha8Rng) -> Option<Scene> {
+    let r = p.radius;
+    let w = Arm::default().radius + r;
+    let (d, width) = (p.shelf.depth, p.shelf.width);
+    let pick = |rng: &mut ChaCha8Rng, default: (usize, usize)| {
+        let (lo, hi) = p.obstacles.unwrap_or(default);
+        if lo == hi {
+            lo
+        } else {
+            rng.random_range(lo..=hi)
+        }
+    };
     let (target, count, blockers) = match kind {
         Kind::Simple => {
             let t = DVec2::new(
-                rng.random_range(0.35..d - RADIUS - 0.02),
+                rng.random_range(0.35f64.min(d - r - 0.03)..d - r - 0.02),
                 rng.random_range(w + 0.005..width - w - 0.005),
             );
-            (t, 3, 1)
+            (t, pick(rng, (3, 3)), 1)
         }
         Kind::Random => {
             let t = DVec2::new(
-                rng.random_range(2.0 * d / 3.0..d - RADIUS),
-                rng.random_range(RADIUS..width - RADIUS),
+                rng.random_range(2.0 * d / 3.0..d - r),
+                rng.random_range(r..width - r),
             );
-            (t, rng.random_range(8..=14), 2)
+            (t, pick(rng, (8, 14)), 2)
         }
     };
     let target = round(target);
@@ -88,8 +202,8 @@ fn attempt(kind: Kind, seed: u64, rng: &mut ChaCha8Rng) -> Option<Scene> {
         name: String::new(),
         source: "phpush generator".into(),
         units: "m".into(),
-        shelf: SHELF,
-        object_radius: RADIUS,
+        shelf: p.shelf,
+        object_radius: r,
         object_height: 0.1,
         target: target.into(),
         obstacles: Vec::new(),
@@ -105,23 +219,16 @@ fn attempt(kind: Kind, seed: u64, rng: &mut ChaCha8Rng) -> Option<Scene> {
         let p = if scene.obstacles.len() < blockers {
             let region = path_region(&scene, &scene.config());
             let local = DVec2::new(
-                rng.random_range(region.band.min.x + RADIUS..region.band.max.x),
+                rng.random_range(region.band.min.x + r..region.band.max.x),
                 rng.random_range(region.band.min.y..region.band.max.y),
             );
             region.frame.to_world(local)
         } else {
-            DVec2::new(
-                rng.random_range(RADIUS..d - RADIUS),
-                rng.random_range(RADIUS..width - RADIUS),
-            )
+            DVec2::new(rng.random_range(r..d - r), rng.random_range(r..width - r))
         };
         let p = round(p);
-        let inside = p.x >= RADIUS && p.x <= d - RADIUS && p.y >= RADIUS && p.y <= width - RADIUS;
-        if inside
-            && placed
-                .iter()
-                .all(|q| q.distance(p) >= 2.0 * RADIUS + SPACING)
-        {
+        let inside = p.x >= r && p.x <= d - r && p.y >= r && p.y <= width - r;
+        if inside && placed.iter().all(|q| q.distance(p) >= 2.0 * r + SPACING) {
             placed.push(p);
             scene.obstacles.push(p.into());
         }

@@ -84,6 +84,7 @@ fn inspect_over_a_folder_gives_an_array() {
 fn gen_is_reproducible() {
     let (a, b) = (tmp("gen_a"), tmp("gen_b"));
     for d in [&a, &b] {
+        let _ = std::fs::remove_dir_all(d);
         let out = phpush(&[
             "gen",
             "--kind",
@@ -104,6 +105,72 @@ fn gen_is_reproducible() {
             std::fs::read(a.join(&name)).unwrap(),
             std::fs::read(b.join(&name)).unwrap()
         );
+    }
+}
+
+#[test]
+fn gen_knobs_shape_the_scenes_and_gen_never_overwrites_silently() {
+    let d = tmp("gen_knobs");
+    let _ = std::fs::remove_dir_all(&d);
+    let o = d.to_str().unwrap();
+    let args = [
+        "gen",
+        "--kind",
+        "random",
+        "--count",
+        "4",
+        "--seed",
+        "5",
+        "--obstacles",
+        "15-25",
+        "--shelf",
+        "0.7x0.6",
+        "--radius",
+        "0.025",
+        "--out",
+        o,
+    ];
+    let out = phpush(&args);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    for k in 1..=4 {
+        let path = d.join(format!("random-{k:03}.json"));
+        let s = phpush::scene::load_scene(&path).unwrap();
+        assert!(
+            (15..=25).contains(&s.obstacles.len()),
+            "{}",
+            s.obstacles.len()
+        );
+        assert_eq!(
+            (s.shelf.depth, s.shelf.width, s.object_radius),
+            (0.7, 0.6, 0.025)
+        );
+        let g = s.generator.unwrap();
+        assert!(
+            g.contains("--obstacles 15-25") && g.contains("--shelf 0.7x0.6"),
+            "{g}"
+        );
+    }
+    let before = std::fs::read(d.join("random-001.json")).unwrap();
+    assert_bad(&args, "already exists");
+    assert_eq!(std::fs::read(d.join("random-001.json")).unwrap(), before);
+    let mut forced = args.to_vec();
+    forced.push("--force");
+    assert!(phpush(&forced).status.success());
+    let bad: &[(&[&str], &str)] = &[
+        (&["--radius=-0.01"], "radius must be"),
+        (&["--shelf", "1xfoo"], "is not DEPTHxWIDTH"),
+        (&["--obstacles", "9-3"], "--obstacles 9-3"),
+        (&["--obstacles", "5000"], "--obstacles 5000-5000"),
+        (&["--shelf", "0.1x0.1"], "too small"),
+    ];
+    for (extra, want) in bad {
+        let mut a = vec!["gen", "--kind", "random", "--out", o, "--force"];
+        a.extend_from_slice(extra);
+        assert_bad(&a, want);
     }
 }
 

@@ -4,7 +4,8 @@ use std::process::ExitCode;
 use serde_json::json;
 
 use phpush::Error;
-use phpush::generate::{Kind, generate_suite};
+use phpush::generate::{GenParams, Kind, generate_suite_with};
+use phpush::scene::Shelf;
 
 /// Writes `count` scenes as `KIND-NNN.json` into `--out`; scene i comes from
 /// seed S + i alone and records it.
@@ -19,22 +20,72 @@ pub struct Args {
     /// Base seed S.
     #[arg(long, default_value_t = 1)]
     seed: u64,
+    /// Obstacles per scene: N, or a range N-M drawn uniformly (default: 3
+    /// for simple, 8-14 for random).
+    #[arg(long, value_name = "N|N-M", value_parser = parse_range)]
+    obstacles: Option<(usize, usize)>,
+    /// Shelf inner size DEPTHxWIDTH in metres (default 0.594x0.584, the
+    /// Papallas shelf).
+    #[arg(long, value_name = "DEPTHxWIDTH", value_parser = parse_shelf)]
+    shelf: Option<Shelf>,
+    /// Cylinder radius in metres (default 0.03).
+    #[arg(long)]
+    radius: Option<f64>,
     /// Output directory (created if missing).
     #[arg(long)]
     out: PathBuf,
+    /// Replace scene files that already exist (without it, gen refuses
+    /// before writing anything).
+    #[arg(long)]
+    force: bool,
     /// Print `{"files": [...]}`.
     #[arg(long)]
     json: bool,
 }
 
+fn parse_range(s: &str) -> Result<(usize, usize), String> {
+    let bad = || format!("'{s}' is not N or N-M (for example 15-25)");
+    let (lo, hi) = s.split_once('-').unwrap_or((s, s));
+    let lo: usize = lo.trim().parse().map_err(|_| bad())?;
+    let hi: usize = hi.trim().parse().map_err(|_| bad())?;
+    Ok((lo, hi))
+}
+
+fn parse_shelf(s: &str) -> Result<Shelf, String> {
+    let bad = || format!("'{s}' is not DEPTHxWIDTH in metres (for example 0.594x0.584)");
+    let (d, w) = s.split_once(['x', 'X']).ok_or_else(bad)?;
+    Ok(Shelf {
+        depth: d.trim().parse().map_err(|_| bad())?,
+        width: w.trim().parse().map_err(|_| bad())?,
+    })
+}
+
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
+    let d = GenParams::default();
+    let params = GenParams {
+        shelf: a.shelf.unwrap_or(d.shelf),
+        radius: a.radius.unwrap_or(d.radius),
+        obstacles: a.obstacles,
+    };
+    let scenes = generate_suite_with(a.kind, a.count, a.seed, &params)?;
+    let paths: Vec<PathBuf> = scenes
+        .iter()
+        .map(|s| a.out.join(format!("{}.json", s.name)))
+        .collect();
+    if !a.force {
+        if let Some(p) = paths.iter().find(|p| p.exists()) {
+            return Err(Error::invalid(
+                p,
+                "already exists; gen does not overwrite scenes (give --force to replace them)",
+            ));
+        }
+    }
     std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, e))?;
     let mut files = Vec::new();
-    for scene in generate_suite(a.kind, a.count, a.seed) {
-        let path = a.out.join(format!("{}.json", scene.name));
-        let text = serde_json::to_string_pretty(&scene)
+    for (scene, path) in scenes.iter().zip(&paths) {
+        let text = serde_json::to_string_pretty(scene)
             .map_err(|e| Error::Input(format!("could not encode scene: {e}")))?;
-        std::fs::write(&path, text + "\n").map_err(|e| Error::io(&path, e))?;
+        std::fs::write(path, text + "\n").map_err(|e| Error::io(path, e))?;
         eprintln!("wrote {}", path.display());
         files.push(path.display().to_string());
     }
