@@ -72,13 +72,11 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         .iter()
         .map(|s| a.out.join(format!("{}.json", s.name)))
         .collect();
-    if !a.force {
-        if let Some(p) = paths.iter().find(|p| p.exists()) {
-            return Err(Error::invalid(
-                p,
-                "already exists; gen does not overwrite scenes (give --force to replace them)",
-            ));
-        }
+    if let Some(p) = paths.iter().find(|p| !a.force && p.exists()) {
+        return Err(Error::invalid(
+            p,
+            "already exists; gen does not overwrite scenes (give --force to replace them)",
+        ));
     }
     std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, e))?;
     let mut files = Vec::new();
