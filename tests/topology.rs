@@ -175,3 +175,69 @@ fn matches_ripser_py_fixtures() {
         }
     }
 }
+
+/// The clouds that defeat a plain triangulation: a uniform cloud with one
+/// point near 1e-200 (below what spade takes), points on one line, heavy
+/// duplication, coordinates of 1e-150 and of 1e150, and an integer grid.
+fn pathological(n: usize, seed: u64) -> Vec<(&'static str, Vec<DVec2>)> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut uniform: Vec<DVec2> = (0..n)
+        .map(|_| DVec2::new(rng.random(), rng.random()))
+        .collect();
+    uniform.push(DVec2::new(1e-200, 1e-200));
+    let line: Vec<DVec2> = (0..n)
+        .map(|_| {
+            let t: f64 = rng.random_range(-1.0..1.0);
+            DVec2::new(3.0 * t + 1.0, -2.0 * t)
+        })
+        .collect();
+    let copies: Vec<DVec2> = (0..n)
+        .map(|i| DVec2::new((i % 7) as f64 * 0.1, (i % 5) as f64 * 0.3))
+        .collect();
+    let tiny: Vec<DVec2> = (0..n)
+        .map(|_| DVec2::new(rng.random::<f64>() * 1e-150, rng.random::<f64>() * 1e-150))
+        .collect();
+    let huge: Vec<DVec2> = (0..n)
+        .map(|_| DVec2::new(rng.random::<f64>() * 1e150, rng.random::<f64>() * 1e150))
+        .collect();
+    let side = (n as f64).sqrt() as usize;
+    let grid: Vec<DVec2> = (0..side * side)
+        .map(|i| DVec2::new((i % side) as f64, (i / side) as f64))
+        .collect();
+    vec![
+        ("uniform + 1e-200", uniform),
+        ("collinear", line),
+        ("duplicates", copies),
+        ("1e-150 range", tiny),
+        ("1e150 range", huge),
+        ("grid", grid),
+    ]
+}
+
+#[test]
+fn pathological_clouds_match_brute_force() {
+    for (name, p) in pathological(1500, 3) {
+        let (got, want) = (h0_deaths(&p), brute_deaths(&p));
+        assert_eq!(got.len(), want.len(), "{name}");
+        for (x, y) in got.iter().zip(&want) {
+            assert!(
+                (x - y).abs() <= 1e-12 * y.abs().max(f64::MIN_POSITIVE),
+                "{name}: {x} vs {y}"
+            );
+        }
+    }
+}
+
+#[test]
+fn pathological_clouds_of_100000_points_stay_near_linear() {
+    // All pairs would be 5·10⁹ edges (120 GB): finishing at all shows the
+    // edges stay O(n). The count of deaths is checked against the points.
+    for (name, p) in pathological(100_000, 4) {
+        let mut unique = p.clone();
+        unique.sort_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+        unique.dedup();
+        let deaths = h0_deaths(&p);
+        assert_eq!(deaths.len(), unique.len() - 1, "{name}");
+        assert!(deaths.windows(2).all(|w| w[0] <= w[1]), "{name}");
+    }
+}

@@ -1,5 +1,5 @@
 use glam::DVec2;
-use spade::{DelaunayTriangulation, Point2, Triangulation};
+use spade::{DelaunayTriangulation, HasPosition, Point2, Triangulation};
 
 /// Above this many points the edges come from a Delaunay triangulation, which
 /// always holds a Euclidean minimum spanning tree; below it, from all pairs.
@@ -23,7 +23,7 @@ pub fn spanning_edges(points: &[DVec2]) -> Vec<Edge> {
     let mut edges = if points.len() <= DENSE_LIMIT {
         dense_edges(points)
     } else {
-        delaunay_edges(points).unwrap_or_else(|| dense_edges(points))
+        sparse_edges(points)
     };
     edges.sort_by(|a, b| a.2.total_cmp(&b.2).then((a.0, a.1).cmp(&(b.0, b.1))));
     let mut sets = UnionFind::new(points.len());
@@ -60,26 +60,102 @@ fn dense_edges(points: &[DVec2]) -> Vec<Edge> {
     edges
 }
 
-/// Delaunay edges, with exact duplicates tied to their first copy at length 0.
-/// `None` when spade refuses a coordinate, so the caller falls back to all pairs.
-fn delaunay_edges(points: &[DVec2]) -> Option<Vec<Edge>> {
-    let mut tri: DelaunayTriangulation<Point2<f64>> = DelaunayTriangulation::new();
-    let mut owner: Vec<usize> = Vec::new();
+/// Edges that hold a Euclidean minimum spanning tree, in O(n log n): exact
+/// duplicates tied to their first copy at length 0, then consecutive points
+/// along the line when every point lies on one (where a triangulation
+/// degrades to quadratic time), else the Delaunay edges. The triangulation
+/// sees the points moved into the unit square, so no coordinate is too
+/// small or too large for spade; the lengths are the points' own.
+fn sparse_edges(points: &[DVec2]) -> Vec<Edge> {
+    let mut order: Vec<usize> = (0..points.len()).collect();
+    let key = |i: &usize| (points[*i].x, points[*i].y);
+    order.sort_by(|a, b| {
+        let (ka, kb) = (key(a), key(b));
+        ka.0.total_cmp(&kb.0)
+            .then(ka.1.total_cmp(&kb.1))
+            .then(a.cmp(b))
+    });
     let mut edges = Vec::new();
-    for (i, p) in points.iter().enumerate() {
-        let v = tri.insert(Point2::new(p.x, p.y)).ok()?.index();
-        if v < owner.len() {
-            edges.push((owner[v], i, 0.0));
-        } else {
-            owner.push(i);
+    let mut unique: Vec<usize> = Vec::with_capacity(points.len());
+    for &i in &order {
+        match unique.last() {
+            Some(&u) if points[u] == points[i] => edges.push((u.min(i), u.max(i), 0.0)),
+            _ => unique.push(i),
         }
     }
-    for e in tri.undirected_edges() {
-        let [a, b] = e.vertices().map(|v| owner[v.fix().index()]);
-        let (i, j) = (a.min(b), a.max(b));
-        edges.push((i, j, points[i].distance(points[j])));
+    // A first copy is the smallest index of its duplicates (sorted ties by index).
+    let length = |i: usize, j: usize| (i.min(j), i.max(j), points[i].distance(points[j]));
+    if let Some(line) = along_one_line(points, &unique) {
+        edges.extend(line.windows(2).map(|w| length(w[0], w[1])));
+        return edges;
     }
-    Some(edges)
+    let (lo, span) = bounds(points, &unique);
+    let vertices: Vec<Indexed> = unique
+        .iter()
+        .map(|&i| {
+            let q = (points[i] - lo) / span;
+            let snap = |v: f64| {
+                if v.abs() < spade::MIN_ALLOWED_VALUE {
+                    0.0
+                } else {
+                    v
+                }
+            };
+            Indexed(Point2::new(snap(q.x), snap(q.y)), i)
+        })
+        .collect();
+    match DelaunayTriangulation::<Indexed>::bulk_load(vertices) {
+        Ok(tri) => {
+            for e in tri.undirected_edges() {
+                let [a, b] = e.vertices().map(|v| v.data().1);
+                edges.push(length(a, b));
+            }
+        }
+        // Unreachable for finite input in the unit square; all pairs is
+        // still right, only slow.
+        Err(_) => edges.extend(dense_edges(points)),
+    }
+    edges
+}
+
+/// A point for spade that remembers its index.
+struct Indexed(Point2<f64>, usize);
+
+impl HasPosition for Indexed {
+    type Scalar = f64;
+    fn position(&self) -> Point2<f64> {
+        self.0
+    }
+}
+
+/// The lower corner of the points' box and its larger side (1 when the box
+/// is a point).
+fn bounds(points: &[DVec2], ids: &[usize]) -> (DVec2, f64) {
+    let (mut lo, mut hi) = (DVec2::splat(f64::INFINITY), DVec2::splat(f64::NEG_INFINITY));
+    for &i in ids {
+        lo = lo.min(points[i]);
+        hi = hi.max(points[i]);
+    }
+    let span = (hi - lo).max_element();
+    (lo, if span > 0.0 { span } else { 1.0 })
+}
+
+/// `ids` in order along their line, when they all lie on one: every point's
+/// offset from the line through the two farthest-apart extremes is within
+/// rounding (1e-12 of the span).
+fn along_one_line(points: &[DVec2], ids: &[usize]) -> Option<Vec<usize>> {
+    let (a, b) = (points[*ids.first()?], points[*ids.last()?]);
+    let dir = (b - a).try_normalize()?;
+    let (_, span) = bounds(points, ids);
+    let on_line = ids
+        .iter()
+        .all(|&i| dir.perp_dot(points[i] - a).abs() <= 1e-12 * span);
+    if !on_line {
+        return None;
+    }
+    let mut along = ids.to_vec();
+    along.sort_by(|&i, &j| dir.dot(points[i] - a).total_cmp(&dir.dot(points[j] - a)));
+    Some(along)
 }
 
 /// Disjoint sets with path halving and union by size.
