@@ -55,7 +55,7 @@ suite() { # label threads planners backend
     --out "$RES/suite.jsonl" >/dev/null 2>"$RES/suite.err"; then
     e=$(date +%s.%N)
     python3 -c "import json,sys; print(json.dumps({'label': sys.argv[1], 'planners': sys.argv[2], 'wall': $e - $s, 'stages': sys.argv[3]}))" \
-      "$1" "$3" "$(grep '^wall time' "$RES/suite.err")" >>"$RES/suite_rows.jsonl"
+      "$1" "$3" "$(grep 'wall time:' "$RES/suite.err")" >>"$RES/suite_rows.jsonl"
   else
     echo "{\"label\": \"$1\", \"planners\": \"$3\", \"failed\": true}" >>"$RES/suite_rows.jsonl"
   fi

@@ -25,7 +25,7 @@ for b in cpu gpu; do
   if timeout "$T" "$BIN" bench $SCENES --planners rphis --backend "$b" --particles 16 \
     --pose-noise 0.005 --actuation-noise 0.005 --trials 1 --out "$RES/$b.jsonl" >/dev/null 2>"$RES/$b.err"; then
     e=$(date +%s.%N)
-    python3 - "$RES/$b.jsonl" "$b" "$(echo "$e - $s" | bc)" "$(grep '^wall time' "$RES/$b.err" | cut -d= -f2-)" <<'PY'
+    python3 - "$RES/$b.jsonl" "$b" "$(echo "$e - $s" | bc)" "$(grep 'wall time:' "$RES/$b.err" | cut -d= -f2-)" <<'PY'
 import json, statistics, sys
 rows = [json.loads(l) for l in open(sys.argv[1])]
 t = [r["planning_time_s"] for r in rows]

@@ -133,7 +133,10 @@ impl Fallback {
     }
 
     fn fall_back(&self, e: &crate::error::Error) {
-        eprintln!("warning: {e}; continuing on the CPU with the same model");
+        crate::log::note(
+            "gpu",
+            format!("warning: {e}; continuing on the CPU with the same model"),
+        );
         self.failed.store(true, Ordering::SeqCst);
     }
 }

@@ -13,6 +13,7 @@ pub mod execute;
 pub mod frame;
 pub mod generate;
 pub mod hash;
+pub mod log;
 pub mod planner;
 pub mod points;
 pub mod push;

@@ -48,5 +48,11 @@ pub fn parse_points_csv(bytes: &[u8], path: &Path) -> Result<Vec<DVec2>> {
         };
         points.push(DVec2::new(coord(&record[0])?, coord(&record[1])?));
     }
+    if points.is_empty() {
+        return Err(Error::invalid(
+            path,
+            "holds no x,y rows; expected at least one point",
+        ));
+    }
     Ok(points)
 }

@@ -407,7 +407,7 @@ fn wall_time_figures(out: &Output) -> Vec<f64> {
     let err = String::from_utf8_lossy(&out.stderr);
     let line = err
         .lines()
-        .find(|l| l.starts_with("wall time:"))
+        .find(|l| l.contains("wall time:"))
         .unwrap_or_else(|| panic!("no wall time line in {err}"));
     line.split(|c: char| !(c.is_ascii_digit() || c == '.'))
         .filter_map(|w| w.parse().ok())

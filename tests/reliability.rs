@@ -336,3 +336,70 @@ fn merge_refuses_shards_of_different_runs_or_splits() {
         "no phpush bench result lines",
     );
 }
+
+#[test]
+fn small_inputs_that_used_to_slip_through() {
+    let d = fresh_dir("small-inputs");
+    // A scene saved with a byte-order mark loads.
+    let text = std::fs::read_to_string("scenes/fig1/fig1.json").unwrap();
+    let bom = d.join("bom.json");
+    std::fs::write(&bom, format!("\u{feff}{text}")).unwrap();
+    let o = phpush(&["inspect", bom.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // An empty point cloud is not a diagram.
+    let csv = d.join("empty.csv");
+    std::fs::write(&csv, "x,y\n").unwrap();
+    refused(&phpush(&["h0", csv.to_str().unwrap()]), "holds no x,y rows");
+    for nu in ["-1", "NaN", "1e300"] {
+        refused(
+            &phpush(&["inspect", "scenes/fig1/fig1.json", &format!("--nu={nu}")]),
+            "--nu must be",
+        );
+    }
+    // A plan drawn on another scene than its own.
+    let plan = d.join("plan.json");
+    let o = phpush(&[
+        "solve",
+        "scenes/fig1/fig1.json",
+        "--planner",
+        "phia+",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
+    std::fs::write(&plan, &o.stdout).unwrap();
+    let svg = d.join("x.svg");
+    refused(
+        &phpush(&[
+            "render",
+            "scenes/papallas/s1.json",
+            "--plan",
+            plan.to_str().unwrap(),
+            "-o",
+            svg.to_str().unwrap(),
+        ]),
+        "a plan for another scene",
+    );
+    // A name with control characters still gives an SVG that parses.
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    v["name"] = serde_json::json!("bad\u{1}name\u{7}");
+    let named = d.join("named.json");
+    std::fs::write(&named, v.to_string()).unwrap();
+    let o = phpush(&[
+        "render",
+        named.to_str().unwrap(),
+        "-o",
+        svg.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let doc = std::fs::read_to_string(&svg).unwrap();
+    assert!(
+        roxmltree::Document::parse(&doc).is_ok(),
+        "the SVG does not parse"
+    );
+    // A report path that cannot be made fails before any pair runs.
+    let out = d.join("r.jsonl");
+    let o = bench(&out, &["--report", "/dev/null/report"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(line_count(&out), 0, "the run went ahead");
+}

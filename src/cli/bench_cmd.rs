@@ -146,6 +146,10 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         }
     }
     let jobs = check_jobs(a.jobs)?;
+    if let Some(dir) = &a.report {
+        // Made now, so a report path that cannot be written fails before the run.
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    }
     let files = scene_files(&a.scenes)?;
     if files.is_empty() {
         let names: Vec<String> = a.scenes.iter().map(|p| p.display().to_string()).collect();
@@ -163,9 +167,12 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         backend: started.elapsed(),
         ..Stages::default()
     };
-    eprintln!(
+    say!(
+        "bench",
         "backend: {} ({}); {}",
-        backend.info.name, backend.info.adapter, backend.info.reason
+        backend.info.name,
+        backend.info.adapter,
+        backend.info.reason
     );
     let _lock = ResultsLock::take(&a.out)?;
     if !a.resume {
@@ -195,7 +202,8 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
             !done.contains(&k)
         })
         .collect();
-    eprintln!(
+    say!(
+        "bench",
         "{} pairs to run, {} already in {}",
         todo.len(),
         done.len(),
@@ -258,8 +266,8 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         print_table(&table);
     }
     stages.total = started.elapsed();
-    eprintln!("{stages}");
-    eprintln!("results: {}", a.out.display());
+    say!("bench", "{stages}");
+    say!("bench", "results: {}", a.out.display());
     Ok(ExitCode::SUCCESS)
 }
 
@@ -543,7 +551,8 @@ fn resumable(
     if !other.is_empty() {
         let backup = backup_name(path);
         std::fs::copy(path, &backup).map_err(|e| Error::io(&backup, e))?;
-        eprintln!(
+        say!(
+            "bench",
             "{}: {} lines came from other settings, another version or other (or changed) scenes; \
              they are not resumed (the whole file was copied to {} first)",
             path.display(),
@@ -572,7 +581,8 @@ fn keep_old_results(path: &Path) -> phpush::Result<()> {
     }
     let backup = backup_name(path);
     std::fs::rename(path, &backup).map_err(|e| Error::io(path, e))?;
-    eprintln!(
+    say!(
+        "bench",
         "{} had results from an earlier run; kept them as {} (use --resume to continue a run)",
         path.display(),
         backup.display()
@@ -813,7 +823,7 @@ pub fn write_report(dir: &Path, rows: &[Row], planners: &[String]) -> phpush::Re
     }
     let path = dir.join("report.md");
     std::fs::write(&path, md).map_err(|e| Error::io(&path, e))?;
-    eprintln!("report: {}", path.display());
+    say!("bench", "report: {}", path.display());
     Ok(())
 }
 

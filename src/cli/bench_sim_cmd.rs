@@ -64,9 +64,12 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     }
     let jobs: Vec<Job> = pool.iter().cycle().take(a.batch).map(|c| c.job()).collect();
     let backend = select_with_width(a.backend, PhysicsParams::default(), a.workgroup_size)?;
-    eprintln!(
+    say!(
+        "bench-sim",
         "backend: {} ({}); {}",
-        backend.info.name, backend.info.adapter, backend.info.reason
+        backend.info.name,
+        backend.info.adapter,
+        backend.info.reason
     );
     let warm = backend.sim.run(&jobs)?;
     let substeps: u64 = warm.iter().map(|o| o.substeps).sum();

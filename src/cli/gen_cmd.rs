@@ -84,7 +84,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         let text = serde_json::to_string_pretty(scene)
             .map_err(|e| Error::Input(format!("could not encode scene: {e}")))?;
         std::fs::write(path, text + "\n").map_err(|e| Error::io(path, e))?;
-        eprintln!("wrote {}", path.display());
+        say!("gen", "wrote {}", path.display());
         files.push(path.display().to_string());
     }
     if a.json {

@@ -23,6 +23,12 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
+    if !(a.nu.is_finite() && a.nu >= 0.0 && a.nu <= 1.0) {
+        return Err(phpush::Error::Input(format!(
+            "--nu must be a length in metres between 0 and 1, got {}",
+            a.nu
+        )));
+    }
     let params = TopologyParams { nu: a.nu };
     let files = scene_files(&a.scenes)?;
     let mut docs = Vec::new();

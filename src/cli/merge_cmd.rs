@@ -44,7 +44,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         if valid.is_empty() {
             return Err(Error::invalid(f, "holds no phpush bench result lines"));
         }
-        eprintln!("{}: {} results", f.display(), valid.len());
+        say!("merge", "{}: {} results", f.display(), valid.len());
         for v in valid {
             let fp = v["run"]["fingerprint"].clone();
             match &settings {
@@ -71,8 +71,15 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         }
     }
     check_shards(&lines)?;
+    // Merged, the lines are one run's: which shard ran a pair no longer matters.
+    for l in &mut lines {
+        if let Some(o) = l.as_object_mut() {
+            o.remove("shard");
+        }
+    }
     if duplicates > 0 {
-        eprintln!(
+        say!(
+            "merge",
             "{duplicates} duplicate lines (the same scene, planner and noise) were taken once, from the first file"
         );
     }
@@ -147,7 +154,8 @@ fn check_shards(lines: &[Value]) -> phpush::Result<()> {
             .map(|k| format!("{k}/{n}"))
             .collect();
         if !missing.is_empty() {
-            eprintln!(
+            say!(
+                "merge",
                 "missing shards: {} (the table covers the others only)",
                 missing.join(", ")
             );

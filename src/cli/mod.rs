@@ -1,5 +1,12 @@
 //! Subcommands of the `phpush` binary, one file each.
 
+/// `eprintln!` for a command: the line starts with `phpush PART:`.
+macro_rules! say {
+    ($part:expr, $($arg:tt)*) => {
+        phpush::log::note($part, format!($($arg)*))
+    };
+}
+
 mod bench_cmd;
 mod bench_sim_cmd;
 mod gen_cmd;
@@ -62,6 +69,6 @@ pub fn run(cli: Cli) -> phpush::Result<ExitCode> {
 pub(crate) fn print_json(value: &serde_json::Value) {
     match serde_json::to_string_pretty(value) {
         Ok(s) => println!("{s}"),
-        Err(e) => eprintln!("error: could not encode JSON: {e}"),
+        Err(e) => phpush::log::note("json", format!("error: could not encode JSON: {e}")),
     }
 }

@@ -37,9 +37,21 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     }
     let scene = load_scene(&a.scene)?;
     let plan = a.plan.as_deref().map(read_plan).transpose()?;
+    if let (Some(path), Some(p)) = (&a.plan, &plan) {
+        let hash = scene.content_hash();
+        if p.scene_hash.as_deref().is_some_and(|h| h != hash) {
+            return Err(Error::invalid(
+                path,
+                format!(
+                    "is a plan for another scene than {} (its scene_hash differs)",
+                    a.scene.display()
+                ),
+            ));
+        }
+    }
     let svg = render_scene(&scene, a.radius, plan.as_ref())?;
     std::fs::write(&a.output, svg).map_err(|e| Error::io(&a.output, e))?;
-    eprintln!("wrote {}", a.output.display());
+    say!("render", "wrote {}", a.output.display());
     if a.json {
         let pushes = plan.as_ref().map_or(0, |p| p.pushes.len());
         super::print_json(&json!({ "svg": a.output.display().to_string(), "pushes": pushes }));

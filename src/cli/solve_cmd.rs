@@ -170,9 +170,12 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let planner = planner_by_name(&a.planner)?;
     let scene = load_scene(&a.scene)?;
     let backend = select(a.opts.backend, PhysicsParams::default())?;
-    eprintln!(
+    say!(
+        "solve",
         "backend: {} ({}); {}",
-        backend.info.name, backend.info.adapter, backend.info.reason
+        backend.info.name,
+        backend.info.adapter,
+        backend.info.reason
     );
     let ctx = Context {
         sim: backend.sim.as_ref(),

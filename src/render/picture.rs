@@ -17,6 +17,8 @@ pub struct PlanPicture {
     pub states: Vec<Config>,
     /// Per push, `"jammed"` or `"stalled"` when the evaluator said so.
     pub marks: Vec<Option<&'static str>>,
+    /// The `scene_hash` of the scene the plan was made for, if recorded.
+    pub scene_hash: Option<String>,
 }
 
 impl PlanPicture {
@@ -38,7 +40,10 @@ impl PlanPicture {
                 .map(point)
                 .collect()
         };
-        let mut pic = PlanPicture::default();
+        let mut pic = PlanPicture {
+            scene_hash: doc["scene_hash"].as_str().map(str::to_string),
+            ..PlanPicture::default()
+        };
         for (i, a) in actions.iter().enumerate() {
             pic.pushes
                 .push(points(&a["waypoints"]).map_err(|e| format!("action {i}: waypoints: {e}"))?);
@@ -181,7 +186,8 @@ fn scene_panel(
     let r_txt = radius.map_or("whole region".into(), |r| format!("r = {r:.3} m"));
     let title = format!(
         "{}: path region, clusters at {r_txt}, φ = {:.3} rad",
-        scene.name,
+        // XML cannot hold control characters, escaped or not.
+        scene.name.replace(char::is_control, "\u{fffd}"),
         an.region.angle()
     );
     let mut chart = shelf_chart(area, scene, &title, 18)?;

@@ -33,6 +33,8 @@ pub fn parse_scene(bytes: &[u8], path: &Path) -> Result<Scene> {
     let bad = |m: String| Error::invalid(path, m);
     let text = std::str::from_utf8(bytes)
         .map_err(|e| bad(format!("not a UTF-8 text file ({e}); expected scene JSON")))?;
+    // A byte-order mark is not JSON, but editors write one.
+    let text = text.strip_prefix('\u{feff}').unwrap_or(text);
     if text.trim().is_empty() {
         return Err(bad("empty file; expected scene JSON".into()));
     }
@@ -151,7 +153,10 @@ fn walk(
         } else if is_json && p.is_file() {
             out.push(p);
         } else if is_json {
-            eprintln!("skipping {}: not a regular file", p.display());
+            crate::log::note(
+                "scenes",
+                format!("skipping {}: not a regular file", p.display()),
+            );
         }
     }
     Ok(())

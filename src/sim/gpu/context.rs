@@ -299,8 +299,9 @@ impl GpuSim {
             .map(|((job, gj), res)| {
                 if res.flags & flags::LOOP_LIMIT != 0 {
                     if self.loop_limit_reruns.fetch_add(1, Ordering::Relaxed) == 0 {
-                        eprintln!(
-                            "note: a job reached llvmpipe's loop limit; such jobs rerun on the CPU copy of the kernel (said once)"
+                        crate::log::note(
+                            "gpu",
+                            "a job reached llvmpipe's loop limit; such jobs rerun on the CPU copy of the kernel (said once)",
                         );
                     }
                     let cpu = crate::sim::QuasiStaticSim {
@@ -332,10 +333,13 @@ impl GpuSim {
         let (small, big): (Vec<usize>, Vec<usize>) =
             (0..jobs.len()).partition(|&i| self.runs_on_device(&jobs[i]));
         if !big.is_empty() && !self.said_offloaded.swap(true, Ordering::SeqCst) {
-            eprintln!(
-                "note: {} of {} jobs have more than 255 obstacles; they run on the CPU copy of the kernel (said once)",
-                big.len(),
-                jobs.len(),
+            crate::log::note(
+                "gpu",
+                format!(
+                    "{} of {} jobs have more than 255 obstacles; they run on the CPU copy of the kernel (said once)",
+                    big.len(),
+                    jobs.len(),
+                ),
             );
         }
         let mut out: Vec<Option<Outcome>> = vec![None; jobs.len()];
