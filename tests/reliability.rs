@@ -403,3 +403,19 @@ fn small_inputs_that_used_to_slip_through() {
     assert_eq!(o.status.code(), Some(2));
     assert_eq!(line_count(&out), 0, "the run went ahead");
 }
+
+#[test]
+fn a_scene_may_set_every_arm_field() {
+    // push_height and max_force are the 3D evaluator's; a scene can set them.
+    let d = fresh_dir("arm-fields");
+    let mut v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string("scenes/fig1/fig1.json").unwrap()).unwrap();
+    v["arm"] = serde_json::json!({"push_height": 0.03, "max_force": 35.0});
+    let f = d.join("arm.json");
+    std::fs::write(&f, v.to_string()).unwrap();
+    let s = phpush::scene::load_scene(&f).unwrap();
+    assert_eq!((s.arm.push_height, s.arm.max_force), (Some(0.03), 35.0));
+    v["arm"] = serde_json::json!({"max_force": -1.0});
+    std::fs::write(&f, v.to_string()).unwrap();
+    assert!(phpush::scene::load_scene(&f).is_err());
+}

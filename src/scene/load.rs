@@ -20,7 +20,13 @@ const TOP_KEYS: &[&str] = &[
     "generator",
 ];
 const SHELF_KEYS: &[&str] = &["depth", "width"];
-const ARM_KEYS: &[&str] = &["radius", "gripper_width", "speed"];
+const ARM_KEYS: &[&str] = &[
+    "radius",
+    "gripper_width",
+    "speed",
+    "push_height",
+    "max_force",
+];
 
 /// Reads, parses and validates the scene file at `path`.
 pub fn load_scene(path: &Path) -> Result<Scene> {
@@ -38,6 +44,8 @@ pub fn parse_scene(bytes: &[u8], path: &Path) -> Result<Scene> {
     if text.trim().is_empty() {
         return Err(bad("empty file; expected scene JSON".into()));
     }
+    // serde_json keeps the last of a repeated key; a scene must say it once.
+    serde_json::from_str::<NoDuplicateKeys>(text).map_err(|e| bad(format!("invalid JSON: {e}")))?;
     let value: Value = serde_json::from_str(text).map_err(|e| bad(format!("invalid JSON: {e}")))?;
     check_keys(&value).map_err(bad)?;
     let mut scene: Scene = serde_path_to_error::deserialize(value).map_err(|e| {
@@ -67,6 +75,66 @@ fn check_keys(value: &Value) -> std::result::Result<(), String> {
         unknown(arm, ARM_KEYS, "arm.")?;
     }
     Ok(())
+}
+
+/// A JSON document walked only to refuse an object that names a key twice.
+struct NoDuplicateKeys;
+
+impl<'de> serde::Deserialize<'de> for NoDuplicateKeys {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> std::result::Result<Self, D::Error> {
+        d.deserialize_any(NoDuplicateKeys)
+    }
+}
+
+impl<'de> serde::de::Visitor<'de> for NoDuplicateKeys {
+    type Value = NoDuplicateKeys;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        f.write_str("any JSON value")
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(
+        self,
+        mut map: A,
+    ) -> std::result::Result<Self::Value, A::Error> {
+        let mut seen = std::collections::HashSet::new();
+        while let Some(key) = map.next_key::<String>()? {
+            if !seen.insert(key.clone()) {
+                return Err(serde::de::Error::custom(format!(
+                    "the key \"{key}\" appears twice in one object"
+                )));
+            }
+            map.next_value::<NoDuplicateKeys>()?;
+        }
+        Ok(NoDuplicateKeys)
+    }
+
+    fn visit_seq<A: serde::de::SeqAccess<'de>>(
+        self,
+        mut seq: A,
+    ) -> std::result::Result<Self::Value, A::Error> {
+        while seq.next_element::<NoDuplicateKeys>()?.is_some() {}
+        Ok(NoDuplicateKeys)
+    }
+
+    fn visit_bool<E>(self, _: bool) -> std::result::Result<Self::Value, E> {
+        Ok(NoDuplicateKeys)
+    }
+    fn visit_i64<E>(self, _: i64) -> std::result::Result<Self::Value, E> {
+        Ok(NoDuplicateKeys)
+    }
+    fn visit_u64<E>(self, _: u64) -> std::result::Result<Self::Value, E> {
+        Ok(NoDuplicateKeys)
+    }
+    fn visit_f64<E>(self, _: f64) -> std::result::Result<Self::Value, E> {
+        Ok(NoDuplicateKeys)
+    }
+    fn visit_str<E>(self, _: &str) -> std::result::Result<Self::Value, E> {
+        Ok(NoDuplicateKeys)
+    }
+    fn visit_unit<E>(self) -> std::result::Result<Self::Value, E> {
+        Ok(NoDuplicateKeys)
+    }
 }
 
 fn unknown(
