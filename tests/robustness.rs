@@ -1,6 +1,7 @@
 //! Faults, limits, determinism, interrupted runs and shards, on the real binary
 //! where the behaviour is the binary's.
 mod common;
+use rand::{Rng, SeedableRng};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
@@ -151,6 +152,49 @@ fn time_limits_hold_within_ten_percent_and_report_budget() {
             "{name} stopped early"
         );
     }
+}
+
+#[test]
+fn the_time_limit_holds_inside_long_rapier_rollouts() {
+    // 2,000 cylinders on a 7.5 m shelf: one push across it takes rapier2d
+    // longer than the whole limit, so the limit must cut rollouts short.
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+    let mut obstacles: Vec<[f64; 2]> = Vec::new();
+    while obstacles.len() < 2000 {
+        let p = [rng.random_range(0.1..7.4), rng.random_range(0.1..7.4)];
+        let clear = |q: &[f64; 2]| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) > 0.0049;
+        if clear(&[7.45, 3.5]) && obstacles.iter().all(clear) {
+            obstacles.push(p);
+        }
+    }
+    let scene: phpush::scene::Scene = serde_json::from_value(serde_json::json!({
+        "units": "m", "shelf": {"depth": 7.5, "width": 7.5}, "object_radius": 0.03,
+        "target": [7.45, 3.5], "obstacles": obstacles,
+    }))
+    .unwrap();
+    let limit = Duration::from_millis(1500);
+    let settings = PlanSettings {
+        budget: Budget {
+            time: limit,
+            ..Budget::default()
+        },
+        ..PlanSettings::default()
+    };
+    let t = Instant::now();
+    let plan = planner_by_name("phis+")
+        .unwrap()
+        .plan(&scene, &RapierSim::default(), &settings)
+        .unwrap();
+    let took = t.elapsed();
+    assert!(
+        took <= limit.mul_f64(1.1),
+        "took {took:?} for a {limit:?} limit"
+    );
+    assert_ne!(
+        plan.status,
+        Status::Infeasible,
+        "a cut search is not infeasible"
+    );
 }
 
 #[test]

@@ -41,6 +41,15 @@ impl RapierSim {
 
     /// One rollout in a fresh world.
     pub fn rollout(&self, job: &Job) -> Outcome {
+        // Without a deadline the rollout always finishes.
+        self.rollout_until(job, None)
+            .unwrap_or_else(|| Outcome::from_states(job, job.start.clone(), 0))
+    }
+
+    /// One rollout, abandoned (`None`) once `deadline` passes: a push across
+    /// a large scene can take longer than a whole time limit.
+    pub fn rollout_until(&self, job: &Job, deadline: Option<Instant>) -> Option<Outcome> {
+        let late = |k: u64| k % 16 == 0 && deadline.is_some_and(|d| Instant::now() >= d);
         let mut world = World::new(job, &self.params);
         let step = job.scene.arm.speed * self.params.dt;
         let mut substeps = 0u64;
@@ -53,6 +62,9 @@ impl RapierSim {
         for tip in sampler {
             world.step(tip);
             substeps += 1;
+            if late(substeps) {
+                return None;
+            }
             if world.deepest_contact() > jam {
                 jammed = true;
                 break;
@@ -66,11 +78,14 @@ impl RapierSim {
             }
             world.step(last);
             substeps += 1;
+            if late(substeps) {
+                return None;
+            }
         }
-        Outcome {
+        Some(Outcome {
             jammed,
             ..Outcome::from_states(job, world.config(), substeps)
-        }
+        })
     }
 }
 
@@ -90,7 +105,11 @@ impl super::Simulator for RapierSim {
     fn run_within(&self, jobs: &[Job], deadline: Instant) -> Result<Vec<Option<Outcome>>> {
         Ok(jobs
             .par_iter()
-            .map(|j| (Instant::now() < deadline).then(|| self.rollout(j)))
+            .map(|j| {
+                (Instant::now() < deadline)
+                    .then(|| self.rollout_until(j, Some(deadline)))
+                    .flatten()
+            })
             .collect())
     }
 }
