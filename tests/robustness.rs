@@ -333,6 +333,26 @@ fn a_killed_bench_resumes_to_exactly_one_line_per_pair() {
         847,
         "duplicate pairs after resume"
     );
+    // The resumed file is the fresh run's, line for line, timings aside.
+    let fresh = tmp("unkilled.jsonl");
+    let mut whole = args.to_vec();
+    whole[5] = fresh.to_str().unwrap();
+    assert!(run(&whole).status.success());
+    let untimed = |p: &Path| -> Vec<String> {
+        std::fs::read_to_string(p)
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let mut v: Value = serde_json::from_str(l).unwrap();
+                v.as_object_mut().unwrap().remove("planning_time_s");
+                v.to_string()
+            })
+            .collect()
+    };
+    assert!(
+        untimed(&out) == untimed(&fresh),
+        "the resumed file differs from a fresh run"
+    );
 }
 
 #[test]

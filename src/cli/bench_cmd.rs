@@ -256,6 +256,27 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let sink = runner.sink;
     let fresh = sink.fresh.into_inner().unwrap_or_default();
     lines.extend(fresh);
+    // Lines were appended as pairs finished; once all are in, the file is
+    // put in the run's fixed order, so a resumed run and a fresh one give the
+    // same file (planning times aside).
+    let rank: std::collections::HashMap<PairKey, usize> = (0..levels.len())
+        .flat_map(|l| (0..scenes.len()).flat_map(move |i| planners.iter().map(move |p| (l, i, p))))
+        .enumerate()
+        .map(|(k, (l, i, p))| {
+            let key = (
+                files[i].display().to_string(),
+                p.to_string(),
+                conditions[l].clone(),
+            );
+            (key, k)
+        })
+        .collect();
+    lines.sort_by_key(|l| {
+        key(l)
+            .and_then(|k| rank.get(&k).copied())
+            .unwrap_or(usize::MAX)
+    });
+    rewrite(&a.out, &lines)?;
     let table = summarise(&lines, &a.planners);
     if let Some(dir) = &a.report {
         write_report(dir, &table, &a.planners)?;
