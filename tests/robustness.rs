@@ -155,7 +155,7 @@ fn time_limits_hold_within_ten_percent_and_report_budget() {
 }
 
 #[test]
-fn the_time_limit_holds_inside_long_rapier_rollouts() {
+fn the_time_limit_holds_inside_long_rollouts() {
     // 2,000 cylinders on a 7.5 m shelf: one push across it takes rapier2d
     // longer than the whole limit, so the limit must cut rollouts short.
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
@@ -180,21 +180,38 @@ fn the_time_limit_holds_inside_long_rapier_rollouts() {
         },
         ..PlanSettings::default()
     };
-    let t = Instant::now();
-    let plan = planner_by_name("phis+")
-        .unwrap()
-        .plan(&scene, &RapierSim::default(), &settings)
-        .unwrap();
-    let took = t.elapsed();
-    assert!(
-        took <= limit.mul_f64(1.1),
-        "took {took:?} for a {limit:?} limit"
-    );
-    assert_ne!(
-        plan.status,
-        Status::Infeasible,
-        "a cut search is not infeasible"
-    );
+    let mut sims: Vec<(&str, Box<dyn Simulator>)> =
+        vec![("rapier2d", Box::new(RapierSim::default()))];
+    // On the GPU backend these jobs are too big for the device and run on
+    // the kernel's CPU copy, which must keep the limit too.
+    if std::env::var("PHPUSH_REQUIRE_GPU").as_deref() == Ok("1")
+        || !phpush::sim::gpu::list_adapters().is_empty()
+    {
+        let choice = phpush::backend::BackendChoice::Gpu;
+        sims.push((
+            "gpu",
+            phpush::backend::select(choice, Default::default())
+                .unwrap()
+                .sim,
+        ));
+    }
+    for (name, sim) in &sims {
+        let t = Instant::now();
+        let plan = planner_by_name("phis+")
+            .unwrap()
+            .plan(&scene, sim.as_ref(), &settings)
+            .unwrap();
+        let took = t.elapsed();
+        assert!(
+            took <= limit.mul_f64(1.1),
+            "{name}: took {took:?} for a {limit:?} limit"
+        );
+        assert_ne!(
+            plan.status,
+            Status::Infeasible,
+            "{name}: a cut search is not infeasible"
+        );
+    }
 }
 
 #[test]

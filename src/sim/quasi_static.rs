@@ -36,6 +36,18 @@ struct Geometry {
 impl QuasiStaticSim {
     /// One rollout, exactly as one workgroup of the kernel runs it.
     pub fn rollout(&self, job: &Job) -> Outcome {
+        // Without a deadline the rollout always finishes.
+        self.rollout_until(job, None)
+            .unwrap_or_else(|| Outcome::from_states(job, job.start.clone(), 0))
+    }
+
+    /// One rollout, abandoned (`None`) once `deadline` passes: a push across
+    /// a large scene can take longer than a whole time limit.
+    pub fn rollout_until(
+        &self,
+        job: &Job,
+        deadline: Option<std::time::Instant>,
+    ) -> Option<Outcome> {
         let s = job.scene;
         let g = Geometry {
             r: s.object_radius as f32,
@@ -75,6 +87,10 @@ impl QuasiStaticSim {
                 let motion = seg / steps as f32;
                 substeps += 1;
                 executed += 1;
+                // A clock read is nothing beside a substep of a big scene.
+                if deadline.is_some_and(|d| std::time::Instant::now() >= d) {
+                    return None;
+                }
                 let mut changed = false;
                 let mut gap = f32::MAX;
                 start.copy_from_slice(&pos);
@@ -127,11 +143,11 @@ impl QuasiStaticSim {
             target: to64(&pos[0]),
             obstacles: pos[1..].iter().map(to64).collect(),
         };
-        Outcome {
+        Some(Outcome {
             executed_substeps: executed,
             jammed,
             ..Outcome::from_states(job, end, substeps)
-        }
+        })
     }
 }
 

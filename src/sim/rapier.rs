@@ -49,7 +49,7 @@ impl RapierSim {
     /// One rollout, abandoned (`None`) once `deadline` passes: a push across
     /// a large scene can take longer than a whole time limit.
     pub fn rollout_until(&self, job: &Job, deadline: Option<Instant>) -> Option<Outcome> {
-        let late = |k: u64| k.is_multiple_of(16) && deadline.is_some_and(|d| Instant::now() >= d);
+        let late = |_: u64| deadline.is_some_and(|d| Instant::now() >= d);
         let mut world = World::new(job, &self.params);
         let step = job.scene.arm.speed * self.params.dt;
         let mut substeps = 0u64;

@@ -324,6 +324,18 @@ impl GpuSim {
             .collect())
     }
 
+    /// Says once that `big` of `total` jobs run on the CPU copy.
+    fn note_offloaded(&self, big: usize, total: usize) {
+        if big > 0 && !self.said_offloaded.swap(true, Ordering::SeqCst) {
+            crate::log::note(
+                "gpu",
+                format!(
+                    "{big} of {total} jobs have more than 255 obstacles; they run on the CPU copy of the kernel (said once)"
+                ),
+            );
+        }
+    }
+
     /// One batch: jobs the kernel can run go to the device in as few
     /// dispatches as its limits allow, the rest to the CPU copy.
     fn run_batch(&self, jobs: &[Job]) -> Result<Vec<Outcome>> {
@@ -332,16 +344,7 @@ impl GpuSim {
         })?;
         let (small, big): (Vec<usize>, Vec<usize>) =
             (0..jobs.len()).partition(|&i| self.runs_on_device(&jobs[i]));
-        if !big.is_empty() && !self.said_offloaded.swap(true, Ordering::SeqCst) {
-            crate::log::note(
-                "gpu",
-                format!(
-                    "{} of {} jobs have more than 255 obstacles; they run on the CPU copy of the kernel (said once)",
-                    big.len(),
-                    jobs.len(),
-                ),
-            );
-        }
+        self.note_offloaded(big.len(), jobs.len());
         let mut out: Vec<Option<Outcome>> = vec![None; jobs.len()];
         // Jobs are a few references each, so picking them copies no state.
         let picked: Vec<Job> = small.iter().map(|&i| jobs[i]).collect();
@@ -356,8 +359,9 @@ impl GpuSim {
         let cpu = crate::sim::QuasiStaticSim {
             params: self.params,
         };
-        for i in big {
-            out[i] = Some(cpu.rollout(&jobs[i]));
+        let done: Vec<Outcome> = big.par_iter().map(|&i| cpu.rollout(&jobs[i])).collect();
+        for (i, o) in big.into_iter().zip(done) {
+            out[i] = Some(o);
         }
         Ok(out.into_iter().flatten().collect())
     }
@@ -377,6 +381,30 @@ impl Simulator for GpuSim {
         jobs: &[Job],
         deadline: std::time::Instant,
     ) -> Result<Vec<Option<Outcome>>> {
+        // Jobs too big for the device run on the CPU copy, which checks the
+        // deadline inside each rollout.
+        let (small, big): (Vec<usize>, Vec<usize>) =
+            (0..jobs.len()).partition(|&i| self.runs_on_device(&jobs[i]));
+        if !big.is_empty() {
+            self.note_offloaded(big.len(), jobs.len());
+            let cpu = crate::sim::QuasiStaticSim {
+                params: self.params,
+            };
+            let picked: Vec<Job> = small.iter().map(|&i| jobs[i]).collect();
+            let on_device = self.run_within(&picked, deadline)?;
+            let on_cpu: Vec<Option<Outcome>> = big
+                .par_iter()
+                .map(|&i| cpu.rollout_until(&jobs[i], Some(deadline)))
+                .collect();
+            let mut out = vec![None; jobs.len()];
+            for (i, o) in small.into_iter().zip(on_device) {
+                out[i] = o;
+            }
+            for (i, o) in big.into_iter().zip(on_cpu) {
+                out[i] = o;
+            }
+            return Ok(out);
+        }
         const PROBE: usize = 32;
         let mut out: Vec<Option<Outcome>> = Vec::with_capacity(jobs.len());
         while out.len() < jobs.len() {
