@@ -195,9 +195,10 @@ fn the_time_limit_holds_inside_long_rollouts() {
                 .sim,
         ));
     }
-    for (name, sim) in &sims {
+    for ((backend, sim), planner) in sims.iter().flat_map(|s| ["phis+", "phia+"].map(|p| (s, p))) {
+        let name = format!("{planner} on {backend}");
         let t = Instant::now();
-        let plan = planner_by_name("phis+")
+        let plan = planner_by_name(planner)
             .unwrap()
             .plan(&scene, sim.as_ref(), &settings)
             .unwrap();

@@ -104,7 +104,9 @@ impl Planner for Greedy {
             }
             let tries = self.choices(scene, &ep.cfg, &an, &mut ep.rng);
             let jobs: Vec<_> = tries.iter().map(|a| a.job(scene, &ep.cfg)).collect();
-            let outcomes = sim.run(&jobs)?;
+            let Some(outcomes) = super::run_by(sim, &jobs, &ep.clock)? else {
+                return Ok(ep.finish(Status::Budget));
+            };
             // The paper versions try one push; PHIA+ keeps the candidate that
             // leaves the fewest blockers (the first such in candidate order).
             let rejected = &mut ep.rejected;

@@ -54,7 +54,9 @@ impl Planner for Grtc {
                     .filter_map(|_| straight_push(scene, &cfg, &region, blocker, &mut ep.rng))
                     .collect();
                 let jobs: Vec<_> = tries.iter().map(|a| a.job(scene, &cfg)).collect();
-                let outcomes = sim.run(&jobs)?;
+                let Some(outcomes) = super::run_by(sim, &jobs, &ep.clock)? else {
+                    return Ok(ep.finish(Status::Budget));
+                };
                 let best = tries
                     .into_iter()
                     .zip(outcomes)

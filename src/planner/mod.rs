@@ -284,6 +284,19 @@ pub fn phis_lockstep<'a>(
     Ok((plans, stats))
 }
 
+/// A batch's outcomes, or `None` when the clock ran out before every job
+/// finished: the one-push-at-a-time planners then stop on their budget.
+pub(crate) fn run_by(
+    sim: &dyn Simulator,
+    jobs: &[Job],
+    clock: &Clock,
+) -> Result<Option<Vec<Outcome>>> {
+    Ok(sim
+        .run_within(jobs, clock.deadline())?
+        .into_iter()
+        .collect())
+}
+
 /// A wall-clock deadline.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Clock {

@@ -61,7 +61,9 @@ impl Planner for Rphia {
                 .zip(&paths)
                 .flat_map(|(a, p)| belief.jobs(scene, a, p).take(1))
                 .collect();
-            let screen = sim.run(&first)?;
+            let Some(screen) = super::run_by(sim, &first, &clock)? else {
+                break Status::Budget;
+            };
             let keep: Vec<bool> = screen
                 .iter()
                 .map(|o| !matches!(judge(scene, settings, o), Transition::Failed(_)))
@@ -76,7 +78,10 @@ impl Planner for Rphia {
                 .filter(|(_, k)| **k)
                 .flat_map(|((a, p), _)| belief.jobs(scene, a, p).skip(1))
                 .collect();
-            let mut rest = sim.run(&rest)?.into_iter();
+            let Some(rest) = super::run_by(sim, &rest, &clock)? else {
+                break Status::Budget;
+            };
+            let mut rest = rest.into_iter();
             let k = belief.alive.len();
             let outcomes: Vec<Option<Vec<_>>> = screen
                 .into_iter()
