@@ -2,42 +2,13 @@
 //! rules, the least-time answer, budgets, seeds and execution.
 mod common;
 
-use std::sync::Mutex;
 use std::time::Duration;
 
-use common::scene;
+use common::{Counting, scene};
 use phpush::execute::{ExecuteParams, execute};
 use phpush::planner::{Budget, PlanSettings, Primitive, Status, planner_by_name};
 use phpush::scene::{Scene, load_scene};
 use phpush::sim::{BackendInfo, Job, Outcome, RapierSim, Simulator};
-
-/// A simulator (rapier unless named), recording the size of every batch it is given.
-#[derive(Default)]
-struct Counting<S = RapierSim> {
-    inner: S,
-    batches: Mutex<Vec<usize>>,
-}
-
-impl<S: Simulator> Simulator for Counting<S> {
-    fn info(&self) -> BackendInfo {
-        self.inner.info()
-    }
-    fn run(&self, jobs: &[Job]) -> phpush::Result<Vec<Outcome>> {
-        self.batches.lock().unwrap().push(jobs.len());
-        self.inner.run(jobs)
-    }
-    // Like the GPU backend: the whole layer in one call.
-    fn run_within(
-        &self,
-        jobs: &[Job],
-        deadline: std::time::Instant,
-    ) -> phpush::Result<Vec<Option<Outcome>>> {
-        if std::time::Instant::now() >= deadline {
-            return Ok(vec![None; jobs.len()]);
-        }
-        Ok(self.run(jobs)?.into_iter().map(Some).collect())
-    }
-}
 
 /// A simulator in which no push ever moves anything.
 struct Frozen;

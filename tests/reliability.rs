@@ -301,20 +301,7 @@ fn merge_refuses_shards_of_different_runs_or_splits() {
     let d = fresh_dir("merge-checks");
     let shard = |name: &str, spec: &str, seed: &str| {
         let out = d.join(name);
-        let o = phpush(&[
-            "bench",
-            "scenes/simple",
-            "--planners",
-            "phia,ooa",
-            "--backend",
-            "cpu",
-            "--out",
-            out.to_str().unwrap(),
-            "--shard",
-            spec,
-            "--seed",
-            seed,
-        ]);
+        let o = bench(&out, &["--shard", spec, "--seed", seed]);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         out
     };

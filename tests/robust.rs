@@ -2,13 +2,14 @@
 //! and what they reduce to without noise.
 mod common;
 
+use common::Counting;
+
 use std::process::Command;
-use std::sync::Mutex;
 
 use phpush::execute::{Loop, TrialSettings, run_trials};
 use phpush::planner::{Plan, PlanSettings, Status, planner_by_name};
 use phpush::scene::{Scene, load_scene};
-use phpush::sim::{BackendInfo, Job, Outcome, RapierSim, Simulator};
+use phpush::sim::{RapierSim, Simulator};
 use phpush::uncertainty::{NoiseSeeds, Uncertainty};
 
 fn plan(name: &str, s: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Plan {
@@ -63,31 +64,6 @@ fn without_noise_one_particle_is_the_plus_search() {
     }
 }
 
-/// Records the size of every batch.
-#[derive(Default)]
-struct Counting {
-    inner: RapierSim,
-    batches: Mutex<Vec<usize>>,
-}
-
-impl Simulator for Counting {
-    fn info(&self) -> BackendInfo {
-        self.inner.info()
-    }
-    fn run(&self, jobs: &[Job]) -> phpush::Result<Vec<Outcome>> {
-        self.batches.lock().unwrap().push(jobs.len());
-        self.inner.run(jobs)
-    }
-    // Like the GPU backend: the whole layer in one call.
-    fn run_within(
-        &self,
-        jobs: &[Job],
-        _deadline: std::time::Instant,
-    ) -> phpush::Result<Vec<Option<Outcome>>> {
-        Ok(self.run(jobs)?.into_iter().map(Some).collect())
-    }
-}
-
 fn noisy(k: usize) -> PlanSettings {
     PlanSettings {
         uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
@@ -103,7 +79,7 @@ fn scene(name: &str) -> Scene {
 #[test]
 fn a_layer_simulates_each_surviving_candidate_on_every_particle() {
     let s = scene("scenes/random/random-007.json");
-    let sim = Counting::default();
+    let sim = Counting::<RapierSim>::default();
     let p = plan("rphis", &s, &sim, &noisy(16));
     let batches = sim.batches.lock().unwrap().clone();
     // Screens (one job per candidate) alternate with the survivors' other

@@ -15,7 +15,7 @@ use super::solve_cmd::{Context, PlanOpts, provenance, report};
 use phpush::backend::{Backend, select};
 use phpush::error::Error;
 use phpush::planner::{
-    DEFAULT_PLANNERS, LockstepStats, Plan, PlanSettings, phis_lockstep, phis_search,
+    DEFAULT_PLANNERS, LockstepStats, Plan, PlanSettings, is_phis, phis_lockstep, phis_search,
     planner_by_name,
 };
 use phpush::render::{BarChart, LineChart, bar_chart, line_chart};
@@ -239,9 +239,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
             .iter()
             .filter(|t| t.0 == l)
             .map(|&(_, i, p)| (i, p))
-            .partition(|(i, p)| {
-                backend.is_gpu() && phis_search(p, &scenes[*i].1, level.settings).is_some()
-            });
+            .partition(|(_, p)| backend.is_gpu() && is_phis(p));
         let lockstep: Vec<&Pair> = lockstep.iter().collect();
         let single: Vec<&Pair> = single.iter().collect();
         result = runner

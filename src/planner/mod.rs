@@ -189,10 +189,23 @@ pub fn phis_search<'a>(
     scene: &'a Scene,
     settings: PlanSettings,
 ) -> Option<PhisSearch<'a>> {
+    Some(match phis_kind(name)? {
+        Some(set) => PhisSearch::new(scene, settings, set),
+        None => PhisSearch::robust(scene, settings),
+    })
+}
+
+/// `name` is a PHIS planner, which [`phis_search`] builds.
+pub fn is_phis(name: &str) -> bool {
+    phis_kind(name).is_some()
+}
+
+/// A PHIS planner's primitive set, `None` inside for the robust one.
+fn phis_kind(name: &str) -> Option<Option<PrimitiveSet>> {
     match name {
-        "phis" => Some(PhisSearch::new(scene, settings, PrimitiveSet::Paper)),
-        "phis+" => Some(PhisSearch::new(scene, settings, PrimitiveSet::Plus)),
-        "rphis" => Some(PhisSearch::robust(scene, settings)),
+        "phis" => Some(Some(PrimitiveSet::Paper)),
+        "phis+" => Some(Some(PrimitiveSet::Plus)),
+        "rphis" => Some(None),
         _ => None,
     }
 }

@@ -49,7 +49,7 @@ impl RapierSim {
     /// One rollout, abandoned (`None`) once `deadline` passes: a push across
     /// a large scene can take longer than a whole time limit.
     pub fn rollout_until(&self, job: &Job, deadline: Option<Instant>) -> Option<Outcome> {
-        let late = |_: u64| deadline.is_some_and(|d| Instant::now() >= d);
+        let late = || deadline.is_some_and(|d| Instant::now() >= d);
         let mut world = World::new(job, &self.params);
         let step = job.scene.arm.speed * self.params.dt;
         let mut substeps = 0u64;
@@ -62,7 +62,7 @@ impl RapierSim {
         for tip in sampler {
             world.step(tip);
             substeps += 1;
-            if late(substeps) {
+            if late() {
                 return None;
             }
             if world.deepest_contact() > jam {
@@ -78,7 +78,7 @@ impl RapierSim {
             }
             world.step(last);
             substeps += 1;
-            if late(substeps) {
+            if late() {
                 return None;
             }
         }

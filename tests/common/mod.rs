@@ -1,7 +1,10 @@
 // Shared helpers for the integration tests (`mod common;`).
 #![allow(dead_code)]
 
+use std::sync::Mutex;
+
 use phpush::scene::{Arm, Scene, Shelf, load_scene, scene_files};
+use phpush::sim::{BackendInfo, Job, Outcome, RapierSim, Simulator};
 
 /// Every bundled scene under `scenes/`.
 pub fn suite() -> Vec<Scene> {
@@ -46,4 +49,32 @@ pub fn distinct_pairs(lines: &[serde_json::Value]) -> usize {
     keys.sort();
     keys.dedup();
     keys.len()
+}
+
+/// A simulator (rapier unless named), recording the size of every batch it
+/// is given; like the GPU backend, it takes a whole layer in one call.
+#[derive(Default)]
+pub struct Counting<S = RapierSim> {
+    pub inner: S,
+    pub batches: Mutex<Vec<usize>>,
+}
+
+impl<S: Simulator> Simulator for Counting<S> {
+    fn info(&self) -> BackendInfo {
+        self.inner.info()
+    }
+    fn run(&self, jobs: &[Job]) -> phpush::Result<Vec<Outcome>> {
+        self.batches.lock().unwrap().push(jobs.len());
+        self.inner.run(jobs)
+    }
+    fn run_within(
+        &self,
+        jobs: &[Job],
+        deadline: std::time::Instant,
+    ) -> phpush::Result<Vec<Option<Outcome>>> {
+        if std::time::Instant::now() >= deadline {
+            return Ok(vec![None; jobs.len()]);
+        }
+        Ok(self.run(jobs)?.into_iter().map(Some).collect())
+    }
 }
