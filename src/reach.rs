@@ -7,7 +7,7 @@ use parry2d::query;
 use parry2d::shape::{Ball, Capsule};
 
 use crate::push::outside_on_line;
-use crate::region::path_region;
+use crate::region::{path_region, path_region_with};
 use crate::scene::{Config, Scene};
 use crate::walls::{arm_clearance, arm_segment};
 
@@ -51,5 +51,13 @@ pub fn reach_blockers(scene: &Scene, config: &Config) -> Vec<usize> {
 
 /// The goal: Π(X) is empty and the straight reach is collision-free.
 pub fn is_goal(scene: &Scene, config: &Config) -> bool {
-    path_region(scene, config).obstacles.is_empty() && reach_is_clear(scene, config)
+    is_goal_with(scene, config, 0.0)
+}
+
+/// The goal with Π(X) widened by `clearance` ([`path_region_with`]).
+pub fn is_goal_with(scene: &Scene, config: &Config, clearance: f64) -> bool {
+    path_region_with(scene, config, clearance)
+        .obstacles
+        .is_empty()
+        && reach_is_clear(scene, config)
 }

@@ -73,6 +73,15 @@ impl PathRegion {
 
 /// Algorithm 1: the path region of `config`, and the obstacles inside it.
 pub fn path_region(scene: &Scene, config: &Config) -> PathRegion {
+    path_region_with(scene, config, 0.0)
+}
+
+/// Π(X) with its band widened by `clearance` on both sides, in the same
+/// frame: an obstacle counts as inside until its centre is `clearance`
+/// beyond the rule's edge. The improved planners plan with this, so that a
+/// group pushed just out of the rule's band in 2D, which in the world stops
+/// a little short, is pushed further.
+pub fn path_region_with(scene: &Scene, config: &Config, clearance: f64) -> PathRegion {
     let w = scene.corridor_half_width();
     let width = scene.shelf.width;
     let t = config.target;
@@ -96,8 +105,8 @@ pub fn path_region(scene: &Scene, config: &Config) -> PathRegion {
     let target_local = frame.to_local(t);
     let gripper_local = frame.to_local(gripper);
     let band = Rect {
-        min: DVec2::new(gripper_local.x, target_local.y - w),
-        max: DVec2::new(target_local.x, target_local.y + w),
+        min: DVec2::new(gripper_local.x, target_local.y - w - clearance),
+        max: DVec2::new(target_local.x, target_local.y + w + clearance),
     };
     let mut region = PathRegion {
         tilt,

@@ -247,3 +247,83 @@ fn lockstep_searches_plan_what_each_search_plans_alone_in_one_batch_per_layer() 
         assert_eq!(stats.batches, deepest, "{name}: one batch per layer");
     }
 }
+
+/// Random scenes of the suite, enough to show what the clearance does.
+fn some_random_scenes() -> Vec<Scene> {
+    (1..=40)
+        .map(|i| load_scene(format!("scenes/random/random-{i:03}.json").as_ref()).unwrap())
+        .collect()
+}
+
+/// How many of `planner`'s plans, executed in 2D, end with Π(X) widened by
+/// `margin` empty, and how many are solved.
+fn ends_clear(planner: &str, scenes: &[Scene], clearance: f64, margin: f64) -> (usize, usize) {
+    use rayon::prelude::*;
+    let settings = PlanSettings {
+        clearance,
+        ..PlanSettings::default()
+    };
+    let ends: Vec<(bool, bool)> = scenes
+        .par_iter()
+        .map(|s| {
+            let p = plan(planner, s, &RapierSim::default(), &settings);
+            let exec = execute(
+                s,
+                &p.actions,
+                &RapierSim::default(),
+                &ExecuteParams::default(),
+            );
+            let last = exec.states.last().cloned().unwrap_or_else(|| s.config());
+            let clear = exec.success && phpush::reach::is_goal_with(s, &last, margin);
+            (clear, p.status == Status::Solved)
+        })
+        .collect();
+    (
+        ends.iter().filter(|e| e.0).count(),
+        ends.iter().filter(|e| e.1).count(),
+    )
+}
+
+#[test]
+fn the_clearance_pushes_what_it_clears_further_out_and_loses_no_plan() {
+    let scenes = some_random_scenes();
+    for planner in ["phis+", "phia+"] {
+        let (rule_clear, rule_solved) = ends_clear(planner, &scenes, 0.0, 0.01);
+        let (wide_clear, wide_solved) = ends_clear(planner, &scenes, 0.01, 0.01);
+        println!(
+            "{planner}: {rule_clear} → {wide_clear} of {} end 1 cm clear; solved {rule_solved} → {wide_solved}",
+            scenes.len()
+        );
+        assert!(
+            wide_clear > rule_clear,
+            "{planner}: no plan ends further out"
+        );
+        assert!(
+            wide_solved >= rule_solved,
+            "{planner}: the fallback lost a plan"
+        );
+    }
+}
+
+#[test]
+fn a_clearance_no_plan_can_meet_falls_back_to_the_rules_plan() {
+    // Half a metre beyond Π(X) takes in the whole shelf: no plan gets there.
+    let wide = PlanSettings {
+        clearance: 0.5,
+        ..PlanSettings::default()
+    };
+    let s = fig1();
+    for planner in ["phis+", "phia+", "rphis", "rphia"] {
+        let rule = plan(planner, &s, &RapierSim::default(), &PlanSettings::default());
+        let p = plan(planner, &s, &RapierSim::default(), &wide);
+        assert_eq!(p.status, Status::Solved, "{planner}");
+        assert_eq!(p.actions.len(), rule.actions.len(), "{planner}");
+        let exec = execute(
+            &s,
+            &p.actions,
+            &RapierSim::default(),
+            &ExecuteParams::default(),
+        );
+        assert!(exec.success, "{planner}: {:?}", exec.failure);
+    }
+}

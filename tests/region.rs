@@ -3,7 +3,7 @@ mod common;
 
 use common::scene;
 use glam::DVec2;
-use phpush::region::{Tilt, path_region};
+use phpush::region::{Tilt, path_region, path_region_with};
 
 const EPS: f64 = 1e-12;
 
@@ -108,4 +108,18 @@ fn within_w_of_a_wall_is_tilted() {
     assert_eq!(path_region(&s, &s.config()).tilt, Tilt::North);
     let s = scene([0.5, 0.52], &[]);
     assert_eq!(path_region(&s, &s.config()).tilt, Tilt::Straight);
+}
+
+#[test]
+fn a_widened_region_takes_in_obstacles_just_outside_the_rule() {
+    // One obstacle 5 mm outside the band, one 8 cm outside.
+    let s = scene([0.5, 0.3], &[[0.3, 0.375], [0.3, 0.45]]);
+    let cfg = s.config();
+    let rule = path_region(&s, &cfg);
+    assert!(rule.obstacles.is_empty());
+    assert_eq!(path_region_with(&s, &cfg, 0.01).obstacles, vec![0]);
+    assert_eq!(path_region_with(&s, &cfg, 0.2).obstacles, vec![0, 1]);
+    let wide = path_region_with(&s, &cfg, 0.01);
+    assert_eq!(rule.frame, wide.frame, "the same corridor, only wider");
+    assert!(!phpush::reach::is_goal_with(&s, &cfg, 0.01) && phpush::reach::is_goal(&s, &cfg));
 }

@@ -62,6 +62,11 @@ pub struct PlanOpts {
     /// A push or an episode that moves the target further than this fails (m).
     #[arg(long, default_value_t = 0.05)]
     pub max_target_shift: f64,
+    /// How far beyond Π(X)'s edge (m) the improved planners (phia+, phis+,
+    /// rphia, rphis) aim to push what they clear; where no plan gets that
+    /// far they take one that meets the rule. 0 plans to the rule itself.
+    #[arg(long, default_value_t = PlanSettings::default().clearance)]
+    pub clearance: f64,
     /// Physics that judges the executed plan: 3d (rapier3d, the reference:
     /// cylinders that can topple and fall, a force-limited arm) or 2d
     /// (rapier2d). The result records both verdicts.
@@ -110,6 +115,7 @@ impl PlanOpts {
                 max_depth: self.max_depth,
             },
             max_target_shift: ok("max-target-shift", self.max_target_shift)?,
+            clearance: clearance(self.clearance)?,
             seed: self.seed,
             ..PlanSettings::default()
         })
@@ -142,6 +148,20 @@ impl PlanOpts {
     }
 }
 
+/// `--clearance`, refused past [`MAX_CLEARANCE`]: a corridor that wide
+/// would take in the whole shelf.
+fn clearance(v: f64) -> phpush::Result<f64> {
+    if v.is_finite() && (0.0..=MAX_CLEARANCE).contains(&v) {
+        Ok(v)
+    } else {
+        Err(Error::Input(format!(
+            "--clearance must be between 0 and {MAX_CLEARANCE} m, got {v}"
+        )))
+    }
+}
+
+/// Widest `--clearance` (m): more than a shelf's width.
+const MAX_CLEARANCE: f64 = 1.0;
 /// Longest planning budget (s): a year, far past any run, and well inside
 /// what a `Duration` holds.
 const MAX_TIME_LIMIT: f64 = 3.15e7;
@@ -293,6 +313,7 @@ pub fn provenance(opts: &PlanOpts, settings: &PlanSettings, backend: &str) -> Va
         "particles": settings.particles,
         "confidence": settings.confidence,
         "beam": settings.beam,
+        "clearance": settings.clearance,
         "trials": opts.trials,
     });
     let fingerprint = phpush::hash::hex_digest(fields.to_string().as_bytes());

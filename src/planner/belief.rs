@@ -4,7 +4,8 @@ use rand_chacha::ChaCha8Rng;
 use super::{Action, PlanSettings, PrimitiveSet, Rejections, Transition, judge, note};
 use crate::analysis::Analysis;
 use crate::push::Margins;
-use crate::reach::is_goal;
+use crate::reach::is_goal_with;
+use crate::region::{path_region, path_region_with};
 use crate::scene::{Config, Scene};
 use crate::sim::{Job, Outcome};
 use crate::uncertainty::{NoiseSeeds, Stream, Uncertainty};
@@ -21,6 +22,9 @@ pub(crate) struct Model {
     pub confidence: f64,
     /// Most nodes of a PHIS layer expanded (unbounded for the exact model).
     pub beam: usize,
+    /// Extra half-width of Π(X) the search aims for
+    /// ([`PlanSettings::clearance`]); 0 for the paper's planners.
+    pub clearance: f64,
 }
 
 /// How many standard deviations the robust planners' extra sweeps keep off
@@ -36,6 +40,16 @@ impl Model {
             noise: Uncertainty::default(),
             confidence: 1.0,
             beam: usize::MAX,
+            clearance: 0.0,
+        }
+    }
+
+    /// The exact model of the improved planners, which aim for
+    /// `s.clearance`.
+    pub fn exact_plus(s: &PlanSettings) -> Self {
+        Model {
+            clearance: s.clearance,
+            ..Self::exact()
         }
     }
 
@@ -86,6 +100,7 @@ impl Model {
             } else {
                 s.beam.max(1)
             },
+            clearance: s.clearance,
         }
     }
 }
@@ -128,21 +143,30 @@ impl Belief {
         self.alive.len() as f64 / self.drawn as f64
     }
 
-    /// Share of the drawn particles with an empty Π(X) and a clear reach.
-    pub fn goal_share(&self, scene: &Scene) -> f64 {
-        let n = self.alive.iter().filter(|c| is_goal(scene, c)).count();
+    /// Share of the drawn particles with an empty Π(X), widened by
+    /// `clearance`, and a clear reach.
+    pub fn goal_share(&self, scene: &Scene, clearance: f64) -> f64 {
+        let n = self
+            .alive
+            .iter()
+            .filter(|c| is_goal_with(scene, c, clearance))
+            .count();
         n as f64 / self.drawn as f64
     }
 
-    /// Mean over the alive particles of (obstacles in Π(X), reach blockers).
-    pub fn progress(&self, scene: &Scene) -> (f64, f64) {
-        let (mut a, mut b) = (0.0, 0.0);
+    /// Mean over the alive particles of [obstacles in Π(X), obstacles in
+    /// Π(X) widened by `clearance`, reach blockers]: compared in that
+    /// order, a push that clears the rule's region counts before one that
+    /// clears its margin.
+    pub fn progress(&self, scene: &Scene, clearance: f64) -> [f64; 3] {
+        let mut sum = [0.0; 3];
         for c in &self.alive {
-            a += crate::region::path_region(scene, c).obstacles.len() as f64;
-            b += crate::reach::reach_blockers(scene, c).len() as f64;
+            sum[0] += path_region(scene, c).obstacles.len() as f64;
+            sum[1] += path_region_with(scene, c, clearance).obstacles.len() as f64;
+            sum[2] += crate::reach::reach_blockers(scene, c).len() as f64;
         }
         let n = self.alive.len().max(1) as f64;
-        (a / n, b / n)
+        sum.map(|v| v / n)
     }
 
     /// `action`'s waypoints as each alive particle's arm executes them.

@@ -9,7 +9,7 @@ use crate::analysis::Analysis;
 use crate::error::Result;
 use crate::planner::candidate_actions;
 use crate::push::{Direction, cluster_push, sweep};
-use crate::region::path_region;
+use crate::region::path_region_with;
 use crate::scene::{Config, Scene};
 use crate::sim::Simulator;
 
@@ -92,7 +92,11 @@ impl Planner for Greedy {
     }
 
     fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan> {
-        let mut ep = Episode::new(scene, settings);
+        let clearance = match self.set {
+            PrimitiveSet::Paper => 0.0,
+            PrimitiveSet::Plus => settings.clearance,
+        };
+        let mut ep = Episode::new(scene, settings, clearance);
         loop {
             if let Some(status) = ep.stop() {
                 return Ok(ep.finish(status));
@@ -108,7 +112,8 @@ impl Planner for Greedy {
                 return Ok(ep.finish(Status::Budget));
             };
             // The paper versions try one push; PHIA+ keeps the candidate that
-            // leaves the fewest blockers (the first such in candidate order).
+            // leaves the fewest blockers, then the fewest in the clearance
+            // (the first such in candidate order).
             let rejected = &mut ep.rejected;
             let next = tries
                 .into_iter()
@@ -116,7 +121,10 @@ impl Planner for Greedy {
                 .filter_map(|(a, out)| {
                     super::note(rejected, judge(scene, settings, &out)).map(|c| (a, c))
                 })
-                .min_by_key(|(_, c)| path_region(scene, c).obstacles.len());
+                .min_by_key(|(_, c)| {
+                    let left = |m| path_region_with(scene, c, m).obstacles.len();
+                    (left(0.0), left(clearance))
+                });
             match next {
                 Some((a, c)) => ep.advance(a, c),
                 None => return Ok(ep.finish(Status::Infeasible)),

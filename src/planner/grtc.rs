@@ -36,7 +36,7 @@ impl Planner for Grtc {
     }
 
     fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan> {
-        let mut ep = Episode::new(scene, settings);
+        let mut ep = Episode::new(scene, settings, 0.0);
         'push: loop {
             if let Some(status) = ep.stop() {
                 return Ok(ep.finish(status));

@@ -79,6 +79,11 @@ pub struct PlanSettings {
     /// Most nodes of a layer `rphis` expands, the likeliest first: each
     /// costs a batch of candidates × particles.
     pub beam: usize,
+    /// How far beyond Π(X)'s edge (m) the improved planners (`phia+`,
+    /// `phis+`, `rphia`, `rphis`) push the obstacles they clear before they
+    /// call a configuration a goal; where no plan reaches that, they take
+    /// one that meets the rule itself. The paper's planners use the rule.
+    pub clearance: f64,
 }
 
 impl Default for PlanSettings {
@@ -92,6 +97,7 @@ impl Default for PlanSettings {
             particles: 16,
             confidence: 0.9,
             beam: 4,
+            clearance: 0.01,
         }
     }
 }

@@ -77,7 +77,7 @@ struct Node {
     depth: usize,
     /// [`Belief::progress`], kept so each child compares against it
     /// without recomputing its parent's region and reach.
-    progress: (f64, f64),
+    progress: [f64; 3],
 }
 
 /// A candidate push of a node, its path on each of the node's alive
@@ -110,6 +110,7 @@ struct Found {
     share: f64,
     cost: f64,
     node: usize,
+    depth: usize,
 }
 
 /// One PHIS search as a state machine, so a bench can put the layers of many
@@ -132,8 +133,13 @@ pub struct PhisSearch<'a> {
     screened: Vec<Pending>,
     /// The cheapest node that meets the confidence.
     best: Option<Found>,
-    /// The likeliest node short of it (robust searches only).
+    /// The cheapest node that meets the confidence by the rule's Π(X) but
+    /// not with the model's clearance: the answer when no node does.
+    fallback: Option<Found>,
+    /// The likeliest node short of the confidence (robust searches only).
     likely: Option<Found>,
+    /// Whether the plan reports its probability (`rphis`).
+    robust: bool,
     expanded: usize,
     budget_hit: bool,
     rejected: super::Rejections,
@@ -165,7 +171,11 @@ impl<'a> PhisSearch<'a> {
         } else {
             "phis"
         };
-        Self::with_model(scene, settings, set, Model::exact(), name)
+        let model = match set {
+            PrimitiveSet::Paper => Model::exact(),
+            PrimitiveSet::Plus => Model::exact_plus(&settings),
+        };
+        Self::with_model(scene, settings, set, model, name)
     }
 
     /// A robust PHIS search (`rphis`) over beliefs.
@@ -184,7 +194,7 @@ impl<'a> PhisSearch<'a> {
         let seeds = particle_seeds(scene, &settings, name);
         let belief = Belief::root(scene, &model, &seeds);
         let root = Node {
-            progress: belief.progress(scene),
+            progress: belief.progress(scene, model.clearance),
             belief,
             cost: 0.0,
             at: home(scene),
@@ -204,7 +214,9 @@ impl<'a> PhisSearch<'a> {
             pending: Vec::new(),
             screened: Vec::new(),
             best: None,
+            fallback: None,
             likely: None,
+            robust: name == "rphis",
             expanded: 0,
             budget_hit: false,
             rejected: super::Rejections::new(),
@@ -228,33 +240,57 @@ impl<'a> PhisSearch<'a> {
     }
 
     /// Records `n` if some of its particles are at the goal; true when it
-    /// meets the confidence (a goal: not expanded further).
+    /// meets the confidence, with the model's clearance or by the rule
+    /// alone (a goal: not expanded further; past the rule's goal no push has
+    /// anything to clear). A node that meets it by the rule alone is the
+    /// fallback: the search goes one layer deeper for a plan with the
+    /// clearance, and returns the fallback when it finds none.
     fn goal_test(&mut self, n: usize) -> bool {
         let node = &self.nodes[n];
-        let share = node.belief.goal_share(self.scene);
-        if share <= 0.0 {
+        let clearance = self.model.clearance;
+        let rule = node.belief.goal_share(self.scene, 0.0);
+        if rule <= 0.0 {
             return false;
         }
+        let share = if clearance > 0.0 {
+            node.belief.goal_share(self.scene, clearance)
+        } else {
+            rule
+        };
         let reach = reach_path(self.scene, &node.belief.nominal);
         let cost = node.cost + node.at.distance(reach[0]) + polyline_length(&reach);
-        let found = Found {
+        let found = |share| Found {
             share,
             cost,
             node: n,
+            depth: node.depth,
         };
-        if share >= self.model.confidence {
+        let confidence = self.model.confidence;
+        if share >= confidence {
             if !self.beaten(cost) {
-                self.best = Some(found);
+                self.best = Some(found(share));
+            }
+            return true;
+        }
+        if rule >= confidence {
+            if self.fallback.is_none_or(|f| cost < f.cost) {
+                self.fallback = Some(found(rule));
             }
             return true;
         }
         let better = self
             .likely
-            .is_none_or(|l| (share, -cost) > (l.share, -l.cost));
+            .is_none_or(|l| (rule, -cost) > (l.share, -l.cost));
         if better {
-            self.likely = Some(found);
+            self.likely = Some(found(rule));
         }
         false
+    }
+
+    /// A node below which no plan is wanted: past the fallback's depth, a
+    /// plan with the clearance would cost more than one extra push.
+    fn too_deep(&self, depth: usize) -> bool {
+        self.best.is_none() && self.fallback.is_some_and(|f| depth > f.depth)
     }
 
     /// The nodes of a layer a robust search expands: at most
@@ -266,8 +302,8 @@ impl<'a> PhisSearch<'a> {
             return open;
         }
         let key = |n: &Node| {
-            let (a, b) = n.progress;
-            [-n.belief.alive_share(), a, b, n.cost]
+            let [a, b, c] = n.progress;
+            [-n.belief.alive_share(), a, b, c, n.cost]
         };
         open.sort_by(|&x, &y| {
             let (kx, ky) = (key(&self.nodes[x]), key(&self.nodes[y]));
@@ -299,6 +335,10 @@ impl<'a> PhisSearch<'a> {
         let open: Vec<usize> = layer
             .into_iter()
             .filter(|&n| !(self.beaten(self.nodes[n].cost) || self.goal_test(n)))
+            .collect();
+        let open: Vec<usize> = open
+            .into_iter()
+            .filter(|&n| !self.too_deep(self.nodes[n].depth))
             .collect();
         for n in self.beam(open) {
             let node = &self.nodes[n];
@@ -391,7 +431,7 @@ impl<'a> PhisSearch<'a> {
             // clearing them; a child that leaves no fewer blockers than its
             // parent is not searched below (the paper set keeps the paper's
             // full tree).
-            let reached = belief.progress(self.scene);
+            let reached = belief.progress(self.scene, self.model.clearance);
             if self.set == PrimitiveSet::Plus && reached >= parent.progress {
                 *self.rejected.entry("no fewer blockers").or_default() += 1;
                 continue;
@@ -424,12 +464,13 @@ impl<'a> PhisSearch<'a> {
 
     /// The plan: the cheapest successful path found, else why there is none.
     pub fn finish(self) -> Plan {
-        let status = match (self.best, self.budget_hit) {
+        let solved = self.best.or(self.fallback);
+        let status = match (solved, self.budget_hit) {
             (Some(_), _) => Status::Solved,
             (None, true) => Status::Budget,
             (None, false) => Status::Infeasible,
         };
-        let answer = self.best.or(self.likely);
+        let answer = solved.or(self.likely);
         let mut actions = Vec::new();
         let mut cur = answer.map(|f| f.node);
         while let Some(n) = cur {
@@ -445,7 +486,7 @@ impl<'a> PhisSearch<'a> {
             nodes_expanded: self.expanded,
             planning_time: self.done_at.unwrap_or_else(|| self.clock.elapsed()),
             rejected: self.rejected,
-            probability: (self.model != Model::exact()).then(|| answer.map_or(0.0, |f| f.share)),
+            probability: self.robust.then(|| answer.map_or(0.0, |f| f.share)),
         }
     }
 }

@@ -35,9 +35,19 @@ impl Planner for Rphia {
         let mut actions = Vec::new();
         let mut rejected = Rejections::new();
         let mut nodes = 0;
+        // Pushes and belief that first met the confidence by the rule's
+        // Π(X) but not with the clearance: one more push is tried.
+        let mut fallback: Option<(usize, Belief)> = None;
         let status = loop {
-            if belief.goal_share(scene) >= model.confidence {
+            if belief.goal_share(scene, model.clearance) >= model.confidence {
+                fallback = None;
                 break Status::Solved;
+            }
+            if fallback.as_ref().is_some_and(|(k, _)| actions.len() > *k) {
+                break Status::Budget;
+            }
+            if fallback.is_none() && belief.goal_share(scene, 0.0) >= model.confidence {
+                fallback = Some((actions.len(), belief.clone()));
             }
             let b = &settings.budget;
             if clock.expired() || nodes >= b.max_nodes || actions.len() >= b.max_depth {
@@ -104,7 +114,8 @@ impl Planner for Rphia {
                 })
                 .map(|(a, b)| {
                     let safe = b.alive_share() >= model.confidence;
-                    let left = b.progress(scene).0;
+                    let [rule, wide, _] = b.progress(scene, model.clearance);
+                    let left = [rule, wide];
                     (a, b, safe, left)
                 })
                 // The first best in candidate order, as PHIA+ takes it.
@@ -117,9 +128,16 @@ impl Planner for Rphia {
                 None => break Status::Infeasible,
             }
         };
+        let (status, belief) = match fallback {
+            Some((k, b)) => {
+                actions.truncate(k);
+                (Status::Solved, b)
+            }
+            None => (status, belief),
+        };
         Ok(Plan {
             status,
-            probability: Some(belief.goal_share(scene)),
+            probability: Some(belief.goal_share(scene, 0.0)),
             actions,
             nodes_expanded: nodes,
             planning_time: clock.elapsed(),
@@ -129,8 +147,8 @@ impl Planner for Rphia {
 }
 
 /// `y` beats `x`: safe before unsafe; among safe ones fewer obstacles left
-/// in Π(X); among unsafe ones more particles alive.
-fn better<A>(y: &(A, Belief, bool, f64), x: &(A, Belief, bool, f64)) -> bool {
+/// in Π(X), then in its clearance; among unsafe ones more particles alive.
+fn better<A>(y: &(A, Belief, bool, [f64; 2]), x: &(A, Belief, bool, [f64; 2])) -> bool {
     match (y.2, x.2) {
         (true, false) => true,
         (false, true) => false,
