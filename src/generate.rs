@@ -1,4 +1,4 @@
-//! Seeded scene generators for the `simple` and `random` suites.
+//! Seeded scene generators for the `simple`, `random` and `dense` suites.
 //!
 //! Scene `i` of `phpush gen --seed S` is made from seed `S + i` alone, so any
 //! one scene can be rebuilt from the `seed` it records.
@@ -18,6 +18,11 @@ pub enum Kind {
     Simple,
     /// 8–14 obstacles, the target in the back third behind at least two blockers.
     Random,
+    /// 15–25 obstacles, the target in the back third behind at least three
+    /// blockers, its corridor at least a cylinder's diameter from both side
+    /// walls: every blocker can be swept out of Π(X) to either side, so the
+    /// target is never walled in against a wall.
+    Dense,
 }
 
 impl Kind {
@@ -26,6 +31,7 @@ impl Kind {
         match self {
             Kind::Simple => "simple",
             Kind::Random => "random",
+            Kind::Dense => "dense",
         }
     }
 }
@@ -50,7 +56,7 @@ pub struct GenParams {
     /// Every cylinder's radius (m).
     pub radius: f64,
     /// Obstacles per scene, drawn uniformly from this inclusive range
-    /// (`None`: the kind's own, 3 for simple and 8–14 for random).
+    /// (`None`: the kind's own, 3 for simple, 8–14 for random and 15–25 for dense).
     pub obstacles: Option<(usize, usize)>,
 }
 
@@ -195,6 +201,17 @@ fn attempt(kind: Kind, seed: u64, p: &GenParams, rng: &mut ChaCha8Rng) -> Option
                 rng.random_range(r..width - r),
             );
             (t, pick(rng, (8, 14)), 2)
+        }
+        Kind::Dense => {
+            let side = w + 2.0 * r + SPACING;
+            if width < 2.0 * side + 0.01 {
+                return None;
+            }
+            let t = DVec2::new(
+                rng.random_range(2.0 * d / 3.0..d - r),
+                rng.random_range(side..width - side),
+            );
+            (t, pick(rng, (15, 25)), 3)
         }
     };
     let target = round(target);

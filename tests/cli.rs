@@ -215,8 +215,8 @@ fn bad_input_and_usage_exit_2_with_a_message() {
     );
     assert_bad(&["inspect", "missing.json"], "missing.json: No such file");
     assert_bad(
-        &["gen", "--kind", "dense", "--out", "x"],
-        "invalid value 'dense'",
+        &["gen", "--kind", "huge", "--out", "x"],
+        "invalid value 'huge'",
     );
     assert_bad(&["frobnicate"], "unrecognized subcommand");
 }

@@ -406,3 +406,67 @@ fn a_scene_may_set_every_arm_field() {
     std::fs::write(&f, v.to_string()).unwrap();
     assert!(phpush::scene::load_scene(&f).is_err());
 }
+
+/// The largest scene the loader accepts: 10,000 cylinders scattered on a
+/// 12 m shelf, none overlapping (a grid of cells keeps the draw linear).
+fn largest_scene(path: &Path) {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+    let (size, gap) = (12.0, 0.07);
+    let cell = |p: [f64; 2]| ((p[0] / gap) as i64, (p[1] / gap) as i64);
+    let target = [size - 0.05, size / 2.0];
+    let mut grid: std::collections::HashMap<(i64, i64), Vec<[f64; 2]>> = Default::default();
+    let mut obstacles = Vec::new();
+    while obstacles.len() < 10_000 {
+        let p = [
+            rng.random_range(0.1..size - 0.1),
+            rng.random_range(0.1..size - 0.1),
+        ];
+        let (cx, cy) = cell(p);
+        let near = |q: &[f64; 2]| (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2) < gap * gap;
+        let crowded = (-1..=1).any(|dx| {
+            (-1..=1).any(|dy| {
+                grid.get(&(cx + dx, cy + dy))
+                    .is_some_and(|v| v.iter().any(near))
+            })
+        });
+        if crowded || near(&target) {
+            continue;
+        }
+        grid.entry((cx, cy)).or_default().push(p);
+        obstacles.push(p);
+    }
+    let scene = serde_json::json!({
+        "units": "m", "shelf": {"depth": size, "width": size}, "object_radius": 0.03,
+        "target": target, "obstacles": obstacles,
+    });
+    std::fs::write(path, scene.to_string()).unwrap();
+}
+
+#[test]
+fn the_largest_scene_keeps_a_one_second_limit_and_reports_its_budget() {
+    // One second is the case (it planned for 468 s); 10% over it is
+    // what the time limit promises, on any scene the loader accepts.
+    let d = fresh_dir("largest");
+    let path = d.join("largest.json");
+    largest_scene(&path);
+    for planner in ["phis+", "phia+", "rphis"] {
+        let o = phpush(&[
+            "solve",
+            path.to_str().unwrap(),
+            "--planner",
+            planner,
+            "--backend",
+            "cpu",
+            "--time-limit",
+            "1",
+            "--json",
+        ]);
+        // Exit 1: a plan that was not solved.
+        assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let took = v["planning_time_s"].as_f64().unwrap();
+        assert!(took <= 1.1, "{planner} planned for {took} s");
+        assert_eq!(v["status"], "budget", "{planner}: a cut search is a budget");
+    }
+}

@@ -21,7 +21,7 @@ pub struct Args {
     #[arg(long, default_value_t = 1)]
     seed: u64,
     /// Obstacles per scene: N, or a range N-M drawn uniformly (default: 3
-    /// for simple, 8-14 for random).
+    /// for simple, 8-14 for random, 15-25 for dense).
     #[arg(long, value_name = "N|N-M", value_parser = parse_range)]
     obstacles: Option<(usize, usize)>,
     /// Shelf inner size DEPTHxWIDTH in metres (default 0.594x0.584, the

@@ -50,6 +50,11 @@ impl RapierSim {
     /// a large scene can take longer than a whole time limit.
     pub fn rollout_until(&self, job: &Job, deadline: Option<Instant>) -> Option<Outcome> {
         let late = || deadline.is_some_and(|d| Instant::now() >= d);
+        // Building a world of thousands of discs takes milliseconds: a
+        // batch queued past the deadline must not start one.
+        if late() {
+            return None;
+        }
         let mut world = World::new(job, &self.params);
         let step = job.scene.arm.speed * self.params.dt;
         let mut substeps = 0u64;
