@@ -351,7 +351,7 @@ fn bench_writes_one_line_per_pair_and_resume_skips_done_pairs() {
 fn inspect_covers_every_scene_of_the_suite() {
     let v = json(&phpush(&["inspect", "--json", "scenes"]));
     let docs = v.as_array().unwrap();
-    assert_eq!(docs.len(), 121);
+    assert_eq!(docs.len(), 171);
     for d in docs {
         let blockers = d["path_region"]["obstacles"].as_array().unwrap().len();
         assert!(d["path_region"]["angle"].as_f64().unwrap().is_finite());

@@ -463,7 +463,12 @@ fn the_largest_scene_keeps_a_one_second_limit_and_reports_its_budget() {
             "--json",
         ]);
         // Exit 1: a plan that was not solved.
-        assert_eq!(o.status.code(), Some(1), "{}", String::from_utf8_lossy(&o.stderr));
+        assert_eq!(
+            o.status.code(),
+            Some(1),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         let took = v["planning_time_s"].as_f64().unwrap();
         assert!(took <= 1.1, "{planner} planned for {took} s");

@@ -302,9 +302,12 @@ fn solve_and_bench_repeat_exactly_across_runs_and_thread_counts() {
 fn a_killed_bench_resumes_to_exactly_one_line_per_pair() {
     let out = tmp("killed.jsonl");
     let o = out.to_str().unwrap();
+    // 300 pairs: enough for a kill halfway, and quick to run twice.
     let args = [
         "bench",
-        "scenes",
+        "scenes/random",
+        "--planners",
+        "phia,phis+,ooa",
         "--backend",
         "cpu",
         "--out",
@@ -331,7 +334,7 @@ fn a_killed_bench_resumes_to_exactly_one_line_per_pair() {
     child.wait().unwrap();
     let before = std::fs::read_to_string(&out).unwrap();
     let written = before.lines().count();
-    assert!(written > 0 && written < 847, "killed after {written} lines");
+    assert!(written > 0 && written < 300, "killed after {written} lines");
     // And a half-written line, as a kill inside a write leaves.
     let mut text = before.clone();
     text.push_str(&before.lines().next().unwrap()[..60]);
@@ -345,16 +348,16 @@ fn a_killed_bench_resumes_to_exactly_one_line_per_pair() {
         .lines()
         .map(|l| serde_json::from_str(l).expect("only valid lines remain"))
         .collect();
-    assert_eq!(lines.len(), 847);
+    assert_eq!(lines.len(), 300);
     assert_eq!(
         common::distinct_pairs(&lines),
-        847,
+        300,
         "duplicate pairs after resume"
     );
     // The resumed file is the fresh run's, line for line, timings aside.
     let fresh = tmp("unkilled.jsonl");
     let mut whole = args.to_vec();
-    whole[5] = fresh.to_str().unwrap();
+    whole[7] = fresh.to_str().unwrap();
     assert!(run(&whole).status.success());
     let untimed = |p: &Path| -> Vec<String> {
         std::fs::read_to_string(p)

@@ -1,5 +1,6 @@
 //! Every file under scenes/ loads and validates, the suite has the paper's
-//! 121 scenes, and the generated folders are exactly what `gen` makes.
+//! 121 scenes beside the 50 of the dense tier, and the generated folders are
+//! exactly what `gen` makes.
 use std::path::{Path, PathBuf};
 
 use phpush::generate::{Kind, generate_suite};
@@ -18,17 +19,42 @@ fn folder(name: &str) -> Vec<(PathBuf, Scene)> {
 }
 
 #[test]
-fn all_121_scenes_load_and_validate() {
+fn all_171_scenes_load_and_validate() {
     let all = scene_files(&["scenes".into()]).unwrap();
-    assert_eq!(all.len(), 121);
+    assert_eq!(all.len(), 171);
     for f in &all {
         load_scene(f).unwrap_or_else(|e| panic!("{e}"));
     }
-    let counts: Vec<usize> = ["fig1", "papallas", "simple", "random"]
+    let counts: Vec<usize> = ["fig1", "papallas", "simple", "random", "dense"]
         .iter()
         .map(|d| folder(d).len())
         .collect();
-    assert_eq!(counts, vec![1, 10, 10, 100]);
+    assert_eq!(counts, vec![1, 10, 10, 100, 50]);
+}
+
+#[test]
+fn the_dense_tier_is_what_its_generator_promises_and_rebuilds_from_its_seed() {
+    let files = folder("dense");
+    let rebuilt = generate_suite(Kind::Dense, 50, 2027);
+    for ((f, s), again) in files.iter().zip(&rebuilt) {
+        let what = f.display();
+        assert!((15..=25).contains(&s.obstacles.len()), "{what}");
+        assert_eq!((s.shelf.depth, s.shelf.width), (0.594, 0.584), "{what}");
+        let t = s.config().target;
+        assert!(
+            t.x >= 2.0 * s.shelf.depth / 3.0,
+            "{what}: target in the back third"
+        );
+        // The corridor is a cylinder's diameter off both side walls.
+        let side = s.corridor_half_width() + 2.0 * s.object_radius;
+        assert!(t.y >= side && t.y <= s.shelf.width - side, "{what}");
+        let r = path_region(s, &s.config());
+        assert!(r.obstacles.len() >= 3, "{what}: at least three blockers");
+        assert_eq!(
+            again.obstacles, s.obstacles,
+            "{what} rebuilds from seed 2027"
+        );
+    }
 }
 
 #[test]

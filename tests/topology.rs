@@ -240,4 +240,18 @@ fn pathological_clouds_of_100000_points_stay_near_linear() {
         assert_eq!(deaths.len(), unique.len() - 1, "{name}");
         assert!(deaths.windows(2).all(|w| w[0] <= w[1]), "{name}");
     }
+    // The memory bound: this test process's peak resident set. All pairs of
+    // 10⁵ points would need about 120 GB; O(n) edges need a few MB, so 512 MiB
+    // leaves room for the other tests of this binary running beside it.
+    match peak_rss_kib() {
+        Some(kib) => assert!(kib < 512 * 1024, "peak RSS {kib} KiB"),
+        None => println!("skipped the memory bound: /proc/self/status has no VmHWM here"),
+    }
+}
+
+/// Peak resident set of this process (KiB), from Linux's /proc.
+fn peak_rss_kib() -> Option<u64> {
+    let status = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
 }

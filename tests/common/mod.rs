@@ -6,9 +6,14 @@ use std::sync::Mutex;
 use phpush::scene::{Arm, Scene, Shelf, load_scene, scene_files};
 use phpush::sim::{BackendInfo, Job, Outcome, RapierSim, Simulator};
 
-/// Every bundled scene under `scenes/`.
+/// The 121 scenes of the suite the paper's comparisons run on (`fig1`,
+/// `papallas`, `simple`, `random`); the dense tier is its own.
 pub fn suite() -> Vec<Scene> {
-    scene_files(&["scenes".into()])
+    let folders: Vec<std::path::PathBuf> = ["fig1", "papallas", "simple", "random"]
+        .iter()
+        .map(|f| std::path::Path::new("scenes").join(f))
+        .collect();
+    scene_files(&folders)
         .unwrap()
         .iter()
         .map(|f| load_scene(f).unwrap())
