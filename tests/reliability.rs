@@ -1,5 +1,7 @@
 //! A hostile user's bench runs: results files that are not files, two
 //! writers at once, loops in scene folders, and values no run can answer.
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 
@@ -345,16 +347,7 @@ fn small_inputs_that_used_to_slip_through() {
     }
     // A plan drawn on another scene than its own.
     let plan = d.join("plan.json");
-    let o = phpush(&[
-        "solve",
-        "scenes/fig1/fig1.json",
-        "--planner",
-        "phia+",
-        "--backend",
-        "cpu",
-        "--json",
-    ]);
-    std::fs::write(&plan, &o.stdout).unwrap();
+    common::write_fig1_plan(&plan);
     let svg = d.join("x.svg");
     refused(
         &phpush(&[

@@ -9,6 +9,7 @@ macro_rules! say {
 
 mod bench_cmd;
 mod bench_sim_cmd;
+mod export_cmd;
 mod gen_cmd;
 mod h0_cmd;
 mod inspect_cmd;
@@ -49,6 +50,8 @@ enum Command {
     Render(render_cmd::Args),
     /// Combine the JSONL files of sharded bench runs into one table.
     Merge(merge_cmd::Args),
+    /// Write a solved plan as a timed tool-tip trajectory in the robot's base frame.
+    Export(export_cmd::Args),
 }
 
 /// Runs the parsed command; `Err` means bad input (exit code 2).
@@ -62,6 +65,7 @@ pub fn run(cli: Cli) -> phpush::Result<ExitCode> {
         Command::BenchSim(a) => bench_sim_cmd::run(a),
         Command::Render(a) => render_cmd::run(a),
         Command::Merge(a) => merge_cmd::run(a),
+        Command::Export(a) => export_cmd::run(a),
     }
 }
 

@@ -367,6 +367,7 @@ fn action_json(a: &Action, state: Option<&Config>, out: Option<&Outcome>) -> Val
         "radius": a.radius,
         "objects": a.objects,
         "direction": a.direction,
+        "heading": [a.heading.x, a.heading.y],
         "waypoints": pts(&a.waypoints),
         "state_after": state.map(|c| json!({
             "obstacles": pts(&c.obstacles),

@@ -5,6 +5,7 @@ use serde_json::Value;
 use super::{DISC_VERTICES, PALETTE, REGION_RGB, TARGET_RGB, THUMB_VERTICES, draw_err};
 use crate::analysis::{Analysis, TopologyParams};
 use crate::error::{Error, Result};
+use crate::plan_file::{SavedAction, SavedPlan};
 use crate::scene::{Config, Scene};
 use crate::topology::Components;
 
@@ -24,46 +25,29 @@ pub struct PlanPicture {
 impl PlanPicture {
     /// Reads the `actions` of a `phpush solve --json` document.
     pub fn from_solve_json(doc: &Value) -> std::result::Result<Self, String> {
-        let actions = doc["actions"]
-            .as_array()
-            .ok_or("no \"actions\" list: is this the output of phpush solve --json?")?;
-        let point = |v: &Value| -> std::result::Result<DVec2, String> {
-            match (v[0].as_f64(), v[1].as_f64()) {
-                (Some(x), Some(y)) if x.is_finite() && y.is_finite() => Ok(DVec2::new(x, y)),
-                _ => Err(format!("bad point {v}")),
-            }
-        };
-        let points = |v: &Value| -> std::result::Result<Vec<DVec2>, String> {
-            v.as_array()
-                .ok_or("expected a list of points")?
+        Self::from_saved(&SavedPlan::from_json(&doc.to_string())?)
+    }
+
+    /// The picture of a saved plan.
+    pub fn from_saved(plan: &SavedPlan) -> std::result::Result<Self, String> {
+        Ok(PlanPicture {
+            pushes: plan.actions.iter().map(SavedAction::points).collect(),
+            states: plan.states(),
+            marks: plan
+                .actions
                 .iter()
-                .map(point)
-                .collect()
-        };
-        let mut pic = PlanPicture {
-            scene_hash: doc["scene_hash"].as_str().map(str::to_string),
-            ..PlanPicture::default()
-        };
-        for (i, a) in actions.iter().enumerate() {
-            pic.pushes
-                .push(points(&a["waypoints"]).map_err(|e| format!("action {i}: waypoints: {e}"))?);
-            pic.marks.push(if a["jammed"].as_bool() == Some(true) {
-                Some("jammed")
-            } else if a["stalled"].as_bool() == Some(true) {
-                Some("stalled")
-            } else {
-                None
-            });
-            let st = &a["state_after"];
-            if !st.is_null() {
-                pic.states.push(Config {
-                    obstacles: points(&st["obstacles"])
-                        .map_err(|e| format!("action {i}: state_after: {e}"))?,
-                    target: point(&st["target"]).map_err(|e| format!("action {i}: target: {e}"))?,
-                });
-            }
-        }
-        Ok(pic)
+                .map(|a| {
+                    if a.jammed {
+                        Some("jammed")
+                    } else if a.stalled {
+                        Some("stalled")
+                    } else {
+                        None
+                    }
+                })
+                .collect(),
+            scene_hash: plan.scene_hash.clone(),
+        })
     }
 }
 
@@ -457,8 +441,6 @@ fn thumb_panel(
 
 /// Reads a solve JSON file into a [`PlanPicture`].
 pub fn read_plan(path: &std::path::Path) -> Result<PlanPicture> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let doc: Value = serde_json::from_str(&text)
-        .map_err(|e| Error::invalid(path, format!("invalid JSON: {e}")))?;
-    PlanPicture::from_solve_json(&doc).map_err(|e| Error::invalid(path, e))
+    let saved = SavedPlan::read(path)?;
+    PlanPicture::from_saved(&saved).map_err(|e| Error::invalid(path, e))
 }

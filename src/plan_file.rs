@@ -1,0 +1,112 @@
+//! A saved plan: the parts of a `phpush solve --json` document that the
+//! pictures and the trajectory export read back, typed. Other fields of the
+//! document are ignored, so older and newer outputs both read.
+
+use std::path::Path;
+
+use glam::DVec2;
+use serde::Deserialize;
+
+use crate::error::{Error, Result};
+use crate::scene::Config;
+
+/// A plan as `phpush solve --json` printed it.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+pub struct SavedPlan {
+    /// The scene file the plan was made for, as `solve` was given it.
+    #[serde(default)]
+    pub scene: Option<String>,
+    /// The content hash of that scene, when recorded.
+    #[serde(default)]
+    pub scene_hash: Option<String>,
+    /// The pushes, in order.
+    pub actions: Vec<SavedAction>,
+}
+
+/// One push of a saved plan.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+pub struct SavedAction {
+    /// Tip waypoints (shelf frame, m).
+    pub waypoints: Vec<[f64; 2]>,
+    /// The arm's heading, when recorded.
+    #[serde(default)]
+    pub heading: Option<[f64; 2]>,
+    /// The configuration after the push on the evaluator, when executed.
+    #[serde(default)]
+    pub state_after: Option<SavedState>,
+    /// The push jammed a cylinder.
+    #[serde(default)]
+    pub jammed: bool,
+    /// The 3D evaluator's arm stalled.
+    #[serde(default)]
+    pub stalled: bool,
+}
+
+/// A configuration as a saved plan holds it.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+pub struct SavedState {
+    /// Obstacle centres.
+    pub obstacles: Vec<[f64; 2]>,
+    /// Target centre.
+    pub target: [f64; 2],
+}
+
+fn point(p: [f64; 2]) -> DVec2 {
+    DVec2::new(p[0], p[1])
+}
+
+impl SavedAction {
+    /// The waypoints as points.
+    pub fn points(&self) -> Vec<DVec2> {
+        self.waypoints.iter().copied().map(point).collect()
+    }
+
+    /// The heading as a vector, when recorded.
+    pub fn heading(&self) -> Option<DVec2> {
+        self.heading.map(point)
+    }
+}
+
+impl SavedState {
+    /// The configuration.
+    pub fn config(&self) -> Config {
+        Config {
+            obstacles: self.obstacles.iter().copied().map(point).collect(),
+            target: point(self.target),
+        }
+    }
+}
+
+impl SavedPlan {
+    /// Parses a solve document; the error says what is missing.
+    pub fn from_json(text: &str) -> std::result::Result<Self, String> {
+        let doc: serde_json::Value =
+            serde_json::from_str(text).map_err(|e| format!("invalid JSON: {e}"))?;
+        if !doc["actions"].is_array() {
+            return Err("no \"actions\" list: is this the output of phpush solve --json?".into());
+        }
+        let plan: SavedPlan = serde_json::from_value(doc)
+            .map_err(|e| format!("is not the output of phpush solve --json ({e})"))?;
+        let finite = |p: &[f64; 2]| p.iter().all(|v| v.is_finite());
+        for (i, a) in plan.actions.iter().enumerate() {
+            if !a.waypoints.iter().all(finite) {
+                return Err(format!("action {i}: a waypoint is not finite"));
+            }
+        }
+        Ok(plan)
+    }
+
+    /// Reads a solve document from `path`.
+    pub fn read(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::from_json(&text).map_err(|e| Error::invalid(path, e))
+    }
+
+    /// The state after each push, as far as every push has one.
+    pub fn states(&self) -> Vec<Config> {
+        self.actions
+            .iter()
+            .map_while(|a| a.state_after.as_ref().map(SavedState::config))
+            .collect()
+    }
+}
