@@ -161,7 +161,7 @@ pub fn generate(kind: Kind, seed: u64) -> Scene {
 }
 
 /// One scene of `kind` from `seed` with knobs `p`; an error when
-/// [`MAX_ATTEMPTS`] tries find none.
+/// 2,000 tries find none.
 pub fn generate_with(kind: Kind, seed: u64, p: &GenParams) -> Result<Scene> {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     (0..MAX_ATTEMPTS)

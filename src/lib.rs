@@ -4,6 +4,34 @@
 //! ([`region`], Algorithm 1), the H0 persistence of the obstacles in it
 //! ([`topology`]), the circumscribed rectangle of the closest cluster and the
 //! sweep that pushes it ([`push`], Algorithms 2 and 3).
+//!
+//! Planning a scene and judging the plan on the 3D reference physics:
+//!
+//! ```
+//! use phpush::execute::{ExecuteParams, execute};
+//! use phpush::planner::{PlanSettings, Status, planner_by_name};
+//! use phpush::sim::{Rapier3dSim, RapierSim};
+//!
+//! let scene = phpush::scene::load_scene("scenes/fig1/fig1.json".as_ref())?;
+//! let planner = planner_by_name("phia+")?;
+//! let plan = planner.plan(&scene, &RapierSim::default(), &PlanSettings::default())?;
+//! assert_eq!(plan.status, Status::Solved);
+//! let run = execute(&scene, &plan.actions, &Rapier3dSim::default(), &ExecuteParams::default());
+//! println!("{} pushes, success: {}", plan.actions.len(), run.success);
+//! # Ok::<(), phpush::Error>(())
+//! ```
+//!
+//! The topology alone, as ripser computes it (finite H0 deaths, ascending):
+//!
+//! ```
+//! use glam::DVec2;
+//! let deaths = phpush::topology::h0_deaths(&[
+//!     DVec2::new(0.0, 0.0),
+//!     DVec2::new(1.0, 0.0),
+//!     DVec2::new(3.0, 0.0),
+//! ]);
+//! assert_eq!(deaths, vec![1.0, 2.0]);
+//! ```
 #![warn(missing_docs)]
 
 pub mod analysis;

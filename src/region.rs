@@ -29,7 +29,7 @@ pub struct PathRegion {
     pub frame: Frame,
     /// The band in `frame`: x from the gripper to the target, y = target ± w.
     pub band: Rect,
-    /// The gripper's start X[g], in shelf coordinates (x = 0, on the centre line).
+    /// The gripper's start X\[g\], in shelf coordinates (x = 0, on the centre line).
     pub gripper: DVec2,
     /// The target in `frame`.
     pub target_local: DVec2,

@@ -32,7 +32,8 @@ pub struct Args {
     /// Comma-separated planners (the robust rphia and rphis too when named).
     #[arg(long, value_delimiter = ',', default_values_t = DEFAULT_PLANNERS.iter().map(|s| s.to_string()))]
     planners: Vec<String>,
-    /// JSONL results file; each finished pair is appended and flushed at once.
+    /// JSONL results file; each finished pair is appended and flushed at once
+    /// (one line per pair, every field: docs/results.md).
     #[arg(long, default_value = "results.jsonl")]
     out: PathBuf,
     /// Keep the valid lines already in --out and run only the missing pairs;

@@ -30,7 +30,7 @@ pub struct Args {
     /// the adapter's own (32 on GPUs, 16 on llvmpipe); gpu backend only.
     #[arg(long, value_name = "N")]
     workgroup_size: Option<u32>,
-    /// Print the DESIGN's JSON.
+    /// Print the throughput as one JSON document.
     #[arg(long)]
     json: bool,
 }

@@ -173,14 +173,15 @@ const MAX_PARTICLES: usize = 4096;
 /// Plans a push sequence for one scene, then executes it on rapier.
 #[derive(clap::Args, Debug)]
 pub struct Args {
-    /// The scene file.
+    /// The scene file (format and frames: docs/scene-format.md).
     scene: PathBuf,
     /// phia, phis, phia+, phis+, rphia, rphis, ooa, grtc or random.
     #[arg(long, default_value = "phis+")]
     planner: String,
     #[command(flatten)]
     opts: PlanOpts,
-    /// Print the DESIGN's solve JSON.
+    /// Print the result as one JSON document (every field, with units:
+    /// docs/results.md).
     #[arg(long)]
     json: bool,
 }

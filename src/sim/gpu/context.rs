@@ -430,7 +430,7 @@ impl Simulator for GpuSim {
         Ok(out)
     }
 
-    /// [`GpuSim::run_batch`], timed for `run_within`.
+    /// `GpuSim::run_batch`, timed for `run_within`.
     fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>> {
         let started = std::time::Instant::now();
         let out = self.run_batch(jobs)?;
