@@ -1,16 +1,19 @@
 //! Choosing the simulator backend, as DESIGN.md fixes it, and falling back to
 //! the CPU when the GPU fails mid-run.
 
+#[cfg(feature = "gpu")]
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use crate::error::{Error, Result};
+#[cfg(feature = "gpu")]
 use crate::sim::gpu::{AdapterChoice, list_adapters};
-use crate::sim::{
-    BackendInfo, GpuSim, Job, Outcome, PhysicsParams, QuasiStaticSim, RapierSim, Simulator,
-};
+use crate::sim::{BackendInfo, PhysicsParams, RapierSim, Simulator};
+#[cfg(feature = "gpu")]
+use crate::sim::{GpuSim, Job, Outcome, QuasiStaticSim};
 
 /// What the user asked for with `--backend`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum BackendChoice {
     /// The GPU when wgpu finds a non-CPU adapter, otherwise rapier2d.
     Auto,
@@ -52,37 +55,60 @@ pub fn select_with_width(
     }
     match choice {
         BackendChoice::Cpu => Ok(cpu(params, "--backend cpu")),
-        BackendChoice::Gpu => {
-            let flag = match width {
-                Some(w) => format!("--backend gpu --workgroup-size {w}"),
-                None => "--backend gpu".into(),
-            };
-            match GpuSim::with_workgroup_size(params, AdapterChoice::Any, width) {
-                Ok(g) => Ok(gpu(g, params, &flag)),
-                Err(e) if width.is_some() => Err(Error::Input(format!("{flag}: {e}"))),
-                Err(e) => Err(Error::Input(format!("{flag}: {e}; use --backend cpu"))),
-            }
-        }
-        BackendChoice::Auto => match GpuSim::new(params, AdapterChoice::Hardware) {
-            Ok(g) => Ok(gpu(g, params, "auto: wgpu found a hardware adapter")),
-            Err(_) => {
-                let software: Vec<String> = list_adapters()
-                    .into_iter()
-                    .filter(|a| a.device_type == wgpu::DeviceType::Cpu)
-                    .map(|a| a.name)
-                    .collect();
-                let why = if software.is_empty() {
-                    "auto: wgpu found no adapter, so rapier2d runs on the CPU".to_string()
-                } else {
-                    format!(
-                        "auto: only a software adapter ({}) was found, so rapier2d runs on the CPU",
-                        software.join(", ")
-                    )
-                };
-                Ok(cpu(params, &why))
-            }
-        },
+        BackendChoice::Gpu => forced_gpu(params, width),
+        BackendChoice::Auto => Ok(auto(params)),
     }
+}
+
+#[cfg(feature = "gpu")]
+fn forced_gpu(params: PhysicsParams, width: Option<u32>) -> Result<Backend> {
+    let flag = match width {
+        Some(w) => format!("--backend gpu --workgroup-size {w}"),
+        None => "--backend gpu".into(),
+    };
+    match GpuSim::with_workgroup_size(params, AdapterChoice::Any, width) {
+        Ok(g) => Ok(gpu(g, params, &flag)),
+        Err(e) if width.is_some() => Err(Error::Input(format!("{flag}: {e}"))),
+        Err(e) => Err(Error::Input(format!("{flag}: {e}; use --backend cpu"))),
+    }
+}
+
+#[cfg(not(feature = "gpu"))]
+fn forced_gpu(_: PhysicsParams, _: Option<u32>) -> Result<Backend> {
+    Err(Error::Input(
+        "--backend gpu: this phpush was built without its `gpu` feature; use --backend cpu".into(),
+    ))
+}
+
+#[cfg(feature = "gpu")]
+fn auto(params: PhysicsParams) -> Backend {
+    match GpuSim::new(params, AdapterChoice::Hardware) {
+        Ok(g) => gpu(g, params, "auto: wgpu found a hardware adapter"),
+        Err(_) => {
+            let software: Vec<String> = list_adapters()
+                .into_iter()
+                .filter(|a| a.device_type == wgpu::DeviceType::Cpu)
+                .map(|a| a.name)
+                .collect();
+            let why = if software.is_empty() {
+                "auto: wgpu found no adapter, so rapier2d runs on the CPU".to_string()
+            } else {
+                format!(
+                    "auto: only a software adapter ({}) was found, so rapier2d runs on the CPU",
+                    software.join(", ")
+                )
+            };
+            cpu(params, &why)
+        }
+    }
+}
+
+#[cfg(not(feature = "gpu"))]
+fn auto(params: PhysicsParams) -> Backend {
+    cpu(
+        params,
+        "auto: built without the `gpu` feature, so rapier2d runs on the CPU",
+    )
 }
 
 fn cpu(params: PhysicsParams, reason: &str) -> Backend {
@@ -95,6 +121,7 @@ fn cpu(params: PhysicsParams, reason: &str) -> Backend {
     }
 }
 
+#[cfg(feature = "gpu")]
 fn gpu(g: GpuSim, params: PhysicsParams, reason: &str) -> Backend {
     let mut info = g.info();
     info.reason = reason.into();
@@ -106,12 +133,14 @@ fn gpu(g: GpuSim, params: PhysicsParams, reason: &str) -> Backend {
 
 /// The GPU simulator, which on any GPU error warns once and from then on runs
 /// the same model on the CPU, so a run never dies with its device.
+#[cfg(feature = "gpu")]
 pub struct Fallback {
     gpu: GpuSim,
     cpu: QuasiStaticSim,
     failed: AtomicBool,
 }
 
+#[cfg(feature = "gpu")]
 impl Fallback {
     /// Wraps `gpu`.
     pub fn new(gpu: GpuSim, params: PhysicsParams) -> Self {
@@ -141,6 +170,7 @@ impl Fallback {
     }
 }
 
+#[cfg(feature = "gpu")]
 impl Simulator for Fallback {
     fn info(&self) -> BackendInfo {
         self.gpu.info()

@@ -12,7 +12,8 @@ use crate::region::path_region;
 use crate::scene::{Arm, Scene, Shelf, parse_scene};
 
 /// Which family of scenes to generate.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Kind {
     /// 3 obstacles, the target at least w from the walls, at least one blocker.
     Simple,

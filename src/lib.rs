@@ -49,6 +49,7 @@ pub mod points;
 pub mod push;
 pub mod reach;
 pub mod region;
+#[cfg(feature = "render")]
 pub mod render;
 pub mod scene;
 pub mod sim;

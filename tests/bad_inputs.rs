@@ -1,5 +1,6 @@
 //! Every file of tests/bad_inputs/ through the real binary: exit 2, a message
 //! naming the file and the problem, and never a panic.
+#![cfg(feature = "cli")]
 use std::path::Path;
 use std::process::{Command, Output};
 

@@ -1,4 +1,5 @@
 //! The real binary: JSON contracts, help text and exit codes.
+#![cfg(feature = "cli")]
 mod common;
 use std::path::Path;
 use std::process::{Command, Output};

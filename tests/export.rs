@@ -1,6 +1,9 @@
 //! The exported trajectory: back in the shelf frame it passes through every
 //! waypoint of the plan, it never outruns the arm, and it lasts as long as
 //! the execution the plan was timed by.
+// The tests that drive the binary need the `cli` feature; without it their
+// helpers and imports are unused.
+#![cfg_attr(not(feature = "cli"), allow(unused))]
 mod common;
 
 use std::process::Command;
@@ -97,6 +100,7 @@ fn the_trajectory_replays_the_plan_at_the_arm_speed() {
     }
 }
 
+#[cfg(feature = "cli")]
 fn phpush(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_phpush"))
         .args(args)
@@ -104,6 +108,7 @@ fn phpush(args: &[&str]) -> std::process::Output {
         .expect("binary runs")
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn export_writes_csv_and_json_and_refuses_what_it_cannot_export() {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("export");

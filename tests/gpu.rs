@@ -2,6 +2,7 @@
 //! it, and on a real adapter (lavapipe in CI) the same answers as the exact
 //! CPU copy of the model, agreement with rapier, planning parity end to end,
 //! backend choice and the CPU fallback on a lost device.
+#![cfg(feature = "gpu")]
 mod common;
 
 use common::suite;

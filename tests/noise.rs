@@ -1,4 +1,7 @@
 //! The uncertainty model, execution trials and closed-loop execution.
+// The tests that drive the binary need the `cli` feature; without it their
+// helpers and imports are unused.
+#![cfg_attr(not(feature = "cli"), allow(unused))]
 mod common;
 
 use std::process::{Command, Output};
@@ -241,6 +244,7 @@ fn the_closed_loop_runs_as_trials() {
     assert!(a.pushes >= 4, "every trial pushed at least once: {a:?}");
 }
 
+#[cfg(feature = "cli")]
 fn phpush(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_phpush"))
         .args(args)
@@ -258,6 +262,7 @@ fn lines(path: &std::path::Path) -> Vec<serde_json::Value> {
     v
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn bench_trials_are_the_same_across_jobs_and_shards() {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR"));
@@ -310,6 +315,7 @@ fn bench_trials_are_the_same_across_jobs_and_shards() {
     assert_eq!(full, shards, "sharding changed the draws");
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn bad_trial_settings_exit_2() {
     let cases: &[(&[&str], &str)] = &[
@@ -328,6 +334,7 @@ fn bad_trial_settings_exit_2() {
     }
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn bench_noise_levels_make_a_robustness_curve() {
     let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("curve");

@@ -1,5 +1,6 @@
 //! A hostile user's bench runs: results files that are not files, two
 //! writers at once, loops in scene folders, and values no run can answer.
+#![cfg(feature = "cli")]
 mod common;
 
 use std::path::{Path, PathBuf};

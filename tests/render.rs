@@ -1,4 +1,5 @@
 //! Pictures are checked by parsing the SVG: what a reader must see is there.
+#![cfg(feature = "cli")]
 use std::process::Command;
 
 use phpush::render::{

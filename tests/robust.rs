@@ -1,5 +1,8 @@
 //! The robust planners rphia and rphis: beliefs of particles, their batches,
 //! and what they reduce to without noise.
+// The tests that drive the binary need the `cli` feature; without it their
+// helpers and imports are unused.
+#![cfg_attr(not(feature = "cli"), allow(unused))]
 mod common;
 
 use common::Counting;
@@ -128,6 +131,7 @@ fn rphis_plans_off_the_walls_where_phis_plus_touches_them() {
     assert!(robust >= 0.8, "rphis {robust}");
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn bad_robust_settings_exit_2() {
     let cases: &[(&[&str], &str)] = &[
@@ -149,6 +153,7 @@ fn bad_robust_settings_exit_2() {
     }
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn rphis_runs_in_lockstep_waves_with_the_same_plans() {
     if std::env::var("PHPUSH_REQUIRE_GPU").as_deref() != Ok("1")

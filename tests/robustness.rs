@@ -1,5 +1,8 @@
 //! Faults, limits, determinism, interrupted runs and shards, on the real binary
 //! where the behaviour is the binary's.
+// The tests that drive the binary need the `cli` feature; without it their
+// helpers and imports are unused.
+#![cfg_attr(not(feature = "cli"), allow(unused))]
 mod common;
 use rand::{Rng, SeedableRng};
 use std::collections::BTreeMap;
@@ -14,10 +17,12 @@ use phpush::scene::{Config, load_scene};
 use phpush::sim::{BackendInfo, Job, Outcome, RapierSim, Simulator};
 use serde_json::Value;
 
+#[cfg(feature = "cli")]
 fn bin() -> Command {
     Command::new(env!("CARGO_BIN_EXE_phpush"))
 }
 
+#[cfg(feature = "cli")]
 fn run(args: &[&str]) -> Output {
     bin().args(args).output().expect("binary runs")
 }
@@ -31,6 +36,7 @@ fn tmp(name: &str) -> PathBuf {
 }
 
 /// The JSONL lines by (scene, planner), with the wall-clock fields removed.
+#[cfg(feature = "cli")]
 fn results(path: &Path) -> BTreeMap<(String, String), Value> {
     std::fs::read_to_string(path)
         .unwrap()
@@ -184,6 +190,7 @@ fn the_time_limit_holds_inside_long_rollouts() {
         vec![("rapier2d", Box::new(RapierSim::default()))];
     // On the GPU backend these jobs are too big for the device and run on
     // the kernel's CPU copy, which must keep the limit too.
+    #[cfg(feature = "gpu")]
     if std::env::var("PHPUSH_REQUIRE_GPU").as_deref() == Ok("1")
         || !phpush::sim::gpu::list_adapters().is_empty()
     {
@@ -242,6 +249,7 @@ fn exploding_states_fail_the_push_and_never_reach_the_planner() {
     }
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn solve_and_bench_repeat_exactly_across_runs_and_thread_counts() {
     let args = |out: &str, jobs: &str| -> Vec<String> {
@@ -298,6 +306,7 @@ fn solve_and_bench_repeat_exactly_across_runs_and_thread_counts() {
     assert_eq!(solve("1"), solve("2"));
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn a_killed_bench_resumes_to_exactly_one_line_per_pair() {
     let out = tmp("killed.jsonl");
@@ -376,6 +385,7 @@ fn a_killed_bench_resumes_to_exactly_one_line_per_pair() {
     );
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn merged_shards_equal_an_unsharded_run() {
     let common = [

@@ -6,12 +6,14 @@
 //! (rapier2d) on the CPU and the WGSL kernel on the GPU. Plans are judged by
 //! an [`Evaluator`]: [`Rapier3dSim`], the reference physics, or rapier2d.
 
+#[cfg(feature = "gpu")]
 pub mod gpu;
 mod path;
 pub mod quasi_static;
 mod rapier;
 mod rapier3d;
 
+#[cfg(feature = "gpu")]
 pub use gpu::GpuSim;
 pub use path::{PathSampler, polyline_length};
 pub use quasi_static::QuasiStaticSim;
@@ -247,16 +249,17 @@ impl Evaluator for Rapier3dSim {
 }
 
 /// Which evaluator judges executed plans.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum EvaluatorChoice {
     /// rapier2d, the planners' own CPU physics.
     #[serde(rename = "2d")]
-    #[value(name = "2d")]
+    #[cfg_attr(feature = "cli", value(name = "2d"))]
     TwoD,
     /// rapier3d, the reference physics (the default).
     #[default]
     #[serde(rename = "3d")]
-    #[value(name = "3d")]
+    #[cfg_attr(feature = "cli", value(name = "3d"))]
     ThreeD,
 }
 
