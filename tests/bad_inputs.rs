@@ -1,15 +1,9 @@
 //! Every file of tests/bad_inputs/ through the real binary: exit 2, a message
 //! naming the file and the problem, and never a panic.
 #![cfg(feature = "cli")]
+mod common;
+use common::phpush;
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn phpush(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_phpush"))
-        .args(args)
-        .output()
-        .expect("binary runs")
-}
 
 fn assert_refused(args: &[&str], file: &str, expect: &str) {
     let out = phpush(args);

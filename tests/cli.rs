@@ -1,17 +1,11 @@
 //! The real binary: JSON contracts, help text and exit codes.
 #![cfg(feature = "cli")]
 mod common;
+use common::phpush;
 use std::path::Path;
 use std::process::{Command, Output};
 
 use serde_json::Value;
-
-fn phpush(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_phpush"))
-        .args(args)
-        .output()
-        .expect("binary runs")
-}
 
 fn json(out: &Output) -> Value {
     assert!(

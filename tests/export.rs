@@ -5,8 +5,8 @@
 // helpers and imports are unused.
 #![cfg_attr(not(feature = "cli"), allow(unused))]
 mod common;
+use common::phpush;
 
-use std::process::Command;
 
 use glam::DVec2;
 use phpush::execute::{ExecuteParams, execute};
@@ -98,14 +98,6 @@ fn the_trajectory_replays_the_plan_at_the_arm_speed() {
             s.name
         );
     }
-}
-
-#[cfg(feature = "cli")]
-fn phpush(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_phpush"))
-        .args(args)
-        .output()
-        .expect("binary runs")
 }
 
 #[cfg(feature = "cli")]

@@ -3,8 +3,8 @@
 // helpers and imports are unused.
 #![cfg_attr(not(feature = "cli"), allow(unused))]
 mod common;
+use common::phpush;
 
-use std::process::{Command, Output};
 use std::sync::Mutex;
 
 use phpush::execute::{Loop, Replanner, TrialSettings, closed_loop, run_trials};
@@ -242,14 +242,6 @@ fn the_closed_loop_runs_as_trials() {
     assert_eq!(a, b);
     assert_eq!(a.trials, 4);
     assert!(a.pushes >= 4, "every trial pushed at least once: {a:?}");
-}
-
-#[cfg(feature = "cli")]
-fn phpush(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_phpush"))
-        .args(args)
-        .output()
-        .expect("binary runs")
 }
 
 fn lines(path: &std::path::Path) -> Vec<serde_json::Value> {

@@ -2,16 +2,10 @@
 //! writers at once, loops in scene folders, and values no run can answer.
 #![cfg(feature = "cli")]
 mod common;
+use common::phpush;
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-
-fn phpush(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_phpush"))
-        .args(args)
-        .output()
-        .expect("binary runs")
-}
 
 fn fresh_dir(name: &str) -> PathBuf {
     let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join(name);

@@ -84,21 +84,26 @@ impl<S: Simulator> Simulator for Counting<S> {
     }
 }
 
+/// Runs the `phpush` binary with `args`.
+pub fn phpush(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_phpush"))
+        .args(args)
+        .output()
+        .expect("binary runs")
+}
+
 /// Solves fig1 with `phia+` on rapier2d through the binary and writes its
 /// `solve --json` document to `path`; the document's bytes.
 pub fn write_fig1_plan(path: &std::path::Path) -> Vec<u8> {
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_phpush"))
-        .args([
-            "solve",
-            "scenes/fig1/fig1.json",
-            "--planner",
-            "phia+",
-            "--backend",
-            "cpu",
-            "--json",
-        ])
-        .output()
-        .expect("binary runs");
+    let o = phpush(&[
+        "solve",
+        "scenes/fig1/fig1.json",
+        "--planner",
+        "phia+",
+        "--backend",
+        "cpu",
+        "--json",
+    ]);
     std::fs::write(path, &o.stdout).unwrap();
     o.stdout
 }
