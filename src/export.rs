@@ -65,13 +65,14 @@ pub struct PlannedPush {
 
 /// The legs of an episode: `pushes` from the scene's start, each push's
 /// state after it in `states` (the configuration its heading is taken
-/// from), then the final reach from the last state.
+/// from), then the final reach from the last state. Where `states` is
+/// shorter than `pushes`, the last state it has stands for the rest.
 pub fn episode_legs(scene: &Scene, pushes: &[PlannedPush], states: &[Config]) -> Vec<Leg> {
     let start = scene.config();
     let mut at = reach_path(scene, &start)[0];
     let mut legs = Vec::with_capacity(pushes.len() + 1);
     for (i, p) in pushes.iter().enumerate() {
-        let before = if i == 0 { &start } else { &states[i - 1] };
+        let before = states[..i.min(states.len())].last().unwrap_or(&start);
         let heading = p
             .heading
             .unwrap_or_else(|| path_region(scene, before).frame.heading());

@@ -8,7 +8,7 @@ use glam::DVec2;
 use serde::Deserialize;
 
 use crate::error::{Error, Result};
-use crate::scene::Config;
+use crate::scene::{Config, Scene};
 
 /// A plan as `phpush solve --json` printed it.
 #[derive(Clone, Debug, Default, PartialEq, Deserialize)]
@@ -80,8 +80,12 @@ impl SavedState {
 impl SavedPlan {
     /// Parses a solve document; the error says what is missing.
     pub fn from_json(text: &str) -> std::result::Result<Self, String> {
-        let doc: serde_json::Value =
-            serde_json::from_str(text).map_err(|e| format!("invalid JSON: {e}"))?;
+        let doc = serde_json::from_str(text).map_err(|e| format!("invalid JSON: {e}"))?;
+        Self::from_value(doc)
+    }
+
+    /// A solve document already parsed.
+    pub fn from_value(doc: serde_json::Value) -> std::result::Result<Self, String> {
         if !doc["actions"].is_array() {
             return Err("no \"actions\" list: is this the output of phpush solve --json?".into());
         }
@@ -100,6 +104,25 @@ impl SavedPlan {
     pub fn read(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         Self::from_json(&text).map_err(|e| Error::invalid(path, e))
+    }
+
+    /// Refuses a plan (read from `plan_path`) made for another scene than
+    /// `scene` (read from `scene_path`), when the plan recorded its hash.
+    pub fn check_scene(&self, plan_path: &Path, scene: &Scene, scene_path: &Path) -> Result<()> {
+        if self
+            .scene_hash
+            .as_deref()
+            .is_some_and(|h| h != scene.content_hash())
+        {
+            return Err(Error::invalid(
+                plan_path,
+                format!(
+                    "is a plan for another scene than {} (its scene_hash differs)",
+                    scene_path.display()
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// The state after each push, as far as every push has one.

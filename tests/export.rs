@@ -7,7 +7,6 @@
 mod common;
 use common::phpush;
 
-
 use glam::DVec2;
 use phpush::execute::{ExecuteParams, execute};
 use phpush::export::{PlannedPush, ShelfPose, episode_legs, trajectory};

@@ -14,6 +14,16 @@ fn fresh_dir(name: &str) -> PathBuf {
     d
 }
 
+/// `d/suite` holding copies of the first two simple scenes.
+fn two_scene_suite(d: &Path) -> PathBuf {
+    let suite = d.join("suite");
+    std::fs::create_dir(&suite).unwrap();
+    for f in ["simple-001.json", "simple-002.json"] {
+        std::fs::copy(Path::new("scenes/simple").join(f), suite.join(f)).unwrap();
+    }
+    suite
+}
+
 fn refused(o: &Output, want: &str) {
     let err = String::from_utf8_lossy(&o.stderr);
     assert_eq!(o.status.code(), Some(2), "{err}");
@@ -167,11 +177,7 @@ fn values_no_run_can_answer_exit_2() {
 #[test]
 fn scene_folders_with_links_and_pipes_list_each_scene_once() {
     let d = fresh_dir("links");
-    let a = d.join("suite");
-    std::fs::create_dir(&a).unwrap();
-    for f in ["simple-001.json", "simple-002.json"] {
-        std::fs::copy(Path::new("scenes/simple").join(f), a.join(f)).unwrap();
-    }
+    let a = two_scene_suite(&d);
     // A loop back to the folder itself, a link to a scene, and a FIFO.
     std::os::unix::fs::symlink(&a, a.join("loop")).unwrap();
     std::os::unix::fs::symlink(a.join("simple-001.json"), a.join("again.json")).unwrap();
@@ -234,11 +240,7 @@ fn line_count(p: &Path) -> usize {
 #[test]
 fn a_resume_keeps_only_lines_of_this_run_and_these_scenes() {
     let d = fresh_dir("resume-match");
-    let suite = d.join("suite");
-    std::fs::create_dir(&suite).unwrap();
-    for f in ["simple-001.json", "simple-002.json"] {
-        std::fs::copy(Path::new("scenes/simple").join(f), suite.join(f)).unwrap();
-    }
+    let suite = two_scene_suite(&d);
     let out = d.join("r.jsonl");
     let run = |extra: &[&str]| {
         let mut args = vec![

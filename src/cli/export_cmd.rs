@@ -65,19 +65,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         }
     };
     let scene = load_scene(&scene_path)?;
-    if plan
-        .scene_hash
-        .as_deref()
-        .is_some_and(|h| h != scene.content_hash())
-    {
-        return Err(Error::invalid(
-            &a.plan,
-            format!(
-                "is a plan for another scene than {} (its scene_hash differs)",
-                scene_path.display()
-            ),
-        ));
-    }
+    plan.check_scene(&a.plan, &scene, &scene_path)?;
     let states = plan.states();
     if states.len() < plan.actions.len() {
         return Err(Error::invalid(

@@ -4,7 +4,8 @@ use std::process::ExitCode;
 use serde_json::json;
 
 use phpush::error::Error;
-use phpush::render::{read_plan, render_scene};
+use phpush::plan_file::SavedPlan;
+use phpush::render::{PlanPicture, render_scene};
 use phpush::scene::load_scene;
 
 /// Draws a scene as SVG: walls and open edge, obstacles and target, the path
@@ -36,19 +37,14 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         )));
     }
     let scene = load_scene(&a.scene)?;
-    let plan = a.plan.as_deref().map(read_plan).transpose()?;
-    if let (Some(path), Some(p)) = (&a.plan, &plan) {
-        let hash = scene.content_hash();
-        if p.scene_hash.as_deref().is_some_and(|h| h != hash) {
-            return Err(Error::invalid(
-                path,
-                format!(
-                    "is a plan for another scene than {} (its scene_hash differs)",
-                    a.scene.display()
-                ),
-            ));
+    let plan = match &a.plan {
+        Some(path) => {
+            let saved = SavedPlan::read(path)?;
+            saved.check_scene(path, &scene, &a.scene)?;
+            Some(PlanPicture::from_saved(&saved))
         }
-    }
+        None => None,
+    };
     let svg = render_scene(&scene, a.radius, plan.as_ref())?;
     std::fs::write(&a.output, svg).map_err(|e| Error::io(&a.output, e))?;
     say!("render", "wrote {}", a.output.display());

@@ -161,8 +161,13 @@ impl Belief {
     pub fn progress(&self, scene: &Scene, clearance: f64) -> [f64; 3] {
         let mut sum = [0.0; 3];
         for c in &self.alive {
-            sum[0] += path_region(scene, c).obstacles.len() as f64;
-            sum[1] += path_region_with(scene, c, clearance).obstacles.len() as f64;
+            let rule = path_region(scene, c).obstacles.len() as f64;
+            sum[0] += rule;
+            sum[1] += if clearance > 0.0 {
+                path_region_with(scene, c, clearance).obstacles.len() as f64
+            } else {
+                rule
+            };
             sum[2] += crate::reach::reach_blockers(scene, c).len() as f64;
         }
         let n = self.alive.len().max(1) as f64;

@@ -123,7 +123,15 @@ impl Planner for Greedy {
                 })
                 .min_by_key(|(_, c)| {
                     let left = |m| path_region_with(scene, c, m).obstacles.len();
-                    (left(0.0), left(clearance))
+                    let rule = left(0.0);
+                    (
+                        rule,
+                        if clearance > 0.0 {
+                            left(clearance)
+                        } else {
+                            rule
+                        },
+                    )
                 });
             match next {
                 Some((a, c)) => ep.advance(a, c),

@@ -5,7 +5,7 @@ mod chart;
 mod picture;
 
 pub use chart::{BarChart, LineChart, bar_chart, line_chart};
-pub use picture::{PlanPicture, read_plan, render_scene};
+pub use picture::{PlanPicture, render_scene};
 
 use crate::error::Error;
 

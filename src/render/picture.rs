@@ -4,7 +4,7 @@ use serde_json::Value;
 
 use super::{DISC_VERTICES, PALETTE, REGION_RGB, TARGET_RGB, THUMB_VERTICES, draw_err};
 use crate::analysis::{Analysis, TopologyParams};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::plan_file::{SavedAction, SavedPlan};
 use crate::scene::{Config, Scene};
 use crate::topology::Components;
@@ -25,12 +25,12 @@ pub struct PlanPicture {
 impl PlanPicture {
     /// Reads the `actions` of a `phpush solve --json` document.
     pub fn from_solve_json(doc: &Value) -> std::result::Result<Self, String> {
-        Self::from_saved(&SavedPlan::from_json(&doc.to_string())?)
+        Ok(Self::from_saved(&SavedPlan::from_value(doc.clone())?))
     }
 
     /// The picture of a saved plan.
-    pub fn from_saved(plan: &SavedPlan) -> std::result::Result<Self, String> {
-        Ok(PlanPicture {
+    pub fn from_saved(plan: &SavedPlan) -> Self {
+        PlanPicture {
             pushes: plan.actions.iter().map(SavedAction::points).collect(),
             states: plan.states(),
             marks: plan
@@ -47,7 +47,7 @@ impl PlanPicture {
                 })
                 .collect(),
             scene_hash: plan.scene_hash.clone(),
-        })
+        }
     }
 }
 
@@ -437,10 +437,4 @@ fn thumb_panel(
         )))
         .map_err(draw_err)?;
     Ok(())
-}
-
-/// Reads a solve JSON file into a [`PlanPicture`].
-pub fn read_plan(path: &std::path::Path) -> Result<PlanPicture> {
-    let saved = SavedPlan::read(path)?;
-    PlanPicture::from_saved(&saved).map_err(|e| Error::invalid(path, e))
 }
