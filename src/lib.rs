@@ -36,6 +36,7 @@
 
 pub mod analysis;
 pub mod backend;
+pub mod bench;
 pub mod error;
 pub mod execute;
 pub mod export;
@@ -51,6 +52,7 @@ pub mod reach;
 pub mod region;
 #[cfg(feature = "render")]
 pub mod render;
+pub mod report;
 pub mod scene;
 pub mod sim;
 pub mod topology;

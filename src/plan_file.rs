@@ -8,6 +8,7 @@ use glam::DVec2;
 use serde::Deserialize;
 
 use crate::error::{Error, Result};
+use crate::report::record::point;
 use crate::scene::{Config, Scene};
 
 /// A plan as `phpush solve --json` printed it.
@@ -43,17 +44,7 @@ pub struct SavedAction {
 }
 
 /// A configuration as a saved plan holds it.
-#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
-pub struct SavedState {
-    /// Obstacle centres.
-    pub obstacles: Vec<[f64; 2]>,
-    /// Target centre.
-    pub target: [f64; 2],
-}
-
-fn point(p: [f64; 2]) -> DVec2 {
-    DVec2::new(p[0], p[1])
-}
+pub type SavedState = crate::report::StateReport;
 
 impl SavedAction {
     /// The waypoints as points.
@@ -64,16 +55,6 @@ impl SavedAction {
     /// The heading as a vector, when recorded.
     pub fn heading(&self) -> Option<DVec2> {
         self.heading.map(point)
-    }
-}
-
-impl SavedState {
-    /// The configuration.
-    pub fn config(&self) -> Config {
-        Config {
-            obstacles: self.obstacles.iter().copied().map(point).collect(),
-            target: point(self.target),
-        }
     }
 }
 

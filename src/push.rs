@@ -1,7 +1,7 @@
 //! Algorithm 3: the direction and the arm sweep of one paper push.
 
 use glam::DVec2;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::frame::{Frame, Rect};
 use crate::region::PathRegion;
@@ -21,7 +21,7 @@ pub const ROOM_MARGIN: f64 = 0.005;
 const TIE_TOL: f64 = 1e-9;
 
 /// Which way a sweep pushes, in the region's frame.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Direction {
     /// Towards +y (the N side): SweepingBottomToTop.

@@ -15,7 +15,6 @@ mod h0_cmd;
 mod inspect_cmd;
 mod merge_cmd;
 mod render_cmd;
-mod results_file;
 mod solve_cmd;
 
 use std::process::ExitCode;
@@ -70,7 +69,7 @@ pub fn run(cli: Cli) -> phpush::Result<ExitCode> {
 }
 
 /// Prints one JSON document on stdout.
-pub(crate) fn print_json(value: &serde_json::Value) {
+pub(crate) fn print_json(value: &impl serde::Serialize) {
     match serde_json::to_string_pretty(value) {
         Ok(s) => println!("{s}"),
         Err(e) => phpush::log::note("json", format!("error: could not encode JSON: {e}")),

@@ -1,18 +1,15 @@
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Duration;
 
-use serde_json::{Value, json};
-
 use phpush::backend::{BackendChoice, select};
 use phpush::error::Error;
-use phpush::execute::{
-    ExecuteParams, Execution, Loop, Replanner, TrialSettings, Trials, execute, run_trials,
-};
-use phpush::planner::{Action, Budget, Plan, PlanSettings, Planner, planner_by_name};
-use phpush::scene::{Config, Scene, load_scene};
-use phpush::sim::{BackendInfo, EvaluatorChoice, Outcome, PhysicsParams, Simulator};
-use phpush::uncertainty::{NoiseSeeds, Uncertainty};
+use phpush::execute::TrialSettings;
+use phpush::planner::{Budget, PlanSettings, planner_by_name};
+use phpush::report::{Context, RunSettings, solve};
+use phpush::scene::load_scene;
+use phpush::sim::{EvaluatorChoice, PhysicsParams};
+use phpush::uncertainty::Uncertainty;
 
 /// Options shared by `solve` and `bench`.
 #[derive(clap::Args, Debug, Clone)]
@@ -75,8 +72,8 @@ pub struct PlanOpts {
 }
 
 impl PlanOpts {
-    /// Planner settings from the flags; bad numbers are usage errors.
-    pub fn settings(&self) -> phpush::Result<PlanSettings> {
+    /// The run's settings from the flags; bad numbers are usage errors.
+    pub fn run_settings(&self) -> phpush::Result<RunSettings> {
         let ok = |name: &str, v: f64| {
             if v.is_finite() && v >= 0.0 {
                 Ok(v)
@@ -92,7 +89,7 @@ impl PlanOpts {
                 "--time-limit must be at most {MAX_TIME_LIMIT} s (a year), got {time}"
             )));
         }
-        let trials = self.trial_settings()?;
+        let trials = self.trial_settings(ok("max-target-shift", self.max_target_shift)?)?;
         if self.particles == 0 || self.particles > MAX_PARTICLES {
             return Err(Error::Input(format!(
                 "--particles must be between 1 and {MAX_PARTICLES}, got {}",
@@ -105,8 +102,7 @@ impl PlanOpts {
                 self.confidence
             )));
         }
-        Ok(PlanSettings {
-            uncertainty: trials.noise,
+        let plan = PlanSettings {
             particles: self.particles,
             confidence: self.confidence,
             budget: Budget {
@@ -114,21 +110,19 @@ impl PlanOpts {
                 max_nodes: self.max_nodes,
                 max_depth: self.max_depth,
             },
-            max_target_shift: ok("max-target-shift", self.max_target_shift)?,
             clearance: clearance(self.clearance)?,
             seed: self.seed,
             ..PlanSettings::default()
-        })
+        };
+        Ok(RunSettings::new(
+            plan,
+            trials,
+            self.closed_loop,
+            self.evaluator,
+        ))
     }
 
-    /// The trials from the flags; `None` when there is nothing to try (no
-    /// noise, open loop): every trial would be the nominal execution.
-    pub fn trials(&self) -> Option<TrialSettings> {
-        let t = self.trial_settings().ok()?;
-        (!t.noise.is_exact() || self.closed_loop).then_some(t)
-    }
-
-    fn trial_settings(&self) -> phpush::Result<TrialSettings> {
+    fn trial_settings(&self, max_target_shift: f64) -> phpush::Result<TrialSettings> {
         let noise = Uncertainty::new(self.pose_noise, self.actuation_noise)
             .map_err(|e| Error::Input(format!("--pose-noise/--actuation-noise: {e}")))?;
         if self.trials == 0 {
@@ -143,7 +137,7 @@ impl PlanOpts {
         Ok(TrialSettings {
             trials: self.trials,
             noise,
-            max_target_shift: self.max_target_shift,
+            max_target_shift,
         })
     }
 }
@@ -187,7 +181,7 @@ pub struct Args {
 }
 
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
-    let settings = a.opts.settings()?;
+    let settings = a.opts.run_settings()?;
     let planner = planner_by_name(&a.planner)?;
     let scene = load_scene(&a.scene)?;
     let backend = select(a.opts.backend, PhysicsParams::default())?;
@@ -201,181 +195,34 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let ctx = Context {
         sim: backend.sim.as_ref(),
         info: &backend.info,
-        settings: &settings,
-        opts: &a.opts,
+        run: &settings,
     };
-    let plan = planner.plan(&scene, ctx.sim, &settings)?;
-    let doc = report(&scene, &a.scene, planner.as_ref(), &plan, &ctx)?;
-    let success = doc["success"].as_bool() == Some(true);
+    let path = a.scene.display().to_string();
+    let r = solve(&scene, &path, planner.as_ref(), &ctx)?;
     if a.json {
-        super::print_json(&doc);
+        super::print_json(&r);
     } else {
-        let under_noise = doc["success_rate"].as_f64().map_or(String::new(), |r| {
+        let under_noise = r.trials.as_ref().map_or(String::new(), |t| {
             format!(
                 ", {:.0}% of {} trials under noise",
-                100.0 * r,
-                doc["trials"]
+                100.0 * t.success_rate,
+                t.trials
             )
         });
         println!(
             "{}: {} {} in {} pushes{under_noise}, planning {:.3} s, execution {:.1} s, {} nodes",
             a.scene.display(),
             a.planner,
-            if success { "succeeded" } else { "failed" },
-            doc["actions"].as_array().map_or(0, Vec::len),
-            doc["planning_time_s"].as_f64().unwrap_or(0.0),
-            doc["execution_time_s"].as_f64().unwrap_or(0.0),
-            doc["nodes_expanded"],
+            if r.success { "succeeded" } else { "failed" },
+            r.actions.len(),
+            r.planning_time_s,
+            r.execution_time_s,
+            r.nodes_expanded,
         );
     }
-    Ok(if success {
+    Ok(if r.success {
         ExitCode::SUCCESS
     } else {
         ExitCode::from(1)
-    })
-}
-
-/// What executing and reporting a plan needs besides the plan.
-pub struct Context<'a> {
-    /// The simulator the planner plans on (a closed loop replans on it).
-    pub sim: &'a dyn Simulator,
-    /// What that simulator is.
-    pub info: &'a BackendInfo,
-    /// The planner's settings.
-    pub settings: &'a PlanSettings,
-    /// The flags.
-    pub opts: &'a PlanOpts,
-}
-
-/// Executes `plan` nominally on the chosen evaluator, and on the other one
-/// for its verdict too, then runs the trials under noise if there are any;
-/// the solve JSON.
-pub fn report(
-    scene: &Scene,
-    path: &Path,
-    planner: &dyn Planner,
-    plan: &Plan,
-    ctx: &Context,
-) -> phpush::Result<Value> {
-    let opts = ctx.opts;
-    let params = PhysicsParams::default();
-    let nominal = ExecuteParams {
-        max_target_shift: opts.max_target_shift,
-        ..ExecuteParams::default()
-    };
-    let run =
-        |e: EvaluatorChoice| execute(scene, &plan.actions, e.evaluator(params).as_ref(), &nominal);
-    let exec = run(opts.evaluator);
-    let other = run(opts.evaluator.other());
-    let mut doc = solve_json(path, planner.name(), plan, &exec, ctx.info);
-    let verdict = |e: &Execution| json!({"success": e.success, "failure": e.failure});
-    doc["verdicts"] = json!({
-        exec.evaluator: verdict(&exec),
-        other.evaluator: verdict(&other),
-    });
-    doc["run"] = provenance(opts, ctx.settings, &ctx.info.name);
-    doc["scene_hash"] = json!(scene.content_hash());
-    doc["noise"] = json!({"pose": opts.pose_noise, "actuation": opts.actuation_noise});
-    doc["closed_loop"] = json!(opts.closed_loop);
-    if let Some(t) = opts.trials() {
-        let mode = if opts.closed_loop {
-            Loop::Closed(Replanner {
-                planner,
-                sim: ctx.sim,
-                settings: ctx.settings,
-            })
-        } else {
-            Loop::Open
-        };
-        let seeds = NoiseSeeds::new(opts.seed, &path.to_string_lossy(), planner.name());
-        let evaluator = opts.evaluator.evaluator(params);
-        let trials = run_trials(scene, &plan.actions, evaluator.as_ref(), &seeds, &t, mode)?;
-        add_trials(&mut doc, &trials);
-    }
-    Ok(doc)
-}
-
-/// What produced a result line, but for its noise and loop (which its key
-/// holds): the version, the backend, the evaluator and every setting that
-/// changes a plan or a verdict, with a fingerprint of them all. A resume
-/// or a merge compares fingerprints.
-pub fn provenance(opts: &PlanOpts, settings: &PlanSettings, backend: &str) -> Value {
-    let evaluator = opts.evaluator.evaluator(PhysicsParams::default()).name();
-    let b = &settings.budget;
-    let fields = json!({
-        "version": env!("CARGO_PKG_VERSION"),
-        "backend": backend,
-        "evaluator": evaluator,
-        "time_limit_s": b.time.as_secs_f64(),
-        "max_nodes": b.max_nodes,
-        "max_depth": b.max_depth,
-        "seed": settings.seed,
-        "max_target_shift": settings.max_target_shift,
-        "particles": settings.particles,
-        "confidence": settings.confidence,
-        "beam": settings.beam,
-        "clearance": settings.clearance,
-        "trials": opts.trials,
-    });
-    let fingerprint = phpush::hash::hex_digest(fields.to_string().as_bytes());
-    json!({"fingerprint": fingerprint, "settings": fields})
-}
-
-/// The trial fields of a result line.
-fn add_trials(doc: &mut Value, trials: &Trials) {
-    doc["trials"] = json!(trials.trials);
-    doc["successes"] = json!(trials.successes);
-    doc["success_rate"] = json!(trials.success_rate());
-    doc["trial_failures"] = json!(trials.failures);
-    doc["pushes_executed"] = json!(trials.pushes);
-    doc["replans"] = json!(trials.replans);
-}
-
-fn solve_json(
-    path: &Path,
-    planner: &str,
-    plan: &Plan,
-    exec: &Execution,
-    info: &BackendInfo,
-) -> Value {
-    let actions: Vec<Value> = plan
-        .actions
-        .iter()
-        .enumerate()
-        .map(|(i, a)| action_json(a, exec.states.get(i), exec.outcomes.get(i)))
-        .collect();
-    json!({
-        "scene": path.display().to_string(),
-        "planner": planner,
-        "status": plan.status,
-        "success": exec.success,
-        "failure": exec.failure,
-        "actions": actions,
-        "planning_time_s": plan.planning_time.as_secs_f64(),
-        "execution_time_s": exec.execution_time,
-        "nodes_expanded": plan.nodes_expanded,
-        "rejected_pushes": plan.rejected,
-        "plan_probability": plan.probability,
-        "backend": info,
-        "evaluator": exec.evaluator,
-    })
-}
-
-fn action_json(a: &Action, state: Option<&Config>, out: Option<&Outcome>) -> Value {
-    let pts = |v: &[glam::DVec2]| v.iter().map(|p| [p.x, p.y]).collect::<Vec<_>>();
-    json!({
-        "primitive": a.primitive,
-        "radius": a.radius,
-        "objects": a.objects,
-        "direction": a.direction,
-        "heading": [a.heading.x, a.heading.y],
-        "waypoints": pts(&a.waypoints),
-        "state_after": state.map(|c| json!({
-            "obstacles": pts(&c.obstacles),
-            "target": [c.target.x, c.target.y],
-        })),
-        "jammed": out.is_some_and(|o| o.jammed),
-        "stalled": out.is_some_and(|o| o.stalled),
-        "failure": out.and_then(Outcome::failure),
     })
 }

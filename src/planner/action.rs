@@ -1,12 +1,12 @@
 use glam::DVec2;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::push::{Direction, Push};
 use crate::scene::{Config, Scene};
 use crate::sim::{Job, polyline_length};
 
 /// Which primitive an action uses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum Primitive {
     /// The paper's sweep (Algorithm 3).

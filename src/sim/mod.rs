@@ -282,7 +282,7 @@ impl EvaluatorChoice {
 }
 
 /// Which backend runs, on which adapter, and why it was chosen.
-#[derive(Clone, Debug, PartialEq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct BackendInfo {
     /// `"cpu"` (rapier2d) or `"gpu"` (WGSL).
     pub name: String,

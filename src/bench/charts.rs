@@ -1,0 +1,129 @@
+//! The report files of a bench run: the table as Markdown and the bar
+//! charts of the paper's Figs. 10–12, with a robustness chart when the run
+//! covers several noise levels.
+
+use std::path::Path;
+
+use crate::error::{Error, Result};
+use crate::render::{BarChart, LineChart, bar_chart, line_chart};
+
+use super::summary::{Row, table_markdown};
+
+/// A chart's file stem, title, y label and the value it takes from a row.
+type ChartSpec = (
+    &'static str,
+    &'static str,
+    &'static str,
+    fn(&Row) -> Option<f64>,
+);
+
+/// Writes DIR/report.md and the four bar charts of the paper's Figs. 10–12.
+pub fn write_report(dir: &Path, rows: &[Row], planners: &[String]) -> Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    let mut folders: Vec<String> = rows.iter().map(|r| r.folder.clone()).collect();
+    folders.dedup();
+    let series: Vec<String> = planners
+        .iter()
+        .filter(|p| rows.iter().any(|r| &r.planner == *p))
+        .cloned()
+        .collect();
+    let charts: [ChartSpec; 4] = [
+        ("success", "Success rate", "success (%)", |r| {
+            Some(100.0 * r.success_rate)
+        }),
+        ("actions", "Mean actions over successes", "pushes", |r| {
+            r.mean_actions
+        }),
+        ("planning", "Mean planning time", "planning time (s)", |r| {
+            Some(r.mean_planning_s)
+        }),
+        (
+            "execution",
+            "Mean execution time over successes",
+            "execution time (s)",
+            |r| r.mean_execution_s,
+        ),
+    ];
+    let mut md = format!("# Benchmark report\n\n{}\n", table_markdown(rows));
+    for (file, title, y_label, value) in charts {
+        let values = folders
+            .iter()
+            .map(|f| {
+                series
+                    .iter()
+                    .map(|p| {
+                        rows.iter()
+                            .find(|r| &r.folder == f && &r.planner == p)
+                            .and_then(value)
+                    })
+                    .collect()
+            })
+            .collect();
+        let chart = BarChart {
+            title: title.into(),
+            y_label: y_label.into(),
+            groups: folders.clone(),
+            series: series.clone(),
+            values,
+        };
+        let path = dir.join(format!("{file}.svg"));
+        std::fs::write(&path, bar_chart(&chart)?).map_err(|e| Error::io(&path, e))?;
+        md += &format!("\n![{title}]({file}.svg)\n");
+    }
+    if let Some(chart) = robustness_chart(rows, planners) {
+        let path = dir.join("robustness.svg");
+        std::fs::write(&path, line_chart(&chart)?).map_err(|e| Error::io(&path, e))?;
+        md += "\n![Success against noise](robustness.svg)\n";
+    }
+    let path = dir.join("report.md");
+    std::fs::write(&path, md).map_err(|e| Error::io(&path, e))?;
+    crate::log::note("bench", format!("report: {}", path.display()));
+    Ok(())
+}
+
+/// Success against σ per planner, open and closed loop, over every folder
+/// (weighted by scenes): the trials' success under noise, or the nominal
+/// success where no trials ran (σ = 0, open loop). `None` unless the rows
+/// cover more than one σ.
+fn robustness_chart(rows: &[Row], planners: &[String]) -> Option<LineChart> {
+    let mut sigmas: Vec<f64> = rows.iter().map(|r| r.sigma).collect();
+    sigmas.sort_by(f64::total_cmp);
+    sigmas.dedup();
+    if sigmas.len() < 2 {
+        return None;
+    }
+    let mut series = Vec::new();
+    for p in planners {
+        for closed in [false, true] {
+            let pts: Vec<(f64, f64)> = sigmas
+                .iter()
+                .filter_map(|&s| {
+                    let at: Vec<&Row> = rows
+                        .iter()
+                        .filter(|r| &r.planner == p && r.closed_loop == closed && r.sigma == s)
+                        .collect();
+                    let n: usize = at.iter().map(|r| r.scenes).sum();
+                    let ok: f64 = at
+                        .iter()
+                        .map(|r| r.scenes as f64 * r.success_under_noise.unwrap_or(r.success_rate))
+                        .sum();
+                    (n > 0).then(|| (s * 1e3, 100.0 * ok / n as f64))
+                })
+                .collect();
+            if !pts.is_empty() {
+                let name = if closed {
+                    format!("{p} (closed loop)")
+                } else {
+                    p.clone()
+                };
+                series.push((name, pts));
+            }
+        }
+    }
+    Some(LineChart {
+        title: "Success under noise".into(),
+        x_label: "σ_p = σ_a (mm)".into(),
+        y_label: "success (%)".into(),
+        series,
+    })
+}

@@ -1,0 +1,164 @@
+//! The paper's table: one row per scene folder, planner and noise level.
+
+use std::collections::{BTreeMap, HashSet};
+
+use serde::Serialize;
+
+use crate::report::SolveReport;
+
+use super::keys::condition;
+
+/// A σ that sorts, for grouping rows by noise level.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Sigma(f64);
+
+impl Eq for Sigma {}
+
+impl PartialOrd for Sigma {
+    fn partial_cmp(&self, o: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(o))
+    }
+}
+
+impl Ord for Sigma {
+    fn cmp(&self, o: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&o.0)
+    }
+}
+
+/// One row of the paper's table.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Row {
+    /// The scene folder.
+    pub folder: String,
+    /// The planner.
+    pub planner: String,
+    /// Noise (mm, σ_p/σ_a or one number) and loop of the runs, as [`condition`].
+    pub condition: String,
+    /// σ_p (m), for the robustness chart.
+    pub sigma: f64,
+    /// The trials replanned after every push.
+    pub closed_loop: bool,
+    /// Scenes in the row.
+    pub scenes: usize,
+    /// Success on the run's evaluator (`evaluator`).
+    pub success_rate: f64,
+    /// The evaluator that judged `success_rate`.
+    pub evaluator: String,
+    /// Success judged by rapier2d.
+    pub success_2d: Option<f64>,
+    /// Success judged by rapier3d.
+    pub success_3d: Option<f64>,
+    /// Share of plans on which the two verdicts agree.
+    pub verdicts_agree: Option<f64>,
+    /// Mean success rate of the trials under noise (when every line has them).
+    pub success_under_noise: Option<f64>,
+    /// Trials run per plan, when all lines ran the same number.
+    pub trials: Option<u64>,
+    /// Mean pushes over the successes.
+    pub mean_actions: Option<f64>,
+    /// Mean planning time (s).
+    pub mean_planning_s: f64,
+    /// Median planning time (s).
+    pub median_planning_s: f64,
+    /// Mean simulated execution time over the successes (s).
+    pub mean_execution_s: Option<f64>,
+}
+
+fn mean(xs: impl Iterator<Item = f64>) -> Option<f64> {
+    let (n, sum) = xs.fold((0usize, 0.0), |(n, s), x| (n + 1, s + x));
+    (n > 0).then(|| sum / n as f64)
+}
+
+/// The table per scene folder and planner, in `planners` order (others
+/// after them); lines without a folder are left out.
+pub fn summarise(lines: &[SolveReport], planners: &[String]) -> Vec<Row> {
+    type Group<'a> = Vec<&'a SolveReport>;
+    let mut groups: BTreeMap<(String, usize, Sigma, String), Group> = BTreeMap::new();
+    for l in lines {
+        let Some(f) = &l.folder else { continue };
+        let order = planners
+            .iter()
+            .position(|x| *x == l.planner)
+            .unwrap_or(usize::MAX);
+        let c = condition(l.noise, l.closed_loop);
+        groups
+            .entry((f.clone(), order, Sigma(l.noise.pose), c))
+            .or_default()
+            .push(l);
+    }
+    groups
+        .into_iter()
+        .map(|((folder, _, sigma, condition), g)| row(folder, sigma.0, condition, &g))
+        .collect()
+}
+
+fn row(folder: String, sigma: f64, condition: String, g: &[&SolveReport]) -> Row {
+    let n = g.len() as f64;
+    let ok: Vec<&&SolveReport> = g.iter().filter(|v| v.success).collect();
+    let mut plan: Vec<f64> = g.iter().map(|v| v.planning_time_s).collect();
+    plan.sort_by(f64::total_cmp);
+    let share = |f: &dyn Fn(&SolveReport) -> bool| g.iter().filter(|v| f(v)).count() as f64 / n;
+    let rates: Vec<f64> = g.iter().filter_map(|v| v.success_rate()).collect();
+    let trials: HashSet<usize> = g
+        .iter()
+        .filter_map(|v| Some(v.trials.as_ref()?.trials))
+        .collect();
+    Row {
+        condition,
+        sigma,
+        closed_loop: g[0].closed_loop,
+        success_under_noise: (rates.len() == g.len())
+            .then(|| mean(rates.into_iter()))
+            .flatten(),
+        trials: (trials.len() == 1)
+            .then(|| trials.into_iter().next().map(|t| t as u64))
+            .flatten(),
+        evaluator: g[0].evaluator.clone(),
+        success_2d: Some(share(&|v| v.verdicts.two_d.success)),
+        success_3d: Some(share(&|v| v.verdicts.three_d.success)),
+        verdicts_agree: Some(share(&|v| {
+            v.verdicts.two_d.success == v.verdicts.three_d.success
+        })),
+        planner: g[0].planner.clone(),
+        folder,
+        scenes: g.len(),
+        success_rate: ok.len() as f64 / n,
+        mean_actions: mean(ok.iter().map(|v| v.actions.len() as f64)),
+        mean_planning_s: mean(plan.iter().copied()).unwrap_or(0.0),
+        median_planning_s: plan.get(plan.len() / 2).copied().unwrap_or(0.0),
+        mean_execution_s: mean(ok.iter().map(|v| v.execution_time_s)),
+    }
+}
+
+/// The table as Markdown text.
+pub fn table_markdown(rows: &[Row]) -> String {
+    let mut out = String::from(
+        "| folder | planner | noise (mm) | scenes | success | 3d | 2d | verdicts agree | success under noise | mean actions | mean planning (s) | median planning (s) | mean execution (s) |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    let opt = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |x| format!("{x:.p$}"));
+    let pct = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{:.0}%", 100.0 * x));
+    for r in rows {
+        out += &format!(
+            "| {} | {} | {} | {} | {:.0}% ({}) | {} | {} | {} | {} | {} | {:.3} | {:.3} | {} |\n",
+            r.folder,
+            r.planner,
+            r.condition,
+            r.scenes,
+            100.0 * r.success_rate,
+            r.evaluator,
+            pct(r.success_3d),
+            pct(r.success_2d),
+            pct(r.verdicts_agree),
+            match (r.success_under_noise, r.trials) {
+                (Some(x), Some(k)) => format!("{:.0}% ({k} trials)", 100.0 * x),
+                (x, _) => pct(x),
+            },
+            opt(r.mean_actions, 2),
+            r.mean_planning_s,
+            r.median_planning_s,
+            opt(r.mean_execution_s, 1),
+        );
+    }
+    out
+}

@@ -1,0 +1,209 @@
+use crate::error::Result;
+use crate::execute::{
+    ExecuteParams, Execution, Loop, Replanner, TrialSettings, execute, run_trials,
+};
+use crate::planner::{Plan, PlanSettings, Planner};
+use crate::scene::Scene;
+use crate::sim::{BackendInfo, EvaluatorChoice, PhysicsParams, Simulator};
+use crate::uncertainty::NoiseSeeds;
+
+use super::record::{
+    ActionReport, NoiseLevel, RunFields, SolveReport, TrialReport, Verdict, Verdicts,
+};
+
+/// How plans are made and judged: the planner's settings, the trials under
+/// noise and the evaluator. The noise of `trials` is the noise the robust
+/// planners plan against too ([`RunSettings::new`] keeps them one).
+#[derive(Clone, Debug, Default)]
+pub struct RunSettings {
+    /// The planners' settings.
+    pub plan: PlanSettings,
+    /// Trials per plan, their noise and the target-shift limit of execution.
+    pub trials: TrialSettings,
+    /// Trials replan after every push from a noisy observation.
+    pub closed_loop: bool,
+    /// The physics that judges a plan (the other one gives its verdict too).
+    pub evaluator: EvaluatorChoice,
+    /// The evaluators' physics.
+    pub physics: PhysicsParams,
+}
+
+impl RunSettings {
+    /// Settings whose planners and trials share one noise model and one
+    /// target-shift limit (those of `trials`).
+    pub fn new(
+        plan: PlanSettings,
+        trials: TrialSettings,
+        closed_loop: bool,
+        evaluator: EvaluatorChoice,
+    ) -> Self {
+        RunSettings {
+            plan: PlanSettings {
+                uncertainty: trials.noise,
+                max_target_shift: trials.max_target_shift,
+                ..plan
+            },
+            trials,
+            closed_loop,
+            evaluator,
+            physics: PhysicsParams::default(),
+        }
+    }
+
+    /// Whether trials run: with noise, or in a closed loop (without either,
+    /// every trial would be the nominal execution).
+    pub fn runs_trials(&self) -> bool {
+        !self.trials.noise.is_exact() || self.closed_loop
+    }
+
+    /// The noise, as a report records it.
+    pub fn noise(&self) -> NoiseLevel {
+        NoiseLevel {
+            pose: self.trials.noise.pose,
+            actuation: self.trials.noise.actuation,
+        }
+    }
+
+    /// Every setting that changes a plan or a verdict, for a report's `run`.
+    pub fn fields(&self, backend: &str) -> RunFields {
+        let s = &self.plan;
+        RunFields {
+            version: env!("CARGO_PKG_VERSION").into(),
+            backend: backend.into(),
+            evaluator: self.evaluator.evaluator(self.physics).name().into(),
+            time_limit_s: s.budget.time.as_secs_f64(),
+            max_nodes: s.budget.max_nodes,
+            max_depth: s.budget.max_depth,
+            seed: s.seed,
+            max_target_shift: s.max_target_shift,
+            particles: s.particles,
+            confidence: s.confidence,
+            beam: s.beam,
+            clearance: s.clearance,
+            trials: self.trials.trials,
+        }
+    }
+}
+
+/// What judging a plan needs besides the plan.
+#[derive(Clone, Copy)]
+pub struct Context<'a> {
+    /// The simulator the planner plans on (a closed loop replans on it).
+    pub sim: &'a dyn Simulator,
+    /// What that simulator is.
+    pub info: &'a BackendInfo,
+    /// The settings.
+    pub run: &'a RunSettings,
+}
+
+/// Executes `plan` nominally on the chosen evaluator, and on the other one
+/// for its verdict too, then runs the trials under noise if there are any.
+/// `scene_file` names the scene as the user gave it; the trials' seeds
+/// derive from its file name.
+pub fn judge(
+    scene: &Scene,
+    scene_file: &str,
+    planner: &dyn Planner,
+    plan: &Plan,
+    ctx: &Context,
+) -> Result<SolveReport> {
+    let run = ctx.run;
+    let nominal = ExecuteParams {
+        max_target_shift: run.trials.max_target_shift,
+        ..ExecuteParams::default()
+    };
+    let exec_on = |e: EvaluatorChoice| {
+        execute(
+            scene,
+            &plan.actions,
+            e.evaluator(run.physics).as_ref(),
+            &nominal,
+        )
+    };
+    let exec = exec_on(run.evaluator);
+    let other = exec_on(run.evaluator.other());
+    let trials = if run.runs_trials() {
+        let mode = if run.closed_loop {
+            Loop::Closed(Replanner {
+                planner,
+                sim: ctx.sim,
+                settings: &run.plan,
+            })
+        } else {
+            Loop::Open
+        };
+        let seeds = NoiseSeeds::new(run.plan.seed, scene_file, planner.name());
+        let evaluator = run.evaluator.evaluator(run.physics);
+        let t = run_trials(
+            scene,
+            &plan.actions,
+            evaluator.as_ref(),
+            &seeds,
+            &run.trials,
+            mode,
+        )?;
+        Some(TrialReport {
+            trials: t.trials,
+            successes: t.successes,
+            success_rate: t.success_rate(),
+            trial_failures: t.failures,
+            pushes_executed: t.pushes,
+            replans: t.replans,
+        })
+    } else {
+        None
+    };
+    let verdict = |e: &Execution| Verdict {
+        success: e.success,
+        failure: e.failure.clone(),
+    };
+    let (three_d, two_d) = if exec.evaluator == "3d" {
+        (verdict(&exec), verdict(&other))
+    } else {
+        (verdict(&other), verdict(&exec))
+    };
+    Ok(SolveReport {
+        scene: scene_file.to_string(),
+        planner: planner.name().to_string(),
+        status: plan.status,
+        success: exec.success,
+        failure: exec.failure.clone(),
+        actions: plan
+            .actions
+            .iter()
+            .enumerate()
+            .map(|(i, a)| ActionReport::new(a, exec.states.get(i), exec.outcomes.get(i)))
+            .collect(),
+        planning_time_s: plan.planning_time.as_secs_f64(),
+        execution_time_s: exec.execution_time,
+        nodes_expanded: plan.nodes_expanded,
+        rejected_pushes: plan
+            .rejected
+            .iter()
+            .map(|(k, v)| (k.to_string(), *v))
+            .collect(),
+        plan_probability: plan.probability,
+        backend: ctx.info.clone(),
+        evaluator: exec.evaluator.to_string(),
+        verdicts: Verdicts { three_d, two_d },
+        run: run.fields(&ctx.info.name).record(),
+        scene_hash: scene.content_hash(),
+        noise: run.noise(),
+        closed_loop: run.closed_loop,
+        trials,
+        folder: None,
+        shard: None,
+    })
+}
+
+/// Plans `scene` with `planner` on `sim` and judges the plan: the whole of
+/// `phpush solve`, as a library call.
+pub fn solve(
+    scene: &Scene,
+    scene_file: &str,
+    planner: &dyn Planner,
+    ctx: &Context,
+) -> Result<SolveReport> {
+    let plan = planner.plan(scene, ctx.sim, &ctx.run.plan)?;
+    judge(scene, scene_file, planner, &plan, ctx)
+}

@@ -1,0 +1,12 @@
+//! Typed results: a plan judged on the evaluators ([`judge`], [`solve`])
+//! gives a [`SolveReport`], the document `phpush solve --json` prints and
+//! each line of a bench results file holds (`docs/results.md`).
+
+mod judge;
+pub(crate) mod record;
+
+pub use judge::{Context, RunSettings, judge, solve};
+pub use record::{
+    ActionReport, NoiseLevel, RunFields, RunRecord, SolveReport, StateReport, TrialReport, Verdict,
+    Verdicts,
+};
