@@ -2,10 +2,11 @@
 //! the persistent and candidate radii, and the paper push for each radius.
 
 use glam::DVec2;
+use serde::Serialize;
 
 use crate::push::{Push, cluster_push};
 use crate::reach::reach_blockers;
-use crate::region::{PathRegion, path_region};
+use crate::region::{PathRegion, Tilt, path_region};
 use crate::scene::{Config, Scene};
 use crate::topology::{candidate_radii, h0_deaths, persistent_radii};
 
@@ -81,5 +82,82 @@ impl Analysis {
             .into_iter()
             .filter_map(|r| cluster_push(scene, config, &self.region, &self.blockers, r))
             .collect()
+    }
+}
+
+/// What `phpush inspect --json` prints for one scene: Π(X), the H0
+/// diagram, the radii and every candidate paper push.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Inspection {
+    /// The scene file, as given.
+    pub scene: String,
+    /// Π(X).
+    pub path_region: RegionReport,
+    /// Finite H0 deaths of the blockers, ascending (m).
+    pub h0_deaths: Vec<f64>,
+    /// R_ν (m).
+    pub persistent_radii: Vec<f64>,
+    /// R_{ν,h} (m).
+    pub candidate_radii: Vec<f64>,
+    /// The paper push of every candidate radius.
+    pub pushes: Vec<PushReport>,
+}
+
+/// Π(X) in an [`Inspection`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct RegionReport {
+    /// The region's angle from the shelf's depth axis (rad).
+    pub angle: f64,
+    /// Which way it is tilted.
+    pub tilt: Tilt,
+    /// The obstacles whose centres lie in it.
+    pub obstacles: Vec<usize>,
+    /// Its corners (shelf frame, m).
+    pub polygon: [[f64; 2]; 4],
+}
+
+/// A candidate push in an [`Inspection`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PushReport {
+    /// Its radius r (m; `None`: the whole region).
+    pub radius: Option<f64>,
+    /// The obstacles it aims at.
+    pub objects: Vec<usize>,
+    /// The circumscribed rectangle, `[min x, min y, max x, max y]` in Π(X)'s frame (m).
+    pub rect: [f64; 4],
+    /// The sweep's direction.
+    pub direction: crate::push::Direction,
+    /// Tip waypoints (shelf frame, m).
+    pub waypoints: Vec<[f64; 2]>,
+}
+
+impl Inspection {
+    /// Analyses `scene`'s start configuration.
+    pub fn new(scene_file: &str, scene: &Scene, params: &TopologyParams) -> Self {
+        let config = scene.config();
+        let an = Analysis::new(scene, &config, params);
+        let pushes = an.pushes(scene, &config);
+        Inspection {
+            scene: scene_file.to_string(),
+            path_region: RegionReport {
+                angle: an.region.angle(),
+                tilt: an.region.tilt,
+                obstacles: an.region.obstacles.clone(),
+                polygon: an.region.polygon().map(|p| [p.x, p.y]),
+            },
+            h0_deaths: an.deaths,
+            persistent_radii: an.persistent,
+            candidate_radii: an.candidates,
+            pushes: pushes
+                .into_iter()
+                .map(|p| PushReport {
+                    radius: p.radius,
+                    objects: p.objects,
+                    rect: p.rect.to_array(),
+                    direction: p.direction,
+                    waypoints: p.waypoints.iter().map(|w| [w.x, w.y]).collect(),
+                })
+                .collect(),
+        }
     }
 }

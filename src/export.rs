@@ -127,6 +127,17 @@ pub struct Trajectory {
 /// to gigabytes and no arm controller reads it faster.
 pub const MAX_RATE_HZ: f64 = 10_000.0;
 
+/// A sample rate is in (0, [`MAX_RATE_HZ`]] Hz.
+pub fn check_rate(rate_hz: f64) -> Result<()> {
+    if rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= MAX_RATE_HZ {
+        Ok(())
+    } else {
+        Err(Error::Input(format!(
+            "the rate must be in (0, {MAX_RATE_HZ}] Hz, got {rate_hz}"
+        )))
+    }
+}
+
 /// Samples `legs` at `rate_hz` at the scene's arm speed and push height,
 /// in the base frame of `pose`. Every waypoint is a sample; between two
 /// waypoints the samples are 1/`rate_hz` apart.
@@ -136,11 +147,7 @@ pub fn trajectory(
     pose: ShelfPose,
     rate_hz: f64,
 ) -> Result<Trajectory> {
-    if !(rate_hz.is_finite() && rate_hz > 0.0 && rate_hz <= MAX_RATE_HZ) {
-        return Err(Error::Input(format!(
-            "the rate must be in (0, {MAX_RATE_HZ}] Hz, got {rate_hz}"
-        )));
-    }
+    check_rate(rate_hz)?;
     let speed = scene.arm.speed;
     let z = pose.z + scene.arm.push_height_for(scene.object_height);
     let mut samples: Vec<Sample> = Vec::new();

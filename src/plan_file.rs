@@ -8,6 +8,7 @@ use glam::DVec2;
 use serde::Deserialize;
 
 use crate::error::{Error, Result};
+use crate::export::{PlannedPush, ShelfPose, Trajectory, episode_legs, trajectory};
 use crate::report::record::point;
 use crate::scene::{Config, Scene};
 
@@ -112,5 +113,34 @@ impl SavedPlan {
             .iter()
             .map_while(|a| a.state_after.as_ref().map(SavedState::config))
             .collect()
+    }
+
+    /// The whole episode as a timed tool-tip trajectory in the robot's base
+    /// frame (`docs/export.md`); the plan must have been executed (a state
+    /// after every push), or the error says so.
+    pub fn trajectory(
+        &self,
+        scene: &Scene,
+        pose: ShelfPose,
+        rate_hz: f64,
+    ) -> std::result::Result<Trajectory, String> {
+        let states = self.states();
+        if states.len() < self.actions.len() {
+            return Err(format!(
+                "has {} pushes but states after only {}: export needs an executed plan",
+                self.actions.len(),
+                states.len()
+            ));
+        }
+        let pushes: Vec<PlannedPush> = self
+            .actions
+            .iter()
+            .map(|s| PlannedPush {
+                waypoints: s.points(),
+                heading: s.heading(),
+            })
+            .collect();
+        let legs = episode_legs(scene, &pushes, &states);
+        trajectory(scene, &legs, pose, rate_hz).map_err(|e| e.to_string())
     }
 }

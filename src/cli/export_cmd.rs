@@ -3,7 +3,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use phpush::Error;
-use phpush::export::{PlannedPush, ShelfPose, Trajectory, episode_legs, trajectory};
+use phpush::export::{ShelfPose, Trajectory, check_rate};
 use phpush::plan_file::SavedPlan;
 use phpush::scene::load_scene;
 
@@ -53,6 +53,7 @@ fn parse_pose(s: &str) -> Result<ShelfPose, String> {
 }
 
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
+    check_rate(a.rate)?;
     let plan = SavedPlan::read(&a.plan)?;
     let scene_path = match (&a.scene, &plan.scene) {
         (Some(p), _) => p.clone(),
@@ -66,27 +67,9 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     };
     let scene = load_scene(&scene_path)?;
     plan.check_scene(&a.plan, &scene, &scene_path)?;
-    let states = plan.states();
-    if states.len() < plan.actions.len() {
-        return Err(Error::invalid(
-            &a.plan,
-            format!(
-                "has {} pushes but states after only {}: export needs an executed plan",
-                plan.actions.len(),
-                states.len()
-            ),
-        ));
-    }
-    let pushes: Vec<PlannedPush> = plan
-        .actions
-        .iter()
-        .map(|s| PlannedPush {
-            waypoints: s.points(),
-            heading: s.heading(),
-        })
-        .collect();
-    let legs = episode_legs(&scene, &pushes, &states);
-    let traj = trajectory(&scene, &legs, a.shelf_pose, a.rate)?;
+    let traj = plan
+        .trajectory(&scene, a.shelf_pose, a.rate)
+        .map_err(|e| Error::invalid(&a.plan, e))?;
     let text = match a.format {
         Format::Csv => csv(&traj),
         Format::Json => serde_json::to_string_pretty(&traj)

@@ -1,10 +1,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use serde_json::{Value, json};
-
-use phpush::analysis::{Analysis, TopologyParams};
-use phpush::push::Push;
+use phpush::analysis::{Inspection, TopologyParams};
 use phpush::scene::{load_scene, scene_files};
 
 /// Shows which cylinders block the target, their H0 diagram, R_ν and R_{ν,h},
@@ -34,54 +31,25 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let mut docs = Vec::new();
     for file in &files {
         let scene = load_scene(file)?;
-        let config = scene.config();
-        let analysis = Analysis::new(&scene, &config, &params);
-        let pushes = analysis.pushes(&scene, &config);
+        let inspection = Inspection::new(&file.display().to_string(), &scene, &params);
         if a.json {
-            docs.push(to_json(file, &analysis, &pushes));
+            docs.push(inspection);
         } else {
-            print_summary(file, &analysis, &pushes);
+            print_summary(&inspection);
         }
     }
     if a.json {
         let single = files.len() == 1 && a.scenes.len() == 1 && a.scenes[0].is_file();
-        super::print_json(&if single {
-            docs.remove(0)
+        if single {
+            super::print_json(&docs[0]);
         } else {
-            Value::Array(docs)
-        });
+            super::print_json(&docs);
+        }
     }
     Ok(ExitCode::SUCCESS)
 }
 
-fn to_json(file: &std::path::Path, an: &Analysis, pushes: &[Push]) -> Value {
-    json!({
-        "scene": file.display().to_string(),
-        "path_region": {
-            "angle": an.region.angle(),
-            "tilt": an.region.tilt,
-            "obstacles": an.region.obstacles,
-            "polygon": an.region.polygon().map(|p| [p.x, p.y]),
-        },
-        "h0_deaths": an.deaths,
-        "persistent_radii": an.persistent,
-        "candidate_radii": an.candidates,
-        "pushes": pushes.iter().map(push_json).collect::<Vec<_>>(),
-    })
-}
-
-/// The JSON of one candidate push.
-fn push_json(p: &Push) -> Value {
-    json!({
-        "radius": p.radius,
-        "objects": p.objects,
-        "rect": p.rect.to_array(),
-        "direction": p.direction,
-        "waypoints": p.waypoints.iter().map(|w| [w.x, w.y]).collect::<Vec<_>>(),
-    })
-}
-
-fn print_summary(file: &std::path::Path, an: &Analysis, pushes: &[Push]) {
+fn print_summary(an: &Inspection) {
     let fmt = |v: &[f64]| {
         v.iter()
             .map(|x| format!("{x:.4}"))
@@ -90,16 +58,16 @@ fn print_summary(file: &std::path::Path, an: &Analysis, pushes: &[Push]) {
     };
     println!(
         "{}: {} blockers {:?} ({:?}, φ = {:.3} rad)",
-        file.display(),
-        an.region.obstacles.len(),
-        an.region.obstacles,
-        an.region.tilt,
-        an.region.angle()
+        an.scene,
+        an.path_region.obstacles.len(),
+        an.path_region.obstacles,
+        an.path_region.tilt,
+        an.path_region.angle
     );
-    println!("  H0 deaths:       [{}]", fmt(&an.deaths));
-    println!("  R_ν:             [{}]", fmt(&an.persistent));
-    println!("  R_ν,h:           [{}]", fmt(&an.candidates));
-    for p in pushes {
+    println!("  H0 deaths:       [{}]", fmt(&an.h0_deaths));
+    println!("  R_ν:             [{}]", fmt(&an.persistent_radii));
+    println!("  R_ν,h:           [{}]", fmt(&an.candidate_radii));
+    for p in &an.pushes {
         let r = p
             .radius
             .map_or("whole region".to_string(), |r| format!("r = {r:.4}"));
