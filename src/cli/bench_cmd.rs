@@ -4,14 +4,13 @@ use std::time::Instant;
 
 use indicatif::{ProgressBar, ProgressStyle};
 
-use super::solve_cmd::PlanOpts;
 use phpush::backend::select;
 use phpush::bench::{
     BenchSettings, Progress, Shard, discover, summarise, table_markdown, write_report,
 };
 use phpush::error::Error;
 use phpush::planner::{DEFAULT_PLANNERS, planner_by_name};
-use phpush::report::{RunSettings, SolveReport};
+use phpush::report::{RunOptions, RunSettings, SolveReport};
 use phpush::sim::PhysicsParams;
 
 /// Runs every scene × planner, appending one JSONL line per finished pair,
@@ -41,7 +40,7 @@ pub struct Args {
     #[arg(long, value_name = "K/N")]
     shard: Option<Shard>,
     #[command(flatten)]
-    opts: PlanOpts,
+    opts: RunOptions,
     /// Robustness curve: run everything at each of these noise levels
     /// (σ_p = σ_a, m; comma-separated, e.g. 0,0.0025,0.005,0.01,0.02), with
     /// --trials trials each; --report then adds a chart of success against σ.
@@ -96,7 +95,7 @@ fn levels(a: &Args) -> phpush::Result<Vec<RunSettings>> {
                 seen.push(s);
             }
             seen.into_iter()
-                .map(|s| PlanOpts {
+                .map(|s| RunOptions {
                     pose_noise: s,
                     actuation_noise: s,
                     ..a.opts.clone()
@@ -104,7 +103,7 @@ fn levels(a: &Args) -> phpush::Result<Vec<RunSettings>> {
                 .collect()
         }
     };
-    opts.iter().map(PlanOpts::run_settings).collect()
+    opts.iter().map(RunOptions::run_settings).collect()
 }
 
 pub fn run(a: Args) -> phpush::Result<ExitCode> {

@@ -3,9 +3,11 @@
 //! each line of a bench results file holds (`docs/results.md`).
 
 mod judge;
+mod options;
 pub(crate) mod record;
 
 pub use judge::{Context, RunSettings, judge, solve};
+pub use options::RunOptions;
 pub use record::{
     ActionReport, NoiseLevel, RunFields, RunRecord, SolveReport, StateReport, TrialReport, Verdict,
     Verdicts,
