@@ -604,3 +604,46 @@ fn the_vulkan_loader_stays_quiet_without_xdg_runtime_dir() {
         assert!(err.contains("backend:"), "it ran: {err}");
     }
 }
+
+#[test]
+fn phim_lines_carry_iterations_and_rollouts_and_do_not_depend_on_jobs() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |jobs: &str| {
+        let out = dir.path().join(format!("r{jobs}.jsonl"));
+        let out_s = out.to_string_lossy().into_owned();
+        let o = phpush(&[
+            "bench",
+            "scenes/dense/dense-001.json",
+            "scenes/dense/dense-007.json",
+            "--planners",
+            "phim",
+            "--backend",
+            "cpu",
+            "--pose-noise",
+            "0.005",
+            "--actuation-noise",
+            "0.005",
+            "--trials",
+            "1",
+            "--particles",
+            "4",
+            "--jobs",
+            jobs,
+            "--out",
+            &out_s,
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read_to_string(&out)
+            .unwrap()
+            .lines()
+            .map(|l| {
+                let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+                assert!(v["iterations"].as_u64().unwrap() >= 1);
+                assert!(v["rollouts"].as_u64().unwrap() >= 1);
+                v.as_object_mut().unwrap().remove("planning_time_s");
+                v
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(run("1"), run("2"));
+}

@@ -207,7 +207,7 @@ fn empty_scene_is_solved_with_zero_pushes() {
 
 #[test]
 fn lockstep_searches_plan_what_each_search_plans_alone_in_one_batch_per_layer() {
-    use phpush::planner::{PhisSearch, PrimitiveSet, phis_lockstep};
+    use phpush::planner::{lockstep, lockstep_search};
     use phpush::sim::QuasiStaticSim;
     let files =
         phpush::scene::scene_files(&["scenes/papallas".into(), "scenes/fig1".into()]).unwrap();
@@ -215,17 +215,12 @@ fn lockstep_searches_plan_what_each_search_plans_alone_in_one_batch_per_layer() 
     let settings = PlanSettings::default();
     let exact = QuasiStaticSim::default();
     let sim = Counting::<QuasiStaticSim>::default();
-    for set in [PrimitiveSet::Paper, PrimitiveSet::Plus] {
-        let name = if set == PrimitiveSet::Paper {
-            "phis"
-        } else {
-            "phis+"
-        };
+    for name in ["phis", "phis+", "phim"] {
         let searches = scenes
             .iter()
-            .map(|s| PhisSearch::new(s, settings, set))
+            .map(|s| lockstep_search(name, s, settings, false).unwrap())
             .collect();
-        let (together, stats) = phis_lockstep(searches, &exact).unwrap();
+        let (together, stats) = lockstep(searches, &exact).unwrap();
         let mut deepest = 0;
         for (s, got) in scenes.iter().zip(&together) {
             sim.batches.lock().unwrap().clear();
@@ -244,7 +239,7 @@ fn lockstep_searches_plan_what_each_search_plans_alone_in_one_batch_per_layer() 
         // Each plan carries its share of the simulator time, and its own work.
         let charged: Duration = together.iter().map(|p| p.planning_time).sum();
         assert!(charged >= stats.simulator_time, "{charged:?} < {stats:?}");
-        assert_eq!(stats.batches, deepest, "{name}: one batch per layer");
+        assert_eq!(stats.batches, deepest, "{name}: one batch per step");
     }
 }
 

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use crate::backend::Backend;
 use crate::error::{Error, Result};
 use crate::planner::{
-    DEFAULT_PLANNERS, LockstepStats, Plan, is_phis, phis_lockstep, phis_search, planner_by_name,
+    DEFAULT_PLANNERS, LockstepStats, Plan, is_lockstep, lockstep, lockstep_search, planner_by_name,
 };
 use crate::report::{Context, RunSettings, SolveReport, judge};
 
@@ -184,13 +184,14 @@ pub fn run(
     };
     let mut stages = Stages::default();
     for (l, level) in settings.levels.iter().enumerate() {
-        // On the GPU the PHIS searches run in lock-step waves, one batch per
-        // layer across a wave; everything else runs pair by pair.
+        // On the GPU the PHIS and PHIM searches run in lock-step waves, one
+        // simulator call per step across a wave; everything else runs pair
+        // by pair.
         let (lockstep, single): (Vec<Pair>, Vec<Pair>) = todo
             .iter()
             .filter(|t| t.0 == l)
             .map(|&(_, i, p)| (i, p))
-            .partition(|(_, p)| backend.is_gpu() && is_phis(p));
+            .partition(|(_, p)| backend.is_gpu() && is_lockstep(p));
         runner.waves(level, &lockstep, settings.wave, &mut stages)?;
         runner.pairs(level, &single, &mut stages)?;
     }
@@ -267,10 +268,10 @@ impl Runner<'_> {
             let t = Instant::now();
             let searches = wave
                 .iter()
-                .filter_map(|&(i, p)| phis_search(p, &self.scenes[i].scene, level.plan))
+                .filter_map(|&(i, p)| lockstep_search(p, &self.scenes[i].scene, level.plan, true))
                 .collect();
             let sim = self.backend.sim.as_ref();
-            let (plans, stats) = self.pool.install(|| phis_lockstep(searches, sim))?;
+            let (plans, stats) = self.pool.install(|| lockstep(searches, sim))?;
             stages.lockstep += t.elapsed();
             stages.lockstep_sim += stats;
             let t = Instant::now();

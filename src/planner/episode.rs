@@ -82,6 +82,8 @@ impl<'a> Episode<'a> {
             planning_time: self.clock.elapsed(),
             rejected: self.rejected,
             probability: None,
+            iterations: None,
+            rollouts: None,
         }
     }
 }

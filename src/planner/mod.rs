@@ -1,5 +1,6 @@
 //! Planners: the paper's PHIA and PHIS, the baselines OOA, GRTC and random,
-//! and the improved-primitive searches PHIA+ and PHIS+.
+//! the improved-primitive searches PHIA+ and PHIS+, their robust versions,
+//! and PHIM's Monte-Carlo tree search.
 //!
 //! They share one small interface, [`Planner`], with [`Budget`]s that stop a
 //! solve and a [`Status`] for outcomes that are not errors.
@@ -9,6 +10,7 @@ mod belief;
 mod episode;
 mod greedy;
 mod grtc;
+mod phim;
 mod phis;
 mod primitives;
 mod rphia;
@@ -18,6 +20,7 @@ pub use action::{Action, Primitive};
 pub(crate) use greedy::home as home_of;
 pub use greedy::{Greedy, GreedyRule};
 pub use grtc::Grtc;
+pub use phim::{EdgeStats, EndState, Phim, PhimParams, PhimSearch, puct, reward};
 pub use phis::{Phis, PhisSearch};
 pub use primitives::{
     Candidate, PrimitiveSet, candidate_actions, robust_candidates, root_candidates,
@@ -84,6 +87,8 @@ pub struct PlanSettings {
     /// call a configuration a goal; where no plan reaches that, they take
     /// one that meets the rule itself. The paper's planners use the rule.
     pub clearance: f64,
+    /// PHIM's tunables.
+    pub phim: PhimParams,
 }
 
 impl Default for PlanSettings {
@@ -98,6 +103,7 @@ impl Default for PlanSettings {
             confidence: 0.9,
             beam: 4,
             clearance: 0.01,
+            phim: PhimParams::default(),
         }
     }
 }
@@ -130,6 +136,10 @@ pub struct Plan {
     /// The robust planners' estimate that the plan succeeds: the share of
     /// their particles it brings to the goal (`None` for the others).
     pub probability: Option<f64>,
+    /// Search iterations (PHIM only).
+    pub iterations: Option<usize>,
+    /// Rollouts simulated (PHIM only).
+    pub rollouts: Option<usize>,
 }
 
 /// Counts of rejected pushes by reason, for diagnosing failures.
@@ -164,7 +174,7 @@ pub const DEFAULT_PLANNERS: &[&str] = &["phia", "phis", "phia+", "phis+", "ooa",
 
 /// Every planner name, in table order.
 pub const PLANNER_NAMES: &[&str] = &[
-    "phia", "phis", "phia+", "phis+", "rphia", "rphis", "ooa", "grtc", "random",
+    "phia", "phis", "phia+", "phis+", "rphia", "rphis", "phim", "ooa", "grtc", "random",
 ];
 
 /// The planner called `name`.
@@ -178,6 +188,7 @@ pub fn planner_by_name(name: &str) -> Result<Box<dyn Planner>> {
         "phis+" => Box::new(Phis::new(PrimitiveSet::Plus)),
         "rphia" => Box::new(Rphia),
         "rphis" => Box::new(Phis::robust()),
+        "phim" => Box::new(Phim),
         "grtc" => Box::new(Grtc::default()),
         _ => {
             return Err(Error::Input(format!(
@@ -188,22 +199,43 @@ pub fn planner_by_name(name: &str) -> Result<Box<dyn Planner>> {
     })
 }
 
-/// A PHIS search (`phis`, `phis+` or `rphis`) by planner name, for running
-/// many searches in lock-step with [`phis_lockstep`]; `None` for the others.
-pub fn phis_search<'a>(
+/// A search as a state machine, so a bench can put the batches of many
+/// searches into one simulator call: [`Search::expand`], run its
+/// [`Search::jobs`], hand the outcomes to [`Search::absorb`], until
+/// `expand` finds no more work, then [`Search::finish`].
+pub trait Search: Send {
+    /// Prepares the next batch; its job count, 0 when the search is over.
+    fn expand(&mut self) -> usize;
+    /// The batch's jobs (they borrow the search).
+    fn jobs(&self) -> Vec<Job<'_>>;
+    /// The batch's outcomes in job order; `None` (or a missing one) is a job
+    /// the time limit cut off.
+    fn absorb(&mut self, outcomes: Vec<Option<Outcome>>);
+    /// The plan.
+    fn finish(self: Box<Self>) -> Plan;
+}
+
+/// The search of a planner that runs in lock-step (`phis`, `phis+`,
+/// `rphis`, `phim`) by name; `None` for the others. `gpu` sizes PHIM's
+/// default batch.
+pub fn lockstep_search<'a>(
     name: &str,
     scene: &'a Scene,
     settings: PlanSettings,
-) -> Option<PhisSearch<'a>> {
+    gpu: bool,
+) -> Option<Box<dyn Search + 'a>> {
+    if name == "phim" {
+        return Some(Box::new(PhimSearch::new(scene, settings, gpu)));
+    }
     Some(match phis_kind(name)? {
-        Some(set) => PhisSearch::new(scene, settings, set),
-        None => PhisSearch::robust(scene, settings),
+        Some(set) => Box::new(PhisSearch::new(scene, settings, set)),
+        None => Box::new(PhisSearch::robust(scene, settings)),
     })
 }
 
-/// `name` is a PHIS planner, which [`phis_search`] builds.
-pub fn is_phis(name: &str) -> bool {
-    phis_kind(name).is_some()
+/// `name` runs in lock-step ([`lockstep_search`]).
+pub fn is_lockstep(name: &str) -> bool {
+    name == "phim" || phis_kind(name).is_some()
 }
 
 /// A PHIS planner's primitive set, `None` inside for the robust one.
@@ -236,17 +268,18 @@ impl std::ops::AddAssign for LockstepStats {
     }
 }
 
-/// Runs many PHIS searches in lock-step: each round, the next layer of every
-/// unfinished search goes to the simulator as one batch. The searches expand
-/// and absorb their layers in parallel, so the CPU side keeps up with a GPU.
+/// Runs many searches in lock-step: each round, the next batch of every
+/// unfinished search (a PHIS layer, a PHIM iteration's step) goes to the
+/// simulator as one call. The searches expand and absorb in parallel, so
+/// the CPU side keeps up with a GPU.
 ///
 /// A plan's `planning_time` is what its search cost: its own expanding and
 /// absorbing, plus its share of each batch's simulator time by job count.
 /// (Its wall time would be the whole run's, as it waits on every batch.) The
 /// searches expand in parallel, so these times can add up to more than the
 /// run's wall time.
-pub fn phis_lockstep<'a>(
-    mut searches: Vec<PhisSearch<'a>>,
+pub fn lockstep<'a>(
+    mut searches: Vec<Box<dyn Search + 'a>>,
     sim: &dyn Simulator,
 ) -> Result<(Vec<Plan>, LockstepStats)> {
     let mut stats = LockstepStats::default();
@@ -262,7 +295,7 @@ pub fn phis_lockstep<'a>(
                 c
             })
             .collect();
-        let jobs: Vec<Job<'_>> = searches.iter().flat_map(PhisSearch::jobs).collect();
+        let jobs: Vec<Job<'_>> = searches.iter().flat_map(|s| s.jobs()).collect();
         if jobs.is_empty() {
             break;
         }

@@ -2,7 +2,9 @@ use glam::DVec2;
 
 use super::belief::{Belief, Model, particle_seeds};
 use super::greedy::home;
-use super::{Action, Clock, Plan, PlanSettings, Planner, PrimitiveSet, Status, Transition, judge};
+use super::{
+    Action, Clock, Plan, PlanSettings, Planner, PrimitiveSet, Search, Status, Transition, judge,
+};
 use crate::analysis::Analysis;
 use crate::error::Result;
 use crate::reach::reach_path;
@@ -61,7 +63,7 @@ impl Planner for Phis {
             let outcomes = sim.run_within(&search.jobs(), search.clock.deadline())?;
             search.absorb(outcomes);
         }
-        Ok(search.finish())
+        Ok(Box::new(search).finish())
     }
 }
 
@@ -317,10 +319,12 @@ impl<'a> PhisSearch<'a> {
         self.budget_hit = true;
         open
     }
+}
 
+impl Search for PhisSearch<'_> {
     /// Goal-tests the current layer and expands what is left of it; returns
     /// the number of children to simulate, 0 when the search is over.
-    pub fn expand(&mut self) -> usize {
+    fn expand(&mut self) -> usize {
         if self.clock.expired() {
             self.budget_hit |= !self.layer.is_empty() || !self.screened.is_empty();
             self.layer.clear();
@@ -375,7 +379,7 @@ impl<'a> PhisSearch<'a> {
 
     /// The simulator jobs of the children [`PhisSearch::expand`] found; they
     /// borrow their parents' configurations.
-    pub fn jobs(&self) -> Vec<Job<'_>> {
+    fn jobs(&self) -> Vec<Job<'_>> {
         self.pending
             .iter()
             .flat_map(|p| {
@@ -391,7 +395,7 @@ impl<'a> PhisSearch<'a> {
 
     /// Takes the outcomes of the last [`PhisSearch::jobs`], in job order;
     /// `None` (or a missing outcome) is a job the time limit cut off.
-    pub fn absorb(&mut self, outcomes: Vec<Option<Outcome>>) {
+    fn absorb(&mut self, outcomes: Vec<Option<Outcome>>) {
         let pending = std::mem::take(&mut self.pending);
         let wanted: usize = pending.iter().map(|p| p.wanted().len()).sum();
         if outcomes.len() < wanted || outcomes.iter().any(Option::is_none) {
@@ -463,7 +467,7 @@ impl<'a> PhisSearch<'a> {
     }
 
     /// The plan: the cheapest successful path found, else why there is none.
-    pub fn finish(self) -> Plan {
+    fn finish(self: Box<Self>) -> Plan {
         let solved = self.best.or(self.fallback);
         let status = match (solved, self.budget_hit) {
             (Some(_), _) => Status::Solved,
@@ -487,6 +491,8 @@ impl<'a> PhisSearch<'a> {
             planning_time: self.done_at.unwrap_or_else(|| self.clock.elapsed()),
             rejected: self.rejected,
             probability: self.robust.then(|| answer.map_or(0.0, |f| f.share)),
+            iterations: None,
+            rollouts: None,
         }
     }
 }

@@ -138,6 +138,8 @@ impl Planner for Rphia {
         Ok(Plan {
             status,
             probability: Some(belief.goal_share(scene, 0.0)),
+            iterations: None,
+            rollouts: None,
             actions,
             nodes_expanded: nodes,
             planning_time: clock.elapsed(),

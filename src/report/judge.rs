@@ -81,6 +81,7 @@ impl RunSettings {
             beam: s.beam,
             clearance: s.clearance,
             trials: self.trials.trials,
+            batch: s.phim.batch,
         }
     }
 }
@@ -190,6 +191,8 @@ pub fn judge(
         scene_hash: scene.content_hash(),
         noise: run.noise(),
         closed_loop: run.closed_loop,
+        iterations: plan.iterations,
+        rollouts: plan.rollouts,
         trials,
         folder: None,
         shard: None,

@@ -3,7 +3,7 @@ use std::time::Duration;
 use crate::backend::BackendChoice;
 use crate::error::{Error, Result};
 use crate::execute::TrialSettings;
-use crate::planner::{Budget, PlanSettings};
+use crate::planner::{Budget, PhimParams, PlanSettings};
 use crate::sim::EvaluatorChoice;
 use crate::uncertainty::Uncertainty;
 
@@ -70,6 +70,10 @@ pub struct RunOptions {
     /// (rapier2d). The result records both verdicts.
     #[cfg_attr(feature = "cli", arg(long, value_enum, default_value = "3d"))]
     pub evaluator: EvaluatorChoice,
+    /// PHIM's leaves per iteration, selected apart by virtual loss (0: 8 on
+    /// the CPU, 64 on the GPU).
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = 0))]
+    pub batch: usize,
 }
 
 impl RunOptions {
@@ -103,7 +107,17 @@ impl RunOptions {
                 self.confidence
             )));
         }
+        if self.batch > MAX_BATCH {
+            return Err(Error::Input(format!(
+                "--batch must be at most {MAX_BATCH}, got {}",
+                self.batch
+            )));
+        }
         let plan = PlanSettings {
+            phim: PhimParams {
+                batch: self.batch,
+                ..PhimParams::default()
+            },
             particles: self.particles,
             confidence: self.confidence,
             budget: Budget {
@@ -161,6 +175,7 @@ impl Default for RunOptions {
             max_target_shift: 0.05,
             clearance: plan.clearance,
             evaluator: EvaluatorChoice::ThreeD,
+            batch: 0,
         }
     }
 }
@@ -184,5 +199,7 @@ const MAX_CLEARANCE: f64 = 1.0;
 const MAX_TIME_LIMIT: f64 = 3.15e7;
 /// Most trials a plan may take: each is a full execution in 3D.
 const MAX_TRIALS: usize = 100_000;
+/// Most PHIM leaves per iteration: each costs a batch of candidates.
+const MAX_BATCH: usize = 4096;
 /// Most particles per belief: each multiplies every search layer's batch.
 const MAX_PARTICLES: usize = 4096;

@@ -50,6 +50,12 @@ pub struct SolveReport {
     pub noise: NoiseLevel,
     /// The trials replanned after every push.
     pub closed_loop: bool,
+    /// Search iterations (PHIM only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub iterations: Option<usize>,
+    /// Rollouts simulated (PHIM only).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub rollouts: Option<usize>,
     /// The trials, when there were any (noise or a closed loop).
     #[serde(flatten, default, skip_serializing_if = "Option::is_none")]
     pub trials: Option<TrialReport>,
@@ -179,6 +185,13 @@ pub struct RunFields {
     pub clearance: f64,
     /// Trials per plan under noise.
     pub trials: usize,
+    /// PHIM's leaves per iteration; absent (0) for the backend's default.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub batch: usize,
+}
+
+fn is_zero(v: &usize) -> bool {
+    *v == 0
 }
 
 impl RunFields {

@@ -1,0 +1,126 @@
+//! PHIM: its plans replay to the states its search recorded, its budgets
+//! stop it with the best plan so far, and it repeats itself exactly.
+
+use std::time::Duration;
+
+use phpush::execute::{ExecuteParams, execute};
+use phpush::planner::{Budget, PhimSearch, PlanSettings, Search, Status, planner_by_name};
+use phpush::scene::{Scene, load_scene};
+use phpush::sim::{RapierSim, Simulator};
+use phpush::uncertainty::Uncertainty;
+
+fn dense(k: usize) -> Scene {
+    load_scene(format!("scenes/dense/dense-{k:03}.json").as_ref()).unwrap()
+}
+
+/// Runs a PHIM search to its end on `sim`, as the planner does, and keeps
+/// the states it recorded for its plan.
+fn search(
+    scene: &Scene,
+    settings: PlanSettings,
+    sim: &dyn Simulator,
+) -> (phpush::planner::Plan, Option<Vec<phpush::scene::Config>>) {
+    let mut s = PhimSearch::new(scene, settings, false);
+    while s.expand() > 0 {
+        let outs = sim.run(&s.jobs()).unwrap().into_iter().map(Some).collect();
+        s.absorb(outs);
+    }
+    let states = s.predicted_states().map(<[_]>::to_vec);
+    (Box::new(s).finish(), states)
+}
+
+#[test]
+fn its_plans_replay_on_rapier_to_the_states_its_tree_recorded() {
+    let sim = RapierSim::default();
+    let mut checked = 0;
+    for k in 1..=6 {
+        let scene = dense(k);
+        let (plan, states) = search(&scene, PlanSettings::default(), &sim);
+        let Some(states) = states else { continue };
+        assert_eq!(states.len(), plan.actions.len());
+        assert!(plan.iterations.unwrap() >= 1 && plan.rollouts.unwrap() >= 1);
+        let run = execute(&scene, &plan.actions, &sim, &ExecuteParams::default());
+        assert!(run.success, "dense-{k:03}: {:?}", run.failure);
+        for (i, (got, want)) in run.states.iter().zip(&states).enumerate() {
+            let worst = got
+                .obstacles
+                .iter()
+                .chain([&got.target])
+                .zip(want.obstacles.iter().chain([&want.target]))
+                .map(|(a, b)| a.distance(*b))
+                .fold(0.0, f64::max);
+            assert!(worst < 1e-9, "dense-{k:03} push {i}: {worst} m off");
+        }
+        checked += 1;
+    }
+    assert!(checked >= 4, "only {checked} of 6 dense scenes gave a plan");
+}
+
+fn budget(f: impl FnOnce(&mut Budget)) -> PlanSettings {
+    let mut s = PlanSettings::default();
+    f(&mut s.budget);
+    s
+}
+
+#[test]
+fn time_nodes_and_depth_each_stop_it_with_status_budget_and_the_best_plan_so_far() {
+    let sim = RapierSim::default();
+    let phim = planner_by_name("phim").unwrap();
+    let scene = dense(3);
+    let full = phim.plan(&scene, &sim, &PlanSettings::default()).unwrap();
+    assert!(
+        full.actions.len() >= 2,
+        "dense-003 takes more than one push"
+    );
+
+    let none = phim
+        .plan(&scene, &sim, &budget(|b| b.time = Duration::ZERO))
+        .unwrap();
+    assert_eq!(none.status, Status::Budget);
+    assert!(none.actions.is_empty());
+
+    // One expansion: the root's children and one rollout from the best.
+    let one = phim
+        .plan(&scene, &sim, &budget(|b| b.max_nodes = 1))
+        .unwrap();
+    assert_eq!(one.status, Status::Budget);
+    assert_eq!(one.nodes_expanded, 1);
+    assert_eq!(one.iterations, Some(1));
+    if !one.actions.is_empty() {
+        let run = execute(&scene, &one.actions, &sim, &ExecuteParams::default());
+        assert!(run.success, "the plan so far is a plan: {:?}", run.failure);
+    }
+
+    let shallow = phim
+        .plan(&scene, &sim, &budget(|b| b.max_depth = 1))
+        .unwrap();
+    assert_eq!(shallow.status, Status::Budget);
+    assert!(shallow.actions.len() <= 1);
+}
+
+#[test]
+fn a_fixed_seed_and_batch_give_the_same_plan_and_noise_gives_a_probability() {
+    let sim = RapierSim::default();
+    let phim = planner_by_name("phim").unwrap();
+    let mut settings = PlanSettings {
+        uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
+        particles: 8,
+        ..PlanSettings::default()
+    };
+    settings.phim.batch = 4;
+    for k in [1, 4] {
+        let scene = dense(k);
+        let a = phim.plan(&scene, &sim, &settings).unwrap();
+        let b = phim.plan(&scene, &sim, &settings).unwrap();
+        assert_eq!(
+            (&a.actions, a.iterations, a.rollouts),
+            (&b.actions, b.iterations, b.rollouts)
+        );
+        if !a.actions.is_empty() {
+            let p = a
+                .probability
+                .expect("under noise the plan has a probability");
+            assert!((0.0..=1.0).contains(&p));
+        }
+    }
+}
