@@ -109,3 +109,4 @@ for p in sorted({d["planners"] for d in suite}):
             print(f"suite {p}: {label} / gpu = {w / g:.1f}× (goal on a real GPU 20×)")
 PY
 PHPUSH_BIN="$BIN" bash benches/rphis_backends.sh
+PHPUSH_BIN="$BIN" bash benches/phim_backends.sh

@@ -97,12 +97,19 @@ fn no_successful_plan_ends_a_sweep_inside_a_cylinder() {
         .iter()
         .flat_map(|s| PLANNER_NAMES.iter().map(move |p| (s, *p)))
         .collect();
+    // PHIM here plans the nominal, as the others do, in a short search:
+    // its full one under its 5 mm model noise costs minutes on the suite
+    // (its plans under noise are judged in tests/phim.rs and BENCHMARKS.md).
+    let mut settings = PlanSettings::default();
+    settings.phim.model_noise = 0.0;
+    settings.phim.iterations = 8;
+    settings.phim.patience = 2;
     let found: Vec<(String, f64)> = pairs
         .par_iter()
         .flat_map(|&(s, name)| {
             let plan = planner_by_name(name)
                 .unwrap()
-                .plan(s, &RapierSim::default(), &PlanSettings::default())
+                .plan(s, &RapierSim::default(), &settings)
                 .unwrap();
             let reference = phpush::sim::Rapier3dSim::default();
             let exec = execute(s, &plan.actions, &reference, &ExecuteParams::default());

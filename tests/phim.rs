@@ -33,9 +33,12 @@ fn search(
 fn its_plans_replay_on_rapier_to_the_states_its_tree_recorded() {
     let sim = RapierSim::default();
     let mut checked = 0;
+    // σ = 0: the search plans the nominal exactly, without its model noise.
+    let mut exact = PlanSettings::default();
+    exact.phim.model_noise = 0.0;
     for k in 1..=6 {
         let scene = dense(k);
-        let (plan, states) = search(&scene, PlanSettings::default(), &sim);
+        let (plan, states) = search(&scene, exact, &sim);
         let Some(states) = states else { continue };
         assert_eq!(states.len(), plan.actions.len());
         assert!(plan.iterations.unwrap() >= 1 && plan.rollouts.unwrap() >= 1);

@@ -89,7 +89,7 @@ impl std::fmt::Display for Stages {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "wall time: {:.3} s = loading and backend start {:.3} s + lock-step PHIS planning {:.3} s + other planning and execution on rapier {:.3} s (+ table {:.3} s)",
+            "wall time: {:.3} s = loading and backend start {:.3} s + lock-step planning {:.3} s + other planning and execution on rapier {:.3} s (+ table {:.3} s)",
             self.total.as_secs_f64(),
             self.backend.as_secs_f64(),
             self.lockstep.as_secs_f64(),

@@ -25,11 +25,16 @@ use crate::uncertainty::{NoiseSeeds, Stream};
 /// children), then rolls out from the best child of each by the greedy
 /// `phia+` rule ([`PhimParams::rollout_depth`] pushes, each step one
 /// batch), and backs the rollout's reward ([`reward`]) up the path. Under
-/// uncertainty every rollout runs in its own particle (the child's push
-/// replayed from a noisy copy of its parent, with actuation noise), so a
-/// node's value estimates its chance of success; the plans found are then
-/// replayed on [`PlanSettings::particles`] particles each and the likeliest
-/// is returned, with its probability.
+/// uncertainty the candidates also hold `rphis`'s sweeps with wider margins,
+/// and every rollout runs in its own particle (the child's push replayed
+/// from a noisy copy of its parent, with actuation noise), so a node's value
+/// estimates its chance of success; the best plans found are then replayed
+/// on [`PlanSettings::particles`] worlds each, the nominal one first, and
+/// the likeliest that works in the nominal world is returned (the fewest
+/// pushes within one particle of it), with its probability.
+///
+/// PHIM plans against at least [`PhimParams::model_noise`] even when no
+/// noise is given: its 2D model is not the world.
 ///
 /// The prior of a push at radius r is the persistence of the clustering it
 /// pushes: the length of the radius interval over which CC(X, r) stays as
@@ -61,6 +66,11 @@ pub struct PhimParams {
     pub patience: usize,
     /// Plans replayed on every particle at the end, under uncertainty.
     pub validate: usize,
+    /// The least pose and actuation noise PHIM plans against (m): its own
+    /// 2D model is not the world, so a plan that only works in the exact
+    /// nominal is not wanted even when no noise is given. 0 plans the
+    /// nominal exactly.
+    pub model_noise: f64,
 }
 
 impl Default for PhimParams {
@@ -75,6 +85,7 @@ impl Default for PhimParams {
             iterations: 48,
             patience: 6,
             validate: 8,
+            model_noise: 0.005,
         }
     }
 }
@@ -362,7 +373,11 @@ impl<'a> PhimSearch<'a> {
     /// default batch.
     pub fn new(scene: &'a Scene, settings: PlanSettings, gpu: bool) -> Self {
         let params = settings.phim;
-        let model = Model::robust(&settings);
+        let floor = params.model_noise.max(0.0);
+        let mut planned = settings;
+        planned.uncertainty.pose = planned.uncertainty.pose.max(floor);
+        planned.uncertainty.actuation = planned.uncertainty.actuation.max(floor);
+        let model = Model::robust(&planned);
         let state = scene.config();
         let root_blockers = blockers(scene, &state, 0.0);
         let root = Node {
@@ -990,7 +1005,8 @@ impl<'a> PhimSearch<'a> {
         self.work.clear();
         match std::mem::replace(&mut self.phase, Phase::Done) {
             Phase::Select => self.start_iteration(),
-            Phase::Expand(e) => self.phase = Phase::Expand(e),
+            // Leaves with no candidate to simulate: expanded with no children.
+            Phase::Expand(e) => self.absorb_expansion(e, Vec::new()),
             Phase::Rollout(mut rs) => {
                 if self.rollout_step(&mut rs) {
                     self.phase = Phase::Rollout(rs);
@@ -1191,6 +1207,25 @@ mod tests {
         // A closed subtree is skipped, and with all closed there is no leaf.
         let mut closed = HashSet::from([1, 2]);
         assert_eq!(search.descend(&mut closed), None);
+    }
+
+    #[test]
+    fn a_leaf_with_nothing_to_simulate_is_expanded_and_the_search_ends() {
+        let s = scene();
+        let mut search = PhimSearch::new(&s, PlanSettings::default(), false);
+        // An iteration whose only leaf had no candidate push: no work to run.
+        search.phase = Phase::Expand(vec![(
+            Expanding {
+                leaf: 0,
+                actions: Vec::new(),
+            },
+            Vec::new(),
+        )]);
+        assert_eq!(search.expand(), 0, "nothing is left to try");
+        assert!(search.nodes[0].expanded);
+        let plan = Box::new(search).finish();
+        assert_eq!(plan.status, Status::Infeasible);
+        assert!(plan.actions.is_empty());
     }
 
     #[test]
