@@ -15,14 +15,8 @@ cd "$(dirname "$0")/.."
 T=${STEP_TIMEOUT:-240}
 BATCHES=${BATCHES:-"1 64 1024 8192"}
 BIG=${GPU_BIG_BATCHES:-65536}
-if [ -n "${PHPUSH_BIN:-}" ]; then
-  BIN=$PHPUSH_BIN
-else
-  timeout 900 cargo build --release --quiet || exit 1
-  BIN=target/release/phpush
-fi
-RES=$(mktemp -d)
-trap 'rm -rf "$RES"' EXIT
+# shellcheck source=benches/common.sh
+. benches/common.sh
 command -v nvidia-smi >/dev/null && nvidia-smi --query-gpu=name,driver_version --format=csv,noheader
 CORES=$(nproc)
 echo "host: $CORES cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2)"

@@ -13,14 +13,8 @@ set -uo pipefail
 cd "$(dirname "$0")/.."
 T=${PHIM_TIMEOUT:-900}
 BATCH=${PHIM_BATCH:-64}
-if [ -n "${PHPUSH_BIN:-}" ]; then
-  BIN=$PHPUSH_BIN
-else
-  timeout 900 cargo build --release --quiet || exit 1
-  BIN=target/release/phpush
-fi
-RES=$(mktemp -d)
-trap 'rm -rf "$RES"' EXIT
+# shellcheck source=benches/common.sh
+. benches/common.sh
 if [ -n "${PHIM_SCENES:-}" ]; then
   SCENES=$PHIM_SCENES
 else

@@ -9,14 +9,8 @@ set -uo pipefail
 cd "$(dirname "$0")/.."
 T=${ROBUST_TIMEOUT:-900}
 SCENES=${ROBUST_SCENES:-scenes/papallas}
-if [ -n "${PHPUSH_BIN:-}" ]; then
-  BIN=$PHPUSH_BIN
-else
-  timeout 900 cargo build --release --quiet || exit 1
-  BIN=target/release/phpush
-fi
-RES=$(mktemp -d)
-trap 'rm -rf "$RES"' EXIT
+# shellcheck source=benches/common.sh
+. benches/common.sh
 echo "| backend | scenes | wall s | median planning s | mean planning s | success under noise | stages |"
 echo "|---|---|---:|---:|---:|---:|---|"
 for b in cpu gpu; do

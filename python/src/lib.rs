@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use core::analysis::{Inspection, TopologyParams};
-use core::backend::{Backend, BackendChoice, select};
+use core::backend::{BackendChoice, select};
 use core::bench::{BenchSettings, Shard, discover, summarise, table_markdown};
 use core::export::ShelfPose;
 use core::plan_file::SavedPlan;
@@ -414,10 +414,6 @@ fn options(
     })
 }
 
-fn backend_for(opts: &RunOptions) -> PyResult<Backend> {
-    select(opts.backend, PhysicsParams::default()).map_err(py_err)
-}
-
 /// Plans `scene` with `planner` and judges the plan, as `phpush solve`
 /// does: nominally on the evaluator (3D by default) and on the other, then
 /// in `trials` noisy worlds when there is noise. Option names and meanings
@@ -461,11 +457,7 @@ fn solve(
     let run = opts.run_settings().map_err(py_err)?;
     let planner = planner_by_name(planner).map_err(py_err)?;
     let inner = py.detach(|| {
-        let backend = backend_for(&opts).map_err(|e| e.to_string());
-        let backend = match backend {
-            Ok(b) => b,
-            Err(e) => return Err(core::Error::Input(e)),
-        };
+        let backend = select(opts.backend, PhysicsParams::default())?;
         let ctx = Context {
             sim: backend.sim.as_ref(),
             info: &backend.info,

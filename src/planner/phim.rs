@@ -211,9 +211,11 @@ struct Node {
     goal: bool,
 }
 
-/// One simulator job the search owns until its outcome comes back.
+/// One simulator job the search owns until its outcome comes back; its
+/// start is shared by every candidate pushed from the same configuration.
 struct Work {
-    start: Config,
+    /// Index into [`PhimSearch::starts`].
+    start: usize,
     path: Vec<DVec2>,
     heading: DVec2,
 }
@@ -309,6 +311,8 @@ pub struct PhimSearch<'a> {
     nodes: Vec<Node>,
     phase: Phase,
     work: Vec<Work>,
+    /// The start configurations of `work`'s jobs, one per configuration.
+    starts: Vec<Config>,
     root_blockers: usize,
     found: Vec<Found>,
     best: Option<usize>,
@@ -409,6 +413,7 @@ impl<'a> PhimSearch<'a> {
             nodes: vec![root],
             phase: Phase::Select,
             work: Vec::new(),
+            starts: Vec::new(),
             root_blockers,
             found: Vec::new(),
             best: None,
@@ -422,8 +427,8 @@ impl<'a> PhimSearch<'a> {
             done_at: None,
         };
         if s.nodes[0].goal {
-            let root = s.nodes[0].clone();
-            s.record_goal((Vec::new(), Vec::new()), &root.state, root.cost, root.at);
+            let end = s.end_state(&s.nodes[0].state, 0.0, s.nodes[0].at);
+            s.record_goal((Vec::new(), Vec::new()), end, 0.0);
         }
         s
     }
@@ -471,23 +476,21 @@ impl<'a> PhimSearch<'a> {
     }
 
     /// Keeps `actions` (with the `states` after them) as a plan if they end
-    /// at a nominal goal `state`.
+    /// at a nominal goal (`end`), after `cost` metres of arm path.
     fn record_goal(
         &mut self,
         (actions, states): (Vec<Action>, Vec<Config>),
-        state: &Config,
+        end: EndState,
         cost: f64,
-        at: DVec2,
     ) {
-        let EndState::Goal { clear, .. } = self.end_state(state, cost, at) else {
-            return;
-        };
-        self.keep(Found {
-            actions,
-            states,
-            clear,
-            cost,
-        });
+        if let EndState::Goal { clear, .. } = end {
+            self.keep(Found {
+                actions,
+                states,
+                clear,
+                cost,
+            });
+        }
     }
 
     /// Adds a plan found, and notes whether it beats the best so far.
@@ -590,15 +593,17 @@ impl<'a> PhimSearch<'a> {
         self.add_pending(leaf, -1.0);
     }
 
-    fn push_work(&mut self, start: &Config, a: &Action, rng: Option<&mut rand_chacha::ChaCha8Rng>) {
-        let path = match rng {
-            Some(rng) => self.model.noise.sample_path(&a.waypoints, rng),
-            None => a.waypoints.clone(),
-        };
+    /// Queues `start` as the start of the jobs [`PhimSearch::queue`] adds next.
+    fn share_start(&mut self, start: Config) {
+        self.starts.push(start);
+    }
+
+    /// Queues a job from the last shared start.
+    fn queue(&mut self, path: Vec<DVec2>, heading: DVec2) {
         self.work.push(Work {
-            start: start.clone(),
+            start: self.starts.len() - 1,
             path,
-            heading: a.heading,
+            heading,
         });
     }
 
@@ -636,8 +641,9 @@ impl<'a> PhimSearch<'a> {
                     .candidates(self.scene, &state, &an, PrimitiveSet::Plus)
             };
             let pr = priors(&an, &actions);
+            self.share_start(state);
             for a in &actions {
-                self.push_work(&state, a, None);
+                self.queue(a.waypoints.clone(), a.heading);
             }
             expanding.push((Expanding { leaf, actions }, pr));
         }
@@ -692,12 +698,12 @@ impl<'a> PhimSearch<'a> {
                 self.nodes.push(node);
                 self.nodes[leaf].children.push(id);
                 if goal {
-                    let n = self.nodes[id].clone();
-                    let r = reward(&self.end_state(&n.state, n.cost, n.at), &self.params);
+                    let n = &self.nodes[id];
+                    let end = self.end_state(&n.state, child_cost, child_at);
                     self.nodes[id].stats.visits = 1.0;
-                    self.nodes[id].stats.value = r;
+                    self.nodes[id].stats.value = reward(&end, &self.params);
                     let path = self.path_to(id);
-                    self.record_goal(path, &n.state, n.cost, n.at);
+                    self.record_goal(path, end, child_cost);
                 }
             }
             // The rollout goes on from the child the greedy phia+ rule picks.
@@ -747,11 +753,8 @@ impl<'a> PhimSearch<'a> {
         for r in rollouts.iter_mut().filter(|r| !r.done) {
             if let Some(a) = r.replay.take() {
                 let path = self.model.noise.sample_path(&a.waypoints, &mut r.rng);
-                self.work.push(Work {
-                    start: r.state.clone(),
-                    path,
-                    heading: a.heading,
-                });
+                self.share_start(r.state.clone());
+                self.queue(path, a.heading);
                 r.trying = vec![a];
                 continue;
             }
@@ -766,13 +769,10 @@ impl<'a> PhimSearch<'a> {
                 continue;
             }
             r.trying = candidate_actions(self.scene, &r.state, &an, PrimitiveSet::Plus);
+            self.share_start(r.state.clone());
             for a in &r.trying {
                 let path = self.model.noise.sample_path(&a.waypoints, &mut r.rng);
-                self.work.push(Work {
-                    start: r.state.clone(),
-                    path,
-                    heading: a.heading,
-                });
+                self.queue(path, a.heading);
             }
             if r.trying.is_empty() {
                 r.done = true;
@@ -842,8 +842,8 @@ impl<'a> PhimSearch<'a> {
                 self.end_state(&r.state, r.cost, r.at)
             };
             let (mut actions, mut states) = self.path_to(r.node);
-            actions.extend(r.actions.iter().cloned());
-            states.extend(r.states.iter().cloned());
+            actions.extend(r.actions);
+            states.extend(r.states);
             if self.noisy() {
                 // A goal in the rollout's particle: a candidate plan, which
                 // the validation replays on fresh particles.
@@ -856,7 +856,7 @@ impl<'a> PhimSearch<'a> {
                     });
                 }
             } else {
-                self.record_goal((actions, states), &r.state, r.cost, r.at);
+                self.record_goal((actions, states), end, r.cost);
             }
             let value = reward(&end, &self.params);
             self.backup(r.node, r.leaf, value);
@@ -920,11 +920,9 @@ impl<'a> PhimSearch<'a> {
                 } else {
                     self.model.noise.sample_path(&a.waypoints, &mut c.rng)
                 };
-                self.work.push(Work {
-                    start: c.state.clone(),
-                    path,
-                    heading: a.heading,
-                });
+                let heading = a.heading;
+                self.share_start(c.state.clone());
+                self.queue(path, heading);
             }
         }
         !self.work.is_empty()
@@ -1003,6 +1001,7 @@ impl<'a> PhimSearch<'a> {
     /// Prepares the current phase's work; 0 when it moved on without any.
     fn prepare(&mut self) -> usize {
         self.work.clear();
+        self.starts.clear();
         match std::mem::replace(&mut self.phase, Phase::Done) {
             Phase::Select => self.start_iteration(),
             // Leaves with no candidate to simulate: expanded with no children.
@@ -1042,7 +1041,7 @@ impl Search for PhimSearch<'_> {
             .iter()
             .map(|w| Job {
                 scene: self.scene,
-                start: &w.start,
+                start: &self.starts[w.start],
                 path: &w.path,
                 heading: w.heading,
             })
@@ -1053,6 +1052,7 @@ impl Search for PhimSearch<'_> {
         let mut outcomes = outcomes;
         outcomes.resize(self.work.len(), None);
         self.work.clear();
+        self.starts.clear();
         match std::mem::replace(&mut self.phase, Phase::Done) {
             Phase::Expand(e) => self.absorb_expansion(e, outcomes),
             Phase::Rollout(rs) => self.absorb_rollouts(rs, outcomes),

@@ -125,17 +125,6 @@ pub struct Verdicts {
     pub two_d: Verdict,
 }
 
-impl Verdicts {
-    /// The verdict of evaluator `name` (`"2d"` or `"3d"`).
-    pub fn get(&self, name: &str) -> Option<&Verdict> {
-        match name {
-            "3d" => Some(&self.three_d),
-            "2d" => Some(&self.two_d),
-            _ => None,
-        }
-    }
-}
-
 /// σ_p and σ_a of the trials (m).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct NoiseLevel {
