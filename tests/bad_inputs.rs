@@ -1,7 +1,7 @@
 //! Every file of tests/bad_inputs/ through the real binary: exit 2, a message
 //! naming the file and the problem, and never a panic.
 #![cfg(feature = "cli")]
-mod common;
+use crate::common;
 use common::phpush;
 use std::path::Path;
 

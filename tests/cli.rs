@@ -1,6 +1,6 @@
 //! The real binary: JSON contracts, help text and exit codes.
 #![cfg(feature = "cli")]
-mod common;
+use crate::common;
 use common::phpush;
 use std::path::Path;
 use std::process::{Command, Output};

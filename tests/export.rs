@@ -4,7 +4,7 @@
 // The tests that drive the binary need the `cli` feature; without it their
 // helpers and imports are unused.
 #![cfg_attr(not(feature = "cli"), allow(unused))]
-mod common;
+use crate::common;
 use common::phpush;
 
 use glam::DVec2;

@@ -3,7 +3,7 @@
 //! CPU copy of the model, agreement with rapier, planning parity end to end,
 //! backend choice and the CPU fallback on a lost device.
 #![cfg(feature = "gpu")]
-mod common;
+use crate::common;
 
 use common::suite;
 use phpush::scene::{Scene, load_scene, scene_files};

@@ -1,6 +1,6 @@
 //! Jams: a rigid arm cannot pass through a cylinder pinned against a wall or
 //! other cylinders. Both 2D backends flag them, and flag the same pushes.
-mod common;
+use crate::common;
 
 use common::{scene, suite};
 use glam::DVec2;

@@ -1,6 +1,6 @@
 //! The rapier backend: pushes do what a push should, rest stays rest, walls hold,
 //! and results do not depend on the thread count.
-mod common;
+use crate::common;
 
 use common::scene;
 use glam::DVec2;

@@ -1,6 +1,6 @@
 //! The 3D evaluator: sliding, toppling, falling off the open edge, and the
 //! force-limited arm.
-mod common;
+use crate::common;
 
 use common::scene;
 use glam::DVec2;

@@ -1,6 +1,6 @@
 //! The planners on real physics and on mock simulators: layering, failure
 //! rules, the least-time answer, budgets, seeds and execution.
-mod common;
+use crate::common;
 
 use std::time::Duration;
 

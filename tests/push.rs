@@ -1,6 +1,6 @@
 //! Algorithm 3: the direction rule, the DESIGN waypoints, and on every scene of
 //! the suite that no sweep puts the arm capsule into a wall (checked with parry2d).
-mod common;
+use crate::common;
 
 use common::scene;
 use glam::{DVec2, Vec2};

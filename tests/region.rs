@@ -1,5 +1,5 @@
 //! Algorithm 1 against hand-computed answers (0.6 m shelf, w = 0.07).
-mod common;
+use crate::common;
 
 use common::scene;
 use glam::DVec2;

@@ -1,7 +1,7 @@
 //! A hostile user's bench runs: results files that are not files, two
 //! writers at once, loops in scene folders, and values no run can answer.
 #![cfg(feature = "cli")]
-mod common;
+use crate::common;
 use common::phpush;
 
 use std::path::{Path, PathBuf};

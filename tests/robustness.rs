@@ -3,7 +3,7 @@
 // The tests that drive the binary need the `cli` feature; without it their
 // helpers and imports are unused.
 #![cfg_attr(not(feature = "cli"), allow(unused))]
-mod common;
+use crate::common;
 use rand::{Rng, SeedableRng};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
