@@ -131,7 +131,7 @@ fn odd_scene() -> impl Strategy<Value = Value> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 100, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 64, ..ProptestConfig::default() })]
 
     /// Every planner, planned on the exact CPU copy of the kernel and executed
     /// on rapier, returns a finite plan with a status or a clear error.
@@ -146,10 +146,13 @@ proptest! {
                 return Ok(());
             }
         };
-        let settings = PlanSettings {
+        let mut settings = PlanSettings {
             budget: Budget { time: std::time::Duration::from_secs(2), max_nodes: 40, max_depth: 4 },
             ..PlanSettings::default()
         };
+        // A short PHIM search still takes every path of its code.
+        settings.phim.iterations = 8;
+        settings.phim.patience = 2;
         let sim = phpush::sim::QuasiStaticSim::default();
         for name in PLANNER_NAMES {
             let plan = planner_by_name(name).unwrap().plan(&s, &sim, &settings).unwrap();

@@ -2,10 +2,10 @@
 //! other cylinders. Both 2D backends flag them, and flag the same pushes.
 use crate::common;
 
-use common::{scene, suite};
+use common::scene;
 use glam::DVec2;
 use phpush::scene::Scene;
-use phpush::sim::{Job, QuasiStaticSim, RapierSim, Simulator};
+use phpush::sim::{Job, QuasiStaticSim, RapierSim};
 
 /// One disc 1 cm off the N wall, swept north by the arm inserted beside it to
 /// a lateral end `end_y`.
@@ -51,26 +51,22 @@ fn a_disc_swept_with_room_to_spare_does_not_jam() {
 
 #[test]
 fn kernel_model_and_rapier_flag_the_same_jams_on_the_suite() {
-    let scenes = suite();
-    let candidates = phpush::planner::root_candidates(&scenes);
-    let jobs: Vec<Job> = candidates.iter().map(|c| c.job()).collect();
-    let q = QuasiStaticSim::default().run(&jobs).unwrap();
-    let r = RapierSim::default().run(&jobs).unwrap();
+    let (q, r) = (common::suite_exact(), common::suite_rapier());
     let jams = |o: &[phpush::sim::Outcome]| o.iter().filter(|o| o.jammed).count();
     let agree = q
         .iter()
-        .zip(&r)
+        .zip(r)
         .filter(|(a, b)| a.jammed == b.jammed)
         .count();
-    let rate = agree as f64 / jobs.len() as f64;
+    let rate = agree as f64 / q.len() as f64;
     println!(
         "{} root pushes: kernel model jams {}, rapier {}, same flag on {:.1}%",
-        jobs.len(),
-        jams(&q),
-        jams(&r),
+        q.len(),
+        jams(q),
+        jams(r),
         100.0 * rate
     );
-    assert!(jams(&r) > 0, "the suite's candidates include jams");
+    assert!(jams(r) > 0, "the suite's candidates include jams");
     assert!(rate >= 0.9, "jam flags agree on {rate}");
 }
 
@@ -90,27 +86,52 @@ fn no_successful_plan_ends_a_sweep_inside_a_cylinder() {
     use phpush::planner::{PLANNER_NAMES, PlanSettings, planner_by_name};
     use rayon::prelude::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
-    let scenes = suite();
+    let scenes = common::shared_suite();
     let jam = phpush::sim::PhysicsParams::default().jam_depth;
     let (stalls, pushes) = (AtomicUsize::new(0), AtomicUsize::new(0));
+    // Without noise rphia and rphis plan exactly what phia+ and phis+ plan
+    // (tests/robust.rs checks it), so they would repeat those plans here.
+    // PHIM plans the nominal, as the others do, in a short search, on every
+    // eighth scene: its pushes come from the phis+ generator checked on all
+    // of them, and its full search under its 5 mm model noise costs minutes
+    // on the suite (its plans under noise are judged in tests/phim.rs and
+    // BENCHMARKS.md).
     let pairs: Vec<(&Scene, &str)> = scenes
         .iter()
-        .flat_map(|s| PLANNER_NAMES.iter().map(move |p| (s, *p)))
+        .enumerate()
+        .flat_map(|(k, s)| {
+            PLANNER_NAMES
+                .iter()
+                .filter(move |p| match **p {
+                    "rphia" | "rphis" => false,
+                    "phim" => k % 8 == 0,
+                    _ => true,
+                })
+                .map(move |p| (s, *p))
+        })
         .collect();
-    // PHIM here plans the nominal, as the others do, in a short search:
-    // its full one under its 5 mm model noise costs minutes on the suite
-    // (its plans under noise are judged in tests/phim.rs and BENCHMARKS.md).
     let mut settings = PlanSettings::default();
     settings.phim.model_noise = 0.0;
     settings.phim.iterations = 8;
     settings.phim.patience = 2;
+    for p in PLANNER_NAMES {
+        if !matches!(*p, "rphia" | "rphis" | "phim") {
+            common::suite_plans(p);
+        }
+    }
     let found: Vec<(String, f64)> = pairs
         .par_iter()
         .flat_map(|&(s, name)| {
-            let plan = planner_by_name(name)
-                .unwrap()
-                .plan(s, &RapierSim::default(), &settings)
-                .unwrap();
+            let own;
+            let plan = if name == "phim" {
+                own = planner_by_name(name)
+                    .unwrap()
+                    .plan(s, &RapierSim::default(), &settings)
+                    .unwrap();
+                &own
+            } else {
+                common::suite_plan(name, &s.name)
+            };
             let reference = phpush::sim::Rapier3dSim::default();
             let exec = execute(s, &plan.actions, &reference, &ExecuteParams::default());
             if !exec.success {

@@ -70,7 +70,10 @@ fn time_nodes_and_depth_each_stop_it_with_status_budget_and_the_best_plan_so_far
     let sim = RapierSim::default();
     let phim = planner_by_name("phim").unwrap();
     let scene = dense(3);
-    let full = phim.plan(&scene, &sim, &PlanSettings::default()).unwrap();
+    // The nominal search (no model noise) is enough to show it needs two.
+    let mut nominal = PlanSettings::default();
+    nominal.phim.model_noise = 0.0;
+    let full = phim.plan(&scene, &sim, &nominal).unwrap();
     assert!(
         full.actions.len() >= 2,
         "dense-003 takes more than one push"

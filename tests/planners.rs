@@ -258,10 +258,18 @@ fn ends_clear(planner: &str, scenes: &[Scene], clearance: f64, margin: f64) -> (
         clearance,
         ..PlanSettings::default()
     };
+    common::suite_plans(planner);
     let ends: Vec<(bool, bool)> = scenes
         .par_iter()
         .map(|s| {
-            let p = plan(planner, s, &RapierSim::default(), &settings);
+            // The default clearance's plans are the suite's, planned once.
+            let own;
+            let p = if clearance == PlanSettings::default().clearance {
+                common::suite_plan(planner, &s.name)
+            } else {
+                own = plan(planner, s, &RapierSim::default(), &settings);
+                &own
+            };
             let exec = execute(
                 s,
                 &p.actions,

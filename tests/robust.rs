@@ -46,19 +46,19 @@ fn without_noise_one_particle_is_the_plus_search() {
         for s in &scenes {
             let (r, p) = (
                 plan("rphis", s, &sim, &settings),
-                plan("phis+", s, &sim, &settings),
+                common::suite_plan("phis+", &s.name),
             );
             assert!(
-                same(&r, &p),
+                same(&r, p),
                 "{}: rphis (K = {k}) differs from phis+",
                 s.name
             );
             let (r, p) = (
                 plan("rphia", s, &sim, &settings),
-                plan("phia+", s, &sim, &settings),
+                common::suite_plan("phia+", &s.name),
             );
             assert!(
-                same(&r, &p),
+                same(&r, p),
                 "{}: rphia (K = {k}) differs from phia+",
                 s.name
             );

@@ -311,12 +311,13 @@ fn solve_and_bench_repeat_exactly_across_runs_and_thread_counts() {
 fn a_killed_bench_resumes_to_exactly_one_line_per_pair() {
     let out = tmp("killed.jsonl");
     let o = out.to_str().unwrap();
-    // 300 pairs: enough for a kill halfway, and quick to run twice.
+    // 300 pairs of the quick planners: enough for a kill a third of the way
+    // in (about 1 s), and quick to run twice.
     let args = [
         "bench",
         "scenes/random",
         "--planners",
-        "phia,phis+,ooa",
+        "phia,phis,ooa",
         "--backend",
         "cpu",
         "--out",

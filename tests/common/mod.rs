@@ -1,7 +1,7 @@
 // Shared helpers for the integration tests (`mod common;`).
 #![allow(dead_code)]
 
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 
 use phpush::scene::{Arm, Scene, Shelf, load_scene, scene_files};
 use phpush::sim::{BackendInfo, Job, Outcome, RapierSim, Simulator};
@@ -18,6 +18,78 @@ pub fn suite() -> Vec<Scene> {
         .iter()
         .map(|f| load_scene(f).unwrap())
         .collect()
+}
+
+/// The suite, loaded once for the whole test binary.
+pub fn shared_suite() -> &'static [Scene] {
+    static SUITE: OnceLock<Vec<Scene>> = OnceLock::new();
+    SUITE.get_or_init(suite)
+}
+
+/// The suite's root candidate pushes (every primitive of both sets at every
+/// radius), generated once: several tests compare backends on them.
+pub fn suite_candidates() -> &'static [phpush::planner::Candidate<'static>] {
+    static CANDIDATES: OnceLock<Vec<phpush::planner::Candidate<'static>>> = OnceLock::new();
+    CANDIDATES.get_or_init(|| phpush::planner::root_candidates(shared_suite()))
+}
+
+/// The simulator jobs of [`suite_candidates`].
+pub fn suite_jobs() -> Vec<Job<'static>> {
+    suite_candidates().iter().map(|c| c.job()).collect()
+}
+
+/// The exact CPU copy of the kernel's model on [`suite_jobs`], run once.
+pub fn suite_exact() -> &'static [Outcome] {
+    static EXACT: OnceLock<Vec<Outcome>> = OnceLock::new();
+    EXACT.get_or_init(|| {
+        phpush::sim::QuasiStaticSim::default()
+            .run(&suite_jobs())
+            .unwrap()
+    })
+}
+
+/// rapier2d on [`suite_jobs`], run once.
+pub fn suite_rapier() -> &'static [Outcome] {
+    static RAPIER: OnceLock<Vec<Outcome>> = OnceLock::new();
+    RAPIER.get_or_init(|| RapierSim::default().run(&suite_jobs()).unwrap())
+}
+
+/// `planner`'s plans of the suite's scenes, in [`shared_suite`]'s order,
+/// planned on rapier2d with the default settings. The suite is planned once
+/// per planner for the whole binary, in parallel; the jam, robust and
+/// clearance checks share it. Call it before a parallel loop that looks
+/// plans up: a rayon worker that waited on the first call from inside one
+/// could be handed that loop's work again and wait on itself.
+pub fn suite_plans(planner: &str) -> &'static [phpush::planner::Plan] {
+    use phpush::planner::{PLANNER_NAMES, PlanSettings, planner_by_name};
+    use rayon::prelude::*;
+    type Plans = OnceLock<Vec<phpush::planner::Plan>>;
+    static PLANS: OnceLock<Vec<Plans>> = OnceLock::new();
+    let slot = PLANNER_NAMES
+        .iter()
+        .position(|p| *p == planner)
+        .expect("a planner name");
+    let plans =
+        &PLANS.get_or_init(|| PLANNER_NAMES.iter().map(|_| OnceLock::new()).collect())[slot];
+    plans.get_or_init(|| {
+        let p = planner_by_name(planner).unwrap();
+        shared_suite()
+            .par_iter()
+            .map(|s| {
+                p.plan(s, &RapierSim::default(), &PlanSettings::default())
+                    .unwrap()
+            })
+            .collect()
+    })
+}
+
+/// `planner`'s plan of the suite scene called `name` (see [`suite_plans`]).
+pub fn suite_plan(planner: &str, name: &str) -> &'static phpush::planner::Plan {
+    let k = shared_suite()
+        .iter()
+        .position(|s| s.name == name)
+        .expect("a suite scene");
+    &suite_plans(planner)[k]
 }
 
 /// A 0.6 m × 0.6 m shelf with r = 0.03 and the default arm, so w = 0.07.
