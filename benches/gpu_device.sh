@@ -28,6 +28,6 @@ export XDG_RUNTIME_DIR=${XDG_RUNTIME_DIR:-/tmp}
   ldconfig -p | grep -E 'libvulkan.so.1 |libGLdispatch.so.0 |libGLX_nvidia' || true
 } 2>&1 | tee "$OUT/vulkan.txt"
 nvidia-smi --query-gpu=name,driver_version,clocks.max.sm --format=csv,noheader 2>&1 | tee "$OUT/device.txt"
-PHPUSH_REQUIRE_GPU=1 timeout 300 .dev/gpu-tests --nocapture --test-threads 1 2>&1 | tee "$OUT/gpu-tests.log"
+PHPUSH_REQUIRE_GPU=1 timeout 300 .dev/gpu-tests gpu:: --nocapture --test-threads 1 2>&1 | tee "$OUT/gpu-tests.log"
 echo "gpu tests exit: ${PIPESTATUS[0]}" | tee -a "$OUT/gpu-tests.log"
 PHPUSH_BIN=.dev/phpush STEP_TIMEOUT=${STEP_TIMEOUT:-120} bash benches/gpu.sh 2>&1 | tee "$OUT/gpu-sh.md"

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Prepares a run of the GPU checks on a machine that has a GPU but no Rust
 # toolchain (same x86-64 architecture, glibc at least this machine's):
-# builds the release binary and the GPU test binary here and copies them,
+# builds the release binary and the test binary (its gpu:: tests run there) here and copies them,
 # stripped, into .dev/. With --loaders it also downloads the Vulkan loader
 # and glvnd packages into .gl/, for a machine whose image has the NVIDIA
 # driver but no libvulkan. Then, on the GPU machine, from the repository root:
@@ -9,12 +9,12 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 cargo build --release --quiet
-exe=$(cargo test --release --test gpu --no-run --message-format=json 2>/dev/null |
+exe=$(cargo test --release --test integration --no-run --message-format=json 2>/dev/null |
   python3 -c '
 import json, sys
 for line in sys.stdin:
     m = json.loads(line)
-    if m.get("reason") == "compiler-artifact" and m["target"]["name"] == "gpu" and m.get("executable"):
+    if m.get("reason") == "compiler-artifact" and m["target"]["name"] == "integration" and m.get("executable"):
         print(m["executable"])')
 mkdir -p .dev
 cp target/release/phpush .dev/phpush

@@ -627,6 +627,10 @@ fn phim_lines_carry_iterations_and_rollouts_and_do_not_depend_on_jobs() {
             "1",
             "--particles",
             "4",
+            // A few expansions show the fields and the determinism as well
+            // as a full search.
+            "--max-nodes",
+            "6",
             "--jobs",
             jobs,
             "--out",

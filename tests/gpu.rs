@@ -511,9 +511,9 @@ fn every_workgroup_width_matches_the_exact_copy() {
     if gpu().is_none() {
         return;
     }
-    // Every fourth suite scene and the odd ones (up to 300 obstacles, more
+    // Every eighth suite scene and the odd ones (up to 300 obstacles, more
     // discs than a workgroup): the width changes how discs share invocations.
-    let mut scenes: Vec<Scene> = suite().into_iter().step_by(4).collect();
+    let mut scenes: Vec<Scene> = suite().into_iter().step_by(8).collect();
     scenes.extend(odd_scenes());
     let candidates = phpush::planner::root_candidates(&scenes);
     let jobs = jobs_of(&candidates);

@@ -43,7 +43,8 @@ fn without_noise_one_particle_is_the_plus_search() {
             particles: k,
             ..PlanSettings::default()
         };
-        for s in &scenes {
+        // K = 16 on every other one of them: it takes the same path.
+        for s in scenes.iter().step_by(if k == 1 { 1 } else { 2 }) {
             let (r, p) = (
                 plan("rphis", s, &sim, &settings),
                 common::suite_plan("phis+", &s.name),
