@@ -651,3 +651,25 @@ fn phim_lines_carry_iterations_and_rollouts_and_do_not_depend_on_jobs() {
     };
     assert_eq!(run("1"), run("2"));
 }
+
+#[test]
+fn disc_spin_is_recorded_only_when_asked_for_and_changes_the_fingerprint() {
+    let run = |extra: &[&str]| -> serde_json::Value {
+        let mut args = vec![
+            "solve",
+            "scenes/fig1/fig1.json",
+            "--backend",
+            "cpu",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let o = phpush(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()["run"].clone()
+    };
+    let (fixed, spun) = (run(&[]), run(&["--disc-spin"]));
+    // Old results files carry no such field, and still resume.
+    assert!(fixed["settings"].get("disc_spin").is_none());
+    assert_eq!(spun["settings"]["disc_spin"], true);
+    assert_ne!(fixed["fingerprint"], spun["fingerprint"]);
+}

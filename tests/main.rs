@@ -24,5 +24,6 @@ mod render;
 mod robust;
 mod robustness;
 mod scene_errors;
+mod spin;
 mod suite;
 mod topology;

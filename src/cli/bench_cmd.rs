@@ -11,7 +11,6 @@ use phpush::bench::{
 use phpush::error::Error;
 use phpush::planner::{DEFAULT_PLANNERS, planner_by_name};
 use phpush::report::{RunOptions, RunSettings, SolveReport};
-use phpush::sim::PhysicsParams;
 
 /// Runs every scene × planner, appending one JSONL line per finished pair,
 /// and prints the paper's table per scene folder and planner.
@@ -123,7 +122,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
     let scenes = discover(&a.scenes)?;
-    let backend = select(a.opts.backend, PhysicsParams::default())?;
+    let backend = select(a.opts.backend, a.opts.physics())?;
     let loaded = started.elapsed();
     say!(
         "bench",

@@ -5,7 +5,6 @@ use phpush::backend::select;
 use phpush::planner::planner_by_name;
 use phpush::report::{Context, RunOptions, solve};
 use phpush::scene::load_scene;
-use phpush::sim::PhysicsParams;
 
 /// Plans a push sequence for one scene, then executes it on rapier.
 #[derive(clap::Args, Debug)]
@@ -27,7 +26,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let settings = a.opts.run_settings()?;
     let planner = planner_by_name(&a.planner)?;
     let scene = load_scene(&a.scene)?;
-    let backend = select(a.opts.backend, PhysicsParams::default())?;
+    let backend = select(a.opts.backend, a.opts.physics())?;
     say!(
         "solve",
         "backend: {} ({}); {}",

@@ -82,6 +82,7 @@ impl RunSettings {
             clearance: s.clearance,
             trials: self.trials.trials,
             batch: s.phim.batch,
+            disc_spin: self.physics.disc_spin,
         }
     }
 }

@@ -4,7 +4,7 @@ use crate::backend::BackendChoice;
 use crate::error::{Error, Result};
 use crate::execute::TrialSettings;
 use crate::planner::{Budget, PhimParams, PlanSettings};
-use crate::sim::EvaluatorChoice;
+use crate::sim::{EvaluatorChoice, PhysicsParams};
 use crate::uncertainty::Uncertainty;
 
 use super::RunSettings;
@@ -74,6 +74,11 @@ pub struct RunOptions {
     /// the CPU, 64 on the GPU).
     #[cfg_attr(feature = "cli", arg(long, default_value_t = 0))]
     pub batch: usize,
+    /// Let rapier2d's discs spin, slowed by the floor's friction torque
+    /// (planning on the CPU backend and the 2D verdict). Off by default:
+    /// discs that cannot spin agree with the 3D evaluator more often.
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub disc_spin: bool,
 }
 
 impl RunOptions {
@@ -129,12 +134,19 @@ impl RunOptions {
             seed: self.seed,
             ..PlanSettings::default()
         };
-        Ok(RunSettings::new(
-            plan,
-            trials,
-            self.closed_loop,
-            self.evaluator,
-        ))
+        Ok(RunSettings {
+            physics: self.physics(),
+            ..RunSettings::new(plan, trials, self.closed_loop, self.evaluator)
+        })
+    }
+
+    /// The 2D physics these options ask for: the defaults, with
+    /// `disc_spin`.
+    pub fn physics(&self) -> PhysicsParams {
+        PhysicsParams {
+            disc_spin: self.disc_spin,
+            ..PhysicsParams::default()
+        }
     }
 
     fn trial_settings(&self, max_target_shift: f64) -> Result<TrialSettings> {
@@ -176,6 +188,7 @@ impl Default for RunOptions {
             clearance: plan.clearance,
             evaluator: EvaluatorChoice::ThreeD,
             batch: 0,
+            disc_spin: false,
         }
     }
 }

@@ -177,10 +177,17 @@ pub struct RunFields {
     /// PHIM's leaves per iteration; absent (0) for the backend's default.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub batch: usize,
+    /// rapier2d's discs could spin; absent when they could not.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub disc_spin: bool,
 }
 
 fn is_zero(v: &usize) -> bool {
     *v == 0
+}
+
+fn is_false(v: &bool) -> bool {
+    !*v
 }
 
 impl RunFields {

@@ -58,6 +58,17 @@ pub struct PhysicsParams {
     /// overlap exceeds `jam_depth`, to tell a long pushed chain (which
     /// relaxes) from a jam (which does not).
     pub jam_iterations: u32,
+    /// Whether rapier2d's discs may spin about their axes, slowed by the
+    /// floor's friction torque (`spin_friction`·μ_f·m·g·r). Off by default:
+    /// judged against the 3D evaluator, whose cylinders are free to turn,
+    /// discs that cannot spin agree with it more often (BENCHMARKS.md,
+    /// "Discs that spin"). The kernel's discs carry no orientation either
+    /// way; both backends let a disc slide along the arm's tip by their
+    /// tangential contact friction.
+    pub disc_spin: bool,
+    /// The floor's friction torque on a spinning disc over μ_f·m·g·r: 2/3
+    /// for the uniform pressure of a flat base.
+    pub spin_friction: f64,
 }
 
 impl Default for PhysicsParams {
@@ -73,6 +84,8 @@ impl Default for PhysicsParams {
             iterations: 2,
             jam_depth: 0.002,
             jam_iterations: 32,
+            disc_spin: false,
+            spin_friction: 2.0 / 3.0,
         }
     }
 }

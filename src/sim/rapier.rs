@@ -18,7 +18,7 @@ const REST_SPEED: f32 = 1e-4;
 /// kinematic capsule arm, one world per job, jobs spread with rayon. A push
 /// whose contact depth passes `jam_depth` has jammed and stops there.
 ///
-/// Discs do not spin. A cylinder pushed at mid-height cannot roll along the
+/// Discs do not spin unless [`PhysicsParams::disc_spin`] says so. A cylinder pushed at mid-height cannot roll along the
 /// arm: the contact's friction torque, at most μ_c·N·r, stays below the
 /// floor's, (2/3)·μ_f·m·g·r, with N about μ_f·m·g; so it sticks to the tip
 /// inside the friction cone and slides off it outside, which a disc that
@@ -26,7 +26,7 @@ const REST_SPEED: f32 = 1e-4;
 /// applied between steps or as a torque-capped motor inside the solve, made
 /// its pushes drag discs round the tip that the 3D evaluator carries
 /// straight: 2D and 3D verdicts then agreed on 94.9% of the suite's plans,
-/// against 97.0% this way (BENCHMARKS.md).
+/// against 97.0% this way (BENCHMARKS.md, "Discs that spin").
 #[derive(Clone, Debug, Default)]
 pub struct RapierSim {
     /// Physical constants.
@@ -129,6 +129,9 @@ struct World {
     discs: Vec<RigidBodyHandle>,
     arm: RigidBodyHandle,
     slow_down: f32,
+    /// The floor's spin deceleration per step (rad/s), 0 for discs that
+    /// cannot spin.
+    spin_down: f32,
 }
 
 impl World {
@@ -147,9 +150,12 @@ impl World {
         let density = p.disc_mass as f32 / (std::f32::consts::PI * r * r);
         let mut discs = Vec::with_capacity(job.start.obstacles.len() + 1);
         for c in std::iter::once(&job.start.target).chain(&job.start.obstacles) {
-            let body = RigidBodyBuilder::dynamic()
-                .translation(v2(*c))
-                .lock_rotations();
+            let body = RigidBodyBuilder::dynamic().translation(v2(*c));
+            let body = if p.disc_spin {
+                body
+            } else {
+                body.lock_rotations()
+            };
             let collider = ColliderBuilder::ball(r)
                 .density(density)
                 .friction(p.contact_friction as f32)
@@ -167,6 +173,13 @@ impl World {
             discs,
             arm,
             slow_down: (p.floor_friction * p.gravity * p.dt) as f32,
+            // Torque k·μ·m·g·r over the inertia m·r²/2.
+            spin_down: if p.disc_spin {
+                (2.0 * p.spin_friction * p.floor_friction * p.gravity * p.dt / s.object_radius)
+                    as f32
+            } else {
+                0.0
+            },
         }
     }
 
@@ -186,6 +199,10 @@ impl World {
                     let keep = (speed - self.slow_down).max(0.0) / speed;
                     b.set_linvel(v * keep, false);
                 }
+                let w = b.angvel();
+                if w != 0.0 {
+                    b.set_angvel(w.signum() * (w.abs() - self.spin_down).max(0.0), false);
+                }
             }
         }
         if let Some(b) = self.world.bodies.get_mut(self.arm) {
@@ -195,11 +212,13 @@ impl World {
     }
 
     fn at_rest(&self) -> bool {
+        // A spin-down step coarser than the rest speed stops a disc in one step.
+        let spin = REST_SPEED.max(self.spin_down);
         self.discs.iter().all(|&h| {
             self.world
                 .bodies
                 .get(h)
-                .is_none_or(|b| b.linvel().length() < REST_SPEED)
+                .is_none_or(|b| b.linvel().length() < REST_SPEED && b.angvel().abs() < spin)
         })
     }
 

@@ -1,0 +1,104 @@
+//! Discs that may spin (`PhysicsParams::disc_spin`): a disc hit off-centre
+//! by the arm's rounded tip slides off it on every 2D model, spinning or
+//! not, and the kernel still flags the jams and moves the obstacles that
+//! spinning rapier2d does on the suite's candidate pushes.
+use crate::common;
+
+use common::scene;
+use glam::DVec2;
+use phpush::scene::Scene;
+use phpush::sim::{Job, Outcome, PhysicsParams, QuasiStaticSim, RapierSim, Simulator};
+
+fn spinning() -> RapierSim {
+    RapierSim::new(PhysicsParams {
+        disc_spin: true,
+        ..PhysicsParams::default()
+    })
+}
+
+/// One disc at (0.3, 0.3), the arm's tip driven 0.2 m along +x from
+/// x = 0.1 at lateral offset `offset` from the disc's centre.
+fn hit(sim: &dyn Simulator, offset: f64) -> (Scene, Outcome) {
+    let s = scene([0.55, 0.3], &[[0.3, 0.3]]);
+    let start = s.config();
+    let y = 0.3 + offset;
+    let path = [DVec2::new(0.1, y), DVec2::new(0.3, y)];
+    let job = Job {
+        scene: &s,
+        start: &start,
+        path: &path,
+        heading: DVec2::X,
+    };
+    let out = sim.run(&[job]).unwrap().remove(0);
+    (s, out)
+}
+
+#[test]
+fn a_disc_hit_off_centre_slides_off_the_tip_and_one_hit_square_is_carried() {
+    let sims: [(&str, Box<dyn Simulator>); 3] = [
+        ("rapier2d", Box::new(RapierSim::default())),
+        ("rapier2d, spinning", Box::new(spinning())),
+        ("kernel model", Box::new(QuasiStaticSim::default())),
+    ];
+    for (name, sim) in &sims {
+        let (s, square) = hit(sim.as_ref(), 0.0);
+        let moved = square.end.obstacles[0] - DVec2::new(0.3, 0.3);
+        assert!(!square.jammed, "{name}");
+        // Hit square, the disc goes straight ahead with the tip.
+        assert!(moved.x > 0.05 && moved.y.abs() < 0.005, "{name}: {moved}");
+        // Hit with the contact normal 53° off the push (tan 53° = 1.3, far
+        // outside the friction cone of μ = 0.3): it slides off to the side,
+        // about the 0.2·contact it takes to clear the link, and the tip goes
+        // past it.
+        let contact = s.arm.radius + s.object_radius;
+        let (_, glancing) = hit(sim.as_ref(), 0.8 * contact);
+        let moved = glancing.end.obstacles[0] - DVec2::new(0.3, 0.3);
+        assert!(
+            moved.y < -0.15 * contact && moved.x < 0.05,
+            "{name}: a glancing hit moved the disc by {moved}"
+        );
+    }
+}
+
+#[test]
+fn the_kernel_agrees_with_spinning_discs_on_the_suite() {
+    let jobs = common::suite_jobs();
+    let kernel = common::suite_exact();
+    let spun = spinning().run(&jobs).unwrap();
+    let same_jam = kernel
+        .iter()
+        .zip(&spun)
+        .filter(|(a, b)| a.jammed == b.jammed)
+        .count();
+    let same_out = jobs
+        .iter()
+        .zip(kernel.iter().zip(&spun))
+        .filter(|(job, (a, b))| {
+            let region = phpush::region::path_region(job.scene, job.start);
+            let out = |o: &Outcome| -> Vec<bool> {
+                region
+                    .obstacles
+                    .iter()
+                    .map(|&i| !region.contains(o.end.obstacles[i]))
+                    .collect()
+            };
+            out(a) == out(b)
+        })
+        .count();
+    let n = jobs.len() as f64;
+    println!(
+        "{} root pushes, kernel model against spinning rapier2d: the same jam flag on {:.1}%, the same obstacles out of Π on {:.1}%",
+        jobs.len(),
+        100.0 * same_jam as f64 / n,
+        100.0 * same_out as f64 / n
+    );
+    assert!(same_jam as f64 >= 0.9 * n, "jam flags: {same_jam} of {n}");
+    assert!(
+        same_out as f64 >= 0.9 * n,
+        "obstacles out: {same_out} of {n}"
+    );
+    // Spinning changes what rapier2d does on some pushes, or the option
+    // would be doing nothing.
+    let fixed = common::suite_rapier();
+    assert!(fixed.iter().zip(&spun).any(|(a, b)| a.end != b.end));
+}
