@@ -132,6 +132,10 @@ fn no_successful_plan_ends_a_sweep_inside_a_cylinder() {
             } else {
                 common::suite_plan(name, &s.name)
             };
+            if plan.actions.is_empty() {
+                // No sweep to check.
+                return Vec::new();
+            }
             let reference = phpush::sim::Rapier3dSim::default();
             let exec = execute(s, &plan.actions, &reference, &ExecuteParams::default());
             if !exec.success {
