@@ -266,16 +266,16 @@ struct Found {
 }
 
 impl Found {
-    fn key(&self) -> (bool, usize, f64) {
-        (!self.clear, self.actions.len(), self.cost)
+    /// The search's ranking: the clearance first, then the fewest pushes,
+    /// then the shortest arm path.
+    fn rank(&self, o: &Found) -> std::cmp::Ordering {
+        (!self.clear, self.actions.len())
+            .cmp(&(!o.clear, o.actions.len()))
+            .then(self.cost.total_cmp(&o.cost))
     }
 
     fn better_than(&self, o: &Found) -> bool {
-        let (a, b) = (self.key(), o.key());
-        (a.0, a.1)
-            .cmp(&(b.0, b.1))
-            .then(a.2.total_cmp(&b.2))
-            .is_lt()
+        self.rank(o).is_lt()
     }
 }
 
@@ -874,15 +874,7 @@ impl<'a> PhimSearch<'a> {
             return;
         }
         let mut order: Vec<usize> = (0..self.found.len()).collect();
-        order.sort_by(|&a, &b| {
-            if self.found[a].better_than(&self.found[b]) {
-                std::cmp::Ordering::Less
-            } else if self.found[b].better_than(&self.found[a]) {
-                std::cmp::Ordering::Greater
-            } else {
-                a.cmp(&b)
-            }
-        });
+        order.sort_by(|&a, &b| self.found[a].rank(&self.found[b]).then(a.cmp(&b)));
         order.truncate(self.params.validate.max(1));
         let k = self.settings.particles.max(1);
         let root = self.scene.config();

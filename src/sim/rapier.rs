@@ -18,15 +18,15 @@ const REST_SPEED: f32 = 1e-4;
 /// kinematic capsule arm, one world per job, jobs spread with rayon. A push
 /// whose contact depth passes `jam_depth` has jammed and stops there.
 ///
-/// Discs do not spin unless [`PhysicsParams::disc_spin`] says so. A cylinder pushed at mid-height cannot roll along the
-/// arm: the contact's friction torque, at most μ_c·N·r, stays below the
-/// floor's, (2/3)·μ_f·m·g·r, with N about μ_f·m·g; so it sticks to the tip
-/// inside the friction cone and slides off it outside, which a disc that
-/// cannot spin does too. Letting rapier2d spin discs, with that torque
-/// applied between steps or as a torque-capped motor inside the solve, made
-/// its pushes drag discs round the tip that the 3D evaluator carries
-/// straight: 2D and 3D verdicts then agreed on 94.9% of the suite's plans,
-/// against 97.0% this way (BENCHMARKS.md, "Discs that spin").
+/// Discs do not spin unless [`PhysicsParams::disc_spin`] says so. A
+/// cylinder pushed at mid-height cannot roll along the arm: the contact's
+/// friction torque, at most μ_c·N·r, stays below the floor's,
+/// (2/3)·μ_f·m·g·r, with N about μ_f·m·g; so it sticks to the tip inside the
+/// friction cone and slides off it outside, which a disc that cannot spin
+/// does too. Spinning rapier2d discs drag cylinders round the tip that the
+/// 3D evaluator carries straight: 2D and 3D verdicts agree on 94.5% of the
+/// suite's plans with them, against 97.2% without (BENCHMARKS.md, "Discs
+/// that spin").
 #[derive(Clone, Debug, Default)]
 pub struct RapierSim {
     /// Physical constants.
