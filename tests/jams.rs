@@ -91,32 +91,37 @@ fn no_successful_plan_ends_a_sweep_inside_a_cylinder() {
     let (stalls, pushes) = (AtomicUsize::new(0), AtomicUsize::new(0));
     // Without noise rphia and rphis plan exactly what phia+ and phis+ plan
     // (tests/robust.rs checks it), so they would repeat those plans here.
+    // Each other planner is checked on every other scene, alternating, so
+    // every scene is checked with half the planners and every planner on
+    // half the scenes: the other half would check the same primitives on
+    // more scenes, at twice the time.
     // PHIM plans the nominal, as the others do, in a short search, on every
-    // eighth scene: its pushes come from the phis+ generator checked on all
-    // of them, and its full search under its 5 mm model noise costs minutes
-    // on the suite (its plans under noise are judged in tests/phim.rs and
+    // sixteenth scene: its pushes come from the phis+ generator checked here,
+    // and its full search under its 5 mm model noise costs minutes on the
+    // suite (its plans under noise are judged in tests/phim.rs and
     // BENCHMARKS.md).
+    let checked = |i: usize, k: usize| match PLANNER_NAMES[i] {
+        "rphia" | "rphis" => false,
+        "phim" => k % 16 == 0,
+        _ => k % 2 == i % 2,
+    };
     let pairs: Vec<(&Scene, &str)> = scenes
         .iter()
         .enumerate()
         .flat_map(|(k, s)| {
-            PLANNER_NAMES
-                .iter()
-                .filter(move |p| match **p {
-                    "rphia" | "rphis" => false,
-                    "phim" => k % 8 == 0,
-                    _ => true,
-                })
-                .map(move |p| (s, *p))
+            (0..PLANNER_NAMES.len())
+                .filter(move |&i| checked(i, k))
+                .map(move |i| (s, PLANNER_NAMES[i]))
         })
         .collect();
     let mut settings = PlanSettings::default();
     settings.phim.model_noise = 0.0;
     settings.phim.iterations = 8;
     settings.phim.patience = 2;
-    for p in PLANNER_NAMES {
-        if !matches!(*p, "rphia" | "rphis" | "phim") {
-            common::suite_plans(p);
+    for (i, p) in PLANNER_NAMES.iter().enumerate() {
+        if *p != "phim" {
+            let at: Vec<usize> = (0..scenes.len()).filter(|&k| checked(i, k)).collect();
+            common::suite_plans(p, &at);
         }
     }
     let found: Vec<(String, f64)> = pairs

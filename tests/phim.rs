@@ -34,8 +34,11 @@ fn its_plans_replay_on_rapier_to_the_states_its_tree_recorded() {
     let sim = RapierSim::default();
     let mut checked = 0;
     // σ = 0: the search plans the nominal exactly, without its model noise.
+    // A short search: the replay holds for any plan the tree recorded.
     let mut exact = PlanSettings::default();
     exact.phim.model_noise = 0.0;
+    exact.phim.iterations = 16;
+    exact.phim.patience = 3;
     for k in 1..=6 {
         let scene = dense(k);
         let (plan, states) = search(&scene, exact, &sim);
@@ -114,6 +117,10 @@ fn a_fixed_seed_and_batch_give_the_same_plan_and_noise_gives_a_probability() {
         ..PlanSettings::default()
     };
     settings.phim.batch = 4;
+    // Short searches: repeating one needs no full search.
+    settings.phim.iterations = 12;
+    settings.phim.patience = 3;
+    let mut planned = 0;
     for k in [1, 4] {
         let scene = dense(k);
         let a = phim.plan(&scene, &sim, &settings).unwrap();
@@ -127,6 +134,8 @@ fn a_fixed_seed_and_batch_give_the_same_plan_and_noise_gives_a_probability() {
                 .probability
                 .expect("under noise the plan has a probability");
             assert!((0.0..=1.0).contains(&p));
+            planned += 1;
         }
     }
+    assert!(planned > 0, "no plan to give a probability");
 }

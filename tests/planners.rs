@@ -258,7 +258,6 @@ fn ends_clear(planner: &str, scenes: &[Scene], clearance: f64, margin: f64) -> (
         clearance,
         ..PlanSettings::default()
     };
-    common::suite_plans(planner);
     let ends: Vec<(bool, bool)> = scenes
         .par_iter()
         .map(|s| {

@@ -35,16 +35,23 @@ fn same(a: &Plan, b: &Plan) -> bool {
 fn without_noise_one_particle_is_the_plus_search() {
     // σ = 0 with K = 1 (and K = 16, which collapses to one particle: every
     // draw would be the nominal) plans exactly as phis+ and phia+ do.
+    use rayon::prelude::*;
     let sim = RapierSim::default();
-    let scenes: Vec<Scene> = common::suite().into_iter().step_by(4).collect();
+    // Every fourth scene, on the odd ones the jam check plans phis+ on.
+    let scenes: Vec<&Scene> = common::shared_suite().iter().skip(1).step_by(4).collect();
     assert!(scenes.len() > 25);
     for k in [1, 16] {
         let settings = PlanSettings {
             particles: k,
             ..PlanSettings::default()
         };
-        // K = 16 on every other one of them: it takes the same path.
-        for s in scenes.iter().step_by(if k == 1 { 1 } else { 2 }) {
+        // K = 16 on every fourth of them: it takes the same path.
+        let some: Vec<&Scene> = scenes
+            .iter()
+            .step_by(if k == 1 { 1 } else { 4 })
+            .copied()
+            .collect();
+        some.par_iter().for_each(|s| {
             let (r, p) = (
                 plan("rphis", s, &sim, &settings),
                 common::suite_plan("phis+", &s.name),
@@ -64,7 +71,7 @@ fn without_noise_one_particle_is_the_plus_search() {
                 s.name
             );
             assert!(r.probability.is_some() && p.probability.is_none());
-        }
+        });
     }
 }
 

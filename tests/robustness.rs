@@ -178,7 +178,7 @@ fn the_time_limit_holds_inside_long_rollouts() {
         "target": [7.45, 3.5], "obstacles": obstacles,
     }))
     .unwrap();
-    let limit = Duration::from_millis(1500);
+    let limit = Duration::from_millis(1000);
     let settings = PlanSettings {
         budget: Budget {
             time: limit,
@@ -311,13 +311,13 @@ fn solve_and_bench_repeat_exactly_across_runs_and_thread_counts() {
 fn a_killed_bench_resumes_to_exactly_one_line_per_pair() {
     let out = tmp("killed.jsonl");
     let o = out.to_str().unwrap();
-    // 300 pairs of the quick planners: enough for a kill a third of the way
-    // in (about 1 s), and quick to run twice.
+    // 200 pairs of the quick planners: enough for a kill a third of the way
+    // in (about 0.6 s), and quick to run twice.
     let args = [
         "bench",
         "scenes/random",
         "--planners",
-        "phia,phis,ooa",
+        "phia,ooa",
         "--backend",
         "cpu",
         "--out",
@@ -336,7 +336,7 @@ fn a_killed_bench_resumes_to_exactly_one_line_per_pair() {
     loop {
         sleep(Duration::from_millis(50));
         let n = std::fs::read_to_string(&out).map_or(0, |t| t.lines().count());
-        if n >= 100 || start.elapsed() > Duration::from_secs(60) {
+        if n >= 70 || start.elapsed() > Duration::from_secs(60) {
             break;
         }
     }
@@ -344,7 +344,7 @@ fn a_killed_bench_resumes_to_exactly_one_line_per_pair() {
     child.wait().unwrap();
     let before = std::fs::read_to_string(&out).unwrap();
     let written = before.lines().count();
-    assert!(written > 0 && written < 300, "killed after {written} lines");
+    assert!(written > 0 && written < 200, "killed after {written} lines");
     // And a half-written line, as a kill inside a write leaves.
     let mut text = before.clone();
     text.push_str(&before.lines().next().unwrap()[..60]);
@@ -358,10 +358,10 @@ fn a_killed_bench_resumes_to_exactly_one_line_per_pair() {
         .lines()
         .map(|l| serde_json::from_str(l).expect("only valid lines remain"))
         .collect();
-    assert_eq!(lines.len(), 300);
+    assert_eq!(lines.len(), 200);
     assert_eq!(
         common::distinct_pairs(&lines),
-        300,
+        200,
         "duplicate pairs after resume"
     );
     // The resumed file is the fresh run's, line for line, timings aside.

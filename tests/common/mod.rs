@@ -54,33 +54,45 @@ pub fn suite_rapier() -> &'static [Outcome] {
     RAPIER.get_or_init(|| RapierSim::default().run(&suite_jobs()).unwrap())
 }
 
-/// `planner`'s plans of the suite's scenes, in [`shared_suite`]'s order,
-/// planned on rapier2d with the default settings. The suite is planned once
-/// per planner for the whole binary, in parallel; the jam, robust and
-/// clearance checks share it. Call it before a parallel loop that looks
-/// plans up: a rayon worker that waited on the first call from inside one
-/// could be handed that loop's work again and wait on itself.
-pub fn suite_plans(planner: &str) -> &'static [phpush::planner::Plan] {
+/// `planner`'s plans of the suite scenes at `indices` (positions in
+/// [`shared_suite`]), planned on rapier2d with the default settings. Each
+/// plan is made once for the whole binary, when a test first asks for it,
+/// and the missing ones of a call are planned in parallel; the jam, robust
+/// and clearance checks share them, each on the scenes it needs. No caller
+/// ever waits on another's planning (a slot is only ever `set`), so asking
+/// from inside a parallel loop cannot deadlock a rayon worker on its own
+/// work: two callers that race plan the same scene twice, and the plans
+/// are the same.
+pub fn suite_plans(planner: &str, indices: &[usize]) -> Vec<&'static phpush::planner::Plan> {
     use phpush::planner::{PLANNER_NAMES, PlanSettings, planner_by_name};
     use rayon::prelude::*;
-    type Plans = OnceLock<Vec<phpush::planner::Plan>>;
-    static PLANS: OnceLock<Vec<Plans>> = OnceLock::new();
+    type Slots = Vec<OnceLock<phpush::planner::Plan>>;
+    static PLANS: OnceLock<Vec<Slots>> = OnceLock::new();
     let slot = PLANNER_NAMES
         .iter()
         .position(|p| *p == planner)
         .expect("a planner name");
-    let plans =
-        &PLANS.get_or_init(|| PLANNER_NAMES.iter().map(|_| OnceLock::new()).collect())[slot];
-    plans.get_or_init(|| {
-        let p = planner_by_name(planner).unwrap();
-        shared_suite()
-            .par_iter()
-            .map(|s| {
-                p.plan(s, &RapierSim::default(), &PlanSettings::default())
-                    .unwrap()
-            })
+    let slots = &PLANS.get_or_init(|| {
+        PLANNER_NAMES
+            .iter()
+            .map(|_| shared_suite().iter().map(|_| OnceLock::new()).collect())
             .collect()
-    })
+    })[slot];
+    let p = planner_by_name(planner).unwrap();
+    indices
+        .par_iter()
+        .filter(|&&k| slots[k].get().is_none())
+        .for_each(|&k| {
+            let plan = p
+                .plan(
+                    &shared_suite()[k],
+                    &RapierSim::default(),
+                    &PlanSettings::default(),
+                )
+                .unwrap();
+            let _ = slots[k].set(plan);
+        });
+    indices.iter().map(|&k| slots[k].get().unwrap()).collect()
 }
 
 /// `planner`'s plan of the suite scene called `name` (see [`suite_plans`]).
@@ -89,7 +101,7 @@ pub fn suite_plan(planner: &str, name: &str) -> &'static phpush::planner::Plan {
         .iter()
         .position(|s| s.name == name)
         .expect("a suite scene");
-    &suite_plans(planner)[k]
+    suite_plans(planner, &[k])[0]
 }
 
 /// A 0.6 m × 0.6 m shelf with r = 0.03 and the default arm, so w = 0.07.
