@@ -102,7 +102,7 @@ fn no_successful_plan_ends_a_sweep_inside_a_cylinder() {
     // BENCHMARKS.md).
     let checked = |i: usize, k: usize| match PLANNER_NAMES[i] {
         "rphia" | "rphis" => false,
-        "phim" => k % 16 == 0,
+        "phim" => k.is_multiple_of(16),
         _ => k % 2 == i % 2,
     };
     let pairs: Vec<(&Scene, &str)> = scenes
