@@ -108,10 +108,17 @@ fn a_layer_simulates_each_surviving_candidate_on_every_particle() {
     }
 }
 
-fn under_noise(name: &str, s: &Scene, file: &str) -> (f64, Plan) {
+/// `name`'s plan of `s`, told of the 5 mm noise or not, and its success
+/// rate in 20 trials under that noise.
+fn under_noise(name: &str, s: &Scene, file: &str, told: bool) -> (f64, Plan) {
     let sim = RapierSim::default();
     let settings = noisy(16);
-    let p = plan(name, s, &sim, &settings);
+    let planned = if told {
+        settings
+    } else {
+        PlanSettings::default()
+    };
+    let p = plan(name, s, &sim, &planned);
     let t = TrialSettings {
         trials: 20,
         noise: settings.uncertainty,
@@ -122,21 +129,65 @@ fn under_noise(name: &str, s: &Scene, file: &str) -> (f64, Plan) {
     (r.success_rate(), p)
 }
 
+/// The least clearance between the arm and a wall at the in-shelf
+/// waypoints of `p` (m).
+fn wall_clearance(s: &Scene, p: &Plan) -> f64 {
+    p.actions
+        .iter()
+        .flat_map(|a| {
+            a.waypoints
+                .iter()
+                .filter(|w| w.x >= 0.0)
+                .map(|&w| phpush::walls::arm_clearance(s, w, a.heading))
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
 #[test]
 fn rphis_plans_off_the_walls_where_phis_plus_touches_them() {
     // random-007's phis+ plan sweeps 1 mm off the S wall: 5 mm of actuation
     // noise makes the arm touch it in most trials. rphis sees that on its
-    // particles and keeps the arm further off.
+    // particles and keeps the arm further off; phis+ told of the noise
+    // prefers its sweeps' copies kept 3 σ_a off the walls.
     let file = "scenes/random/random-007.json";
     let s = scene(file);
-    let (plus, _) = under_noise("phis+", &s, file);
-    let (robust, p) = under_noise("rphis", &s, file);
+    let (blind, b) = under_noise("phis+", &s, file, false);
+    let (told, t) = under_noise("phis+", &s, file, true);
+    let (robust, p) = under_noise("rphis", &s, file, true);
     println!(
-        "phis+ {plus:.2}, rphis {robust:.2} (plan probability {:?})",
+        "phis+ {blind:.2} (told of the noise {told:.2}), rphis {robust:.2} (plan probability {:?})",
         p.probability
     );
-    assert!(robust >= plus + 0.2, "phis+ {plus}, rphis {robust}");
+    assert!(robust >= blind + 0.2, "phis+ {blind}, rphis {robust}");
     assert!(robust >= 0.8, "rphis {robust}");
+    let margin = 0.001 + 3.0 * 0.005;
+    assert!(wall_clearance(&s, &b) < 0.002, "the blind plan is flush");
+    assert!(
+        wall_clearance(&s, &t) >= margin - 1e-6,
+        "told of the noise, phis+ keeps {} m off the walls",
+        wall_clearance(&s, &t)
+    );
+    assert!(told >= blind + 0.2, "phis+ {blind}, told {told}");
+}
+
+#[test]
+fn phis_plus_told_of_noise_still_solves_what_it_solves_blind() {
+    use rayon::prelude::*;
+    // A plan that cannot keep the wall margin is still a plan: told of the
+    // noise, phis+ solves every scene of a sample of the suite that it
+    // solves blind (its fallback comes least close to a wall).
+    let sim = RapierSim::default();
+    let scenes: Vec<&Scene> = common::shared_suite().iter().skip(1).step_by(8).collect();
+    let lost: Vec<String> = scenes
+        .par_iter()
+        .filter_map(|s| {
+            let blind = common::suite_plan("phis+", &s.name);
+            let told = plan("phis+", s, &sim, &noisy(16));
+            (blind.status == Status::Solved && told.status != Status::Solved)
+                .then(|| s.name.clone())
+        })
+        .collect();
+    assert!(lost.is_empty(), "told of the noise, phis+ lost {lost:?}");
 }
 
 #[cfg(feature = "cli")]

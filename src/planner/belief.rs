@@ -25,6 +25,14 @@ pub(crate) struct Model {
     /// Extra half-width of Π(X) the search aims for
     /// ([`PlanSettings::clearance`]); 0 for the paper's planners.
     pub clearance: f64,
+    /// The noise the candidates' extra margins are sized for: the robust
+    /// model's own, and the noise an exact `+` search is told of.
+    pub margins_for: Uncertainty,
+    /// Least wall clearance of the arm (m) that every push of a preferred
+    /// plan keeps; a plan that needs a push closer to a wall is the
+    /// fallback, as one short of the clearance is. 0: no preference (the
+    /// particles of a robust model judge the walls themselves).
+    pub wall: f64,
 }
 
 /// How many standard deviations the robust planners' extra sweeps keep off
@@ -41,20 +49,59 @@ impl Model {
             confidence: 1.0,
             beam: usize::MAX,
             clearance: 0.0,
+            margins_for: Uncertainty::default(),
+            wall: 0.0,
         }
     }
 
     /// The exact model of the improved planners, which aim for
-    /// `s.clearance`.
+    /// `s.clearance`. Told of noise (`s.uncertainty`, as in trials and
+    /// closed loops), they plan on the nominal still, with the copies of
+    /// their sweeps kept [`MARGIN_SIGMAS`] actuation deviations further off
+    /// the walls among their candidates, and prefer plans whose every push
+    /// keeps that margin. Without such a plan they take the one that comes
+    /// least close to a wall.
     pub fn exact_plus(s: &PlanSettings) -> Self {
+        let n = s.uncertainty;
+        if n.is_exact() {
+            return Model {
+                clearance: s.clearance,
+                ..Self::exact()
+            };
+        }
         Model {
             clearance: s.clearance,
+            margins_for: n,
+            wall: Margins::default().wall + MARGIN_SIGMAS * n.actuation,
             ..Self::exact()
         }
     }
 
-    /// The candidate pushes from `config`: `set` for an exact model; for a
-    /// noisy one the plus set, and its sweeps again kept [`MARGIN_SIGMAS`]
+    /// The least wall clearance (m) of the arm at any in-shelf waypoint of
+    /// `actions`, capped at [`Model::wall`]: plans that keep the margin
+    /// rank alike, and those that cannot rank by how close they come. 0
+    /// for a model without a wall margin.
+    pub fn wall_clearance<'a>(
+        &self,
+        scene: &Scene,
+        actions: impl IntoIterator<Item = &'a Action>,
+    ) -> f64 {
+        if self.wall <= 0.0 {
+            return 0.0;
+        }
+        actions
+            .into_iter()
+            .flat_map(|a| {
+                a.waypoints
+                    .iter()
+                    .filter(|p| p.x >= 0.0)
+                    .map(|&p| crate::walls::arm_clearance(scene, p, a.heading))
+            })
+            .fold(self.wall, f64::min)
+    }
+
+    /// The candidate pushes from `config`: `set` for an exact model told of
+    /// no noise; otherwise the plus set, and its sweeps again kept [`MARGIN_SIGMAS`]
     /// actuation deviations further off the walls, pushed as many pose
     /// deviations further past Π(X), and both.
     pub fn candidates(
@@ -64,23 +111,51 @@ impl Model {
         an: &Analysis,
         set: PrimitiveSet,
     ) -> Vec<Action> {
-        if self.noise.is_exact() {
+        let noise = self.margins_for;
+        if noise.is_exact() {
             super::candidate_actions(scene, config, an, set)
         } else {
             let base = Margins::default();
-            let wall = base.wall + MARGIN_SIGMAS * self.noise.actuation;
-            let overshoot = MARGIN_SIGMAS * self.noise.pose;
+            let wall = base.wall + MARGIN_SIGMAS * noise.actuation;
+            let overshoot = MARGIN_SIGMAS * noise.pose;
+            // An exact search told of noise keeps its candidates few: the
+            // copies kept off the walls are the only ones it prefers, and
+            // they differ from their originals only beside a wall.
+            let copies: &[Margins] = if self.wall > 0.0 {
+                &[Margins { wall, ..base }]
+            } else {
+                &[
+                    Margins { wall, ..base },
+                    Margins { overshoot, ..base },
+                    Margins { wall, overshoot },
+                ]
+            };
             let mut extra = Vec::new();
-            for m in [
-                Margins { wall, ..base },
-                Margins { overshoot, ..base },
-                Margins { wall, overshoot },
-            ] {
+            for &m in copies {
                 if m != base && !extra.contains(&m) {
                     extra.push(m);
                 }
             }
             super::robust_candidates(scene, config, an, &extra)
+        }
+    }
+
+    /// [`Model::candidates`] for a node at `depth`. An exact search told of
+    /// noise adds its copies kept off the walls at the root only: the
+    /// copies double its branching, and a closed loop, which replans after
+    /// every push, starts each push at a root.
+    pub fn candidates_at(
+        &self,
+        depth: usize,
+        scene: &Scene,
+        config: &Config,
+        an: &Analysis,
+        set: PrimitiveSet,
+    ) -> Vec<Action> {
+        if self.wall > 0.0 && depth > 0 {
+            super::candidate_actions(scene, config, an, set)
+        } else {
+            self.candidates(scene, config, an, set)
         }
     }
 
@@ -101,6 +176,8 @@ impl Model {
                 s.beam.max(1)
             },
             clearance: s.clearance,
+            margins_for: s.uncertainty,
+            wall: 0.0,
         }
     }
 }

@@ -244,7 +244,8 @@ impl<'a> PhisSearch<'a> {
     /// Records `n` if some of its particles are at the goal; true when it
     /// meets the confidence, with the model's clearance or by the rule
     /// alone (a goal: not expanded further; past the rule's goal no push has
-    /// anything to clear). A node that meets it by the rule alone is the
+    /// anything to clear). A node that meets it by the rule alone, or only
+    /// by a push closer to a wall than the model's margin, is the
     /// fallback: the search goes one layer deeper for a plan with the
     /// clearance, and returns the fallback when it finds none.
     fn goal_test(&mut self, n: usize) -> bool {
@@ -268,14 +269,22 @@ impl<'a> PhisSearch<'a> {
             depth: node.depth,
         };
         let confidence = self.model.confidence;
-        if share >= confidence {
+        // Within a micrometre: the margin copies are built to it exactly.
+        let wall = self.wall_clearance(n);
+        if share >= confidence && wall >= self.model.wall - 1e-6 {
             if !self.beaten(cost) {
                 self.best = Some(found(share));
             }
             return true;
         }
         if rule >= confidence {
-            if self.fallback.is_none_or(|f| cost < f.cost) {
+            // The fallback that comes least close to a wall, then the
+            // cheapest: without a wall margin, the cheapest.
+            let better = self.fallback.is_none_or(|f| {
+                let f_wall = self.wall_clearance(f.node);
+                wall > f_wall + 1e-6 || (wall > f_wall - 1e-6 && cost < f.cost)
+            });
+            if better {
                 self.fallback = Some(found(rule));
             }
             return true;
@@ -287,6 +296,17 @@ impl<'a> PhisSearch<'a> {
             self.likely = Some(found(rule));
         }
         false
+    }
+
+    /// [`Model::wall_clearance`] of the pushes on the way to node `n`.
+    fn wall_clearance(&self, n: usize) -> f64 {
+        let mut actions = Vec::new();
+        let mut at = Some(n);
+        while let Some(k) = at {
+            actions.extend(self.nodes[k].action.as_ref());
+            at = self.nodes[k].parent;
+        }
+        self.model.wall_clearance(self.scene, actions)
     }
 
     /// A node below which no plan is wanted: past the fallback's depth, a
@@ -359,7 +379,10 @@ impl Search for PhisSearch<'_> {
             // so the draws do not depend on how layers are batched.
             let mut rng = self.seeds.rng(Stream::Particles, 1 + n as u64);
             let nominal = &node.belief.nominal;
-            for a in self.model.candidates(self.scene, nominal, &an, self.set) {
+            for a in self
+                .model
+                .candidates_at(node.depth, self.scene, nominal, &an, self.set)
+            {
                 if !self.beaten(cost + a.path_length(at)) {
                     let paths = node.belief.paths(&a, &self.model.noise, &mut rng);
                     self.pending.push(Pending {
