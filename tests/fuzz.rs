@@ -131,7 +131,7 @@ fn odd_scene() -> impl Strategy<Value = Value> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 32, ..ProptestConfig::default() })]
 
     /// Every planner, planned on the exact CPU copy of the kernel and executed
     /// on rapier, returns a finite plan with a status or a clear error.

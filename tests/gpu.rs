@@ -61,16 +61,17 @@ fn host_structs_match_the_wgsl_layout() {
     );
 }
 
-/// The GPU simulator on any adapter, or `None` (with the reason printed) when
-/// there is none and PHPUSH_REQUIRE_GPU is not set.
-/// lavapipe spreads each dispatch over every core, so GPU tests run one at
-/// a time: the time-limit test calibrates on one search and then times
-/// another, which a second test's dispatches in between would skew.
+/// Held by every GPU test: lavapipe spreads each dispatch over every core,
+/// so GPU tests run one at a time (run side by side they took no less
+/// time), and the time-limit test, which calibrates on one search and then
+/// times another, is not skewed by another's dispatches in between.
 fn serial() -> std::sync::MutexGuard<'static, ()> {
     static SERIAL: std::sync::Mutex<()> = std::sync::Mutex::new(());
     SERIAL.lock().unwrap_or_else(|e| e.into_inner())
 }
 
+/// The GPU simulator on any adapter, or `None` (with the reason printed) when
+/// there is none and PHPUSH_REQUIRE_GPU is not set.
 fn gpu() -> Option<GpuSim> {
     match GpuSim::new(PhysicsParams::default(), AdapterChoice::Any) {
         Ok(g) => Some(g),

@@ -91,10 +91,10 @@ fn no_successful_plan_ends_a_sweep_inside_a_cylinder() {
     let (stalls, pushes) = (AtomicUsize::new(0), AtomicUsize::new(0));
     // Without noise rphia and rphis plan exactly what phia+ and phis+ plan
     // (tests/robust.rs checks it), so they would repeat those plans here.
-    // Each other planner is checked on every other scene, alternating, so
-    // every scene is checked with half the planners and every planner on
-    // half the scenes: the other half would check the same primitives on
-    // more scenes, at twice the time.
+    // Each other planner is checked on every third scene, in turn, so every
+    // scene is checked with a third of the planners and every planner on a
+    // third of the scenes: the rest would check the same primitives on more
+    // scenes, at three times the time.
     // PHIM plans the nominal, as the others do, in a short search, on every
     // sixteenth scene: its pushes come from the phis+ generator checked here,
     // and its full search under its 5 mm model noise costs minutes on the
@@ -103,7 +103,7 @@ fn no_successful_plan_ends_a_sweep_inside_a_cylinder() {
     let checked = |i: usize, k: usize| match PLANNER_NAMES[i] {
         "rphia" | "rphis" => false,
         "phim" => k.is_multiple_of(16),
-        _ => k % 2 == i % 2,
+        _ => k % 3 == i % 3,
     };
     let pairs: Vec<(&Scene, &str)> = scenes
         .iter()

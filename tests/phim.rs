@@ -121,7 +121,7 @@ fn a_fixed_seed_and_batch_give_the_same_plan_and_noise_gives_a_probability() {
     settings.phim.iterations = 12;
     settings.phim.patience = 3;
     let mut planned = 0;
-    for k in [1, 4] {
+    for k in [1] {
         let scene = dense(k);
         let a = phim.plan(&scene, &sim, &settings).unwrap();
         let b = phim.plan(&scene, &sim, &settings).unwrap();

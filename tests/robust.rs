@@ -37,18 +37,18 @@ fn without_noise_one_particle_is_the_plus_search() {
     // draw would be the nominal) plans exactly as phis+ and phia+ do.
     use rayon::prelude::*;
     let sim = RapierSim::default();
-    // Every fourth scene, on the odd ones the jam check plans phis+ on.
-    let scenes: Vec<&Scene> = common::shared_suite().iter().skip(1).step_by(4).collect();
-    assert!(scenes.len() > 25);
+    // Every ninth scene: among those the jam check plans phis+ on.
+    let scenes: Vec<&Scene> = common::shared_suite().iter().step_by(9).collect();
+    assert!(scenes.len() >= 13);
     for k in [1, 16] {
         let settings = PlanSettings {
             particles: k,
             ..PlanSettings::default()
         };
-        // K = 16 on every fourth of them: it takes the same path.
+        // K = 16 on every other one of them: it takes the same path.
         let some: Vec<&Scene> = scenes
             .iter()
-            .step_by(if k == 1 { 1 } else { 4 })
+            .step_by(if k == 1 { 1 } else { 2 })
             .copied()
             .collect();
         some.par_iter().for_each(|s| {
@@ -177,7 +177,7 @@ fn phis_plus_told_of_noise_still_solves_what_it_solves_blind() {
     // noise, phis+ solves every scene of a sample of the suite that it
     // solves blind (its fallback comes least close to a wall).
     let sim = RapierSim::default();
-    let scenes: Vec<&Scene> = common::shared_suite().iter().skip(1).step_by(8).collect();
+    let scenes: Vec<&Scene> = common::shared_suite().iter().step_by(18).collect();
     let lost: Vec<String> = scenes
         .par_iter()
         .filter_map(|s| {

@@ -202,7 +202,9 @@ fn the_time_limit_holds_inside_long_rollouts() {
                 .sim,
         ));
     }
-    for ((backend, sim), planner) in sims.iter().flat_map(|s| ["phis+", "phia+"].map(|p| (s, p))) {
+    // phis+ on each: phia+'s limit on a large scene is checked through the
+    // command line in tests/reliability.rs.
+    for ((backend, sim), planner) in sims.iter().map(|s| (s, "phis+")) {
         let name = format!("{planner} on {backend}");
         let t = Instant::now();
         let plan = planner_by_name(planner)
