@@ -117,25 +117,19 @@ fn a_fixed_seed_and_batch_give_the_same_plan_and_noise_gives_a_probability() {
         ..PlanSettings::default()
     };
     settings.phim.batch = 4;
-    // Short searches: repeating one needs no full search.
     settings.phim.iterations = 12;
     settings.phim.patience = 3;
-    let mut planned = 0;
-    for k in [1] {
-        let scene = dense(k);
-        let a = phim.plan(&scene, &sim, &settings).unwrap();
-        let b = phim.plan(&scene, &sim, &settings).unwrap();
-        assert_eq!(
-            (&a.actions, a.iterations, a.rollouts),
-            (&b.actions, b.iterations, b.rollouts)
-        );
-        if !a.actions.is_empty() {
-            let p = a
-                .probability
-                .expect("under noise the plan has a probability");
-            assert!((0.0..=1.0).contains(&p));
-            planned += 1;
-        }
-    }
-    assert!(planned > 0, "no plan to give a probability");
+    // Short searches on one dense scene: repeating one needs no full search.
+    let scene = dense(1);
+    let a = phim.plan(&scene, &sim, &settings).unwrap();
+    let b = phim.plan(&scene, &sim, &settings).unwrap();
+    assert_eq!(
+        (&a.actions, a.iterations, a.rollouts),
+        (&b.actions, b.iterations, b.rollouts)
+    );
+    assert!(!a.actions.is_empty(), "no plan to give a probability");
+    let p = a
+        .probability
+        .expect("under noise the plan has a probability");
+    assert!((0.0..=1.0).contains(&p));
 }
