@@ -49,6 +49,17 @@ pub fn arm_clearance(scene: &Scene, tip: DVec2, heading: DVec2) -> f64 {
         - scene.arm.radius
 }
 
+/// The least [`arm_clearance`] at the in-shelf waypoints (x ≥ 0) of an arm
+/// path with `heading` (m; infinite for a path wholly outside): the waypoints
+/// outside the shelf are where the arm moves clear of the walls' ends.
+pub fn path_clearance(scene: &Scene, waypoints: &[DVec2], heading: DVec2) -> f64 {
+    waypoints
+        .iter()
+        .filter(|p| p.x >= 0.0)
+        .map(|&p| arm_clearance(scene, p, heading))
+        .fold(f64::INFINITY, f64::min)
+}
+
 /// Distance from point `p` to segment `ab`.
 pub fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
     let ab = b - a;

@@ -134,12 +134,7 @@ fn under_noise(name: &str, s: &Scene, file: &str, told: bool) -> (f64, Plan) {
 fn wall_clearance(s: &Scene, p: &Plan) -> f64 {
     p.actions
         .iter()
-        .flat_map(|a| {
-            a.waypoints
-                .iter()
-                .filter(|w| w.x >= 0.0)
-                .map(|&w| phpush::walls::arm_clearance(s, w, a.heading))
-        })
+        .map(|a| phpush::walls::path_clearance(s, &a.waypoints, a.heading))
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -174,17 +169,25 @@ fn rphis_plans_off_the_walls_where_phis_plus_touches_them() {
 fn phis_plus_told_of_noise_still_solves_what_it_solves_blind() {
     use rayon::prelude::*;
     // A plan that cannot keep the wall margin is still a plan: told of the
-    // noise, phis+ solves every scene of a sample of the suite that it
-    // solves blind (its fallback comes least close to a wall).
+    // noise, phis+ solves every scene it solves blind with a sweep flush
+    // against a wall, where only its fallback may be left. The scenes are
+    // those of every third scene of the suite (whose blind plans the jam
+    // check makes) that have such a plan.
     let sim = RapierSim::default();
-    let scenes: Vec<&Scene> = common::shared_suite().iter().step_by(18).collect();
-    let lost: Vec<String> = scenes
+    let every_third: Vec<usize> = (0..common::shared_suite().len()).step_by(3).collect();
+    let blind = common::suite_plans("phis+", &every_third);
+    let flush: Vec<(&Scene, &Plan)> = every_third
+        .iter()
+        .zip(blind)
+        .map(|(&k, p)| (&common::shared_suite()[k], p))
+        .filter(|(s, p)| p.status == Status::Solved && wall_clearance(s, p) < 0.002)
+        .collect();
+    assert!(flush.len() >= 5, "only {} flush plans", flush.len());
+    let lost: Vec<String> = flush
         .par_iter()
-        .filter_map(|s| {
-            let blind = common::suite_plan("phis+", &s.name);
+        .filter_map(|(s, _)| {
             let told = plan("phis+", s, &sim, &noisy(16));
-            (blind.status == Status::Solved && told.status != Status::Solved)
-                .then(|| s.name.clone())
+            (told.status != Status::Solved).then(|| s.name.clone())
         })
         .collect();
     assert!(lost.is_empty(), "told of the noise, phis+ lost {lost:?}");

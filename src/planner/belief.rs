@@ -63,16 +63,14 @@ impl Model {
     /// least close to a wall.
     pub fn exact_plus(s: &PlanSettings) -> Self {
         let n = s.uncertainty;
-        if n.is_exact() {
-            return Model {
-                clearance: s.clearance,
-                ..Self::exact()
-            };
-        }
         Model {
             clearance: s.clearance,
             margins_for: n,
-            wall: Margins::default().wall + MARGIN_SIGMAS * n.actuation,
+            wall: if n.is_exact() {
+                0.0
+            } else {
+                Margins::default().wall + MARGIN_SIGMAS * n.actuation
+            },
             ..Self::exact()
         }
     }
@@ -91,12 +89,7 @@ impl Model {
         }
         actions
             .into_iter()
-            .flat_map(|a| {
-                a.waypoints
-                    .iter()
-                    .filter(|p| p.x >= 0.0)
-                    .map(|&p| crate::walls::arm_clearance(scene, p, a.heading))
-            })
+            .map(|a| crate::walls::path_clearance(scene, &a.waypoints, a.heading))
             .fold(self.wall, f64::min)
     }
 

@@ -300,13 +300,9 @@ impl<'a> PhisSearch<'a> {
 
     /// [`Model::wall_clearance`] of the pushes on the way to node `n`.
     fn wall_clearance(&self, n: usize) -> f64 {
-        let mut actions = Vec::new();
-        let mut at = Some(n);
-        while let Some(k) = at {
-            actions.extend(self.nodes[k].action.as_ref());
-            at = self.nodes[k].parent;
-        }
-        self.model.wall_clearance(self.scene, actions)
+        let path = std::iter::successors(Some(n), |&k| self.nodes[k].parent)
+            .filter_map(|k| self.nodes[k].action.as_ref());
+        self.model.wall_clearance(self.scene, path)
     }
 
     /// A node below which no plan is wanted: past the fallback's depth, a
