@@ -6,11 +6,18 @@
 // `iterations` passes are done. Floor friction is implicit: a disc only moves
 // when something pushes it. src/sim/quasi_static.rs is the exact CPU copy.
 //
+// Two discs that did not overlap when the rollout began and have not moved
+// since do not overlap now, so only pairs with an awake disc are checked:
+// one that has moved, or that overlapped another at the start. `order` lists the
+// awake discs first, both parts in index order, so that sums run in the CPU
+// copy's order (the pairs skipped add nothing) and awake discs, which check
+// every pair, share as few SIMD vectors as possible.
+//
 // llvmpipe stops every loop of an invocation after 65,535 iterations in all,
 // with no error. So the kernel tallies, loop for loop, an upper bound of the
 // iterations each invocation has run, and a job that would pass `loop_limit`
-// stops with FLAG_LOOP_LIMIT for the host to rerun on the CPU copy. Keep the
-// tally in step with the loops.
+// stops with FLAG_LOOP_LIMIT at the start of a substep, for the host to go on
+// from there on the CPU copy. Keep the tally in step with the loops.
 
 override WG: u32 = 32u;
 const MAX_DISCS: u32 = 256u;
@@ -21,6 +28,7 @@ const FLAG_TOO_MANY: u32 = 8u;
 const FLAG_JAMMED: u32 = 16u;
 const FLAG_LOOP_LIMIT: u32 = 32u;
 const RELAX_TOL: f32 = 1e-5;
+const MASK_WORDS: u32 = MAX_DISCS / 32u;
 
 struct Params {
     n_jobs: u32,
@@ -53,6 +61,10 @@ struct JobResult {
     flags: u32,
     substeps: u32,
     executed: u32,
+    // Under FLAG_LOOP_LIMIT: the segment and substep to go on from, with
+    // the discs as they were when that substep began.
+    resume_wp: u32,
+    resume_step: u32,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -67,13 +79,28 @@ var<workgroup> corr: array<vec2<f32>, MAX_DISCS>;
 // Positions at the start of the substep, for the friction of every contact.
 var<workgroup> start: array<vec2<f32>, MAX_DISCS>;
 var<workgroup> changed: atomic<u32>;
-var<workgroup> any_changed: u32;
-// −1 when a disc moved this substep, else the smallest disc–arm gap.
-var<workgroup> signal: f32;
 var<workgroup> gap_bits: atomic<u32>;
 // The deepest overlap left after a contact solve, as f32 bits (like gap_bits).
 var<workgroup> depth_bits: atomic<u32>;
 var<workgroup> residual_depth: f32;
+// Which discs are awake, a bit each, and how many.
+var<workgroup> awake: array<atomic<u32>, MASK_WORDS>;
+var<workgroup> awake_count: atomic<u32>;
+// Disc indices, the awake first; `ordered` awake discs when last built.
+var<workgroup> order: array<u32, MAX_DISCS>;
+var<workgroup> ordered: u32;
+
+// What invocation 0 tells the workgroup after each phase.
+struct Sync {
+    // −1 when a disc moved this substep, else the smallest disc–arm gap.
+    signal: f32,
+    changed: u32,
+    // Awake discs at the head of `order`.
+    awake: u32,
+    // Whether `order` was rebuilt (its loop counts towards the tally).
+    built: u32,
+}
+var<workgroup> sync_state: Sync;
 
 // Bits of the largest finite f32: the identity of the gap minimum. Positive
 // floats order like their bit patterns, so atomicMin on the bits is a float min.
@@ -169,12 +196,74 @@ fn arm_hits_wall(tail: vec2<f32>, tip: vec2<f32>, job: JobDesc) -> bool {
     return m < job.arm_radius;
 }
 
-// The Jacobi correction of disc i: half of every overlap, away from the other
-// disc, and half of the pair's tangential slip this substep, up to friction × depth.
-fn correction(i: u32, n: u32, r: f32) -> vec2<f32> {
+fn wake(i: u32) {
+    let bit = 1u << (i & 31u);
+    if ((atomicOr(&awake[i >> 5u], bit) & bit) == 0u) {
+        atomicAdd(&awake_count, 1u);
+    }
+}
+
+fn is_awake(i: u32) -> bool {
+    return (atomicLoad(&awake[i >> 5u]) & (1u << (i & 31u))) != 0u;
+}
+
+// Invocation 0 only: rebuilds `order` if a disc woke since it was last
+// built; true if it did. Its loop runs n + 1 times.
+fn refresh_order(n: u32) -> bool {
+    let m = atomicLoad(&awake_count);
+    if (m == ordered) {
+        return false;
+    }
+    var a = 0u;
+    var s = m;
+    for (var i = 0u; i < n; i += 1u) {
+        if (is_awake(i)) {
+            order[a] = i;
+            a += 1u;
+        } else {
+            order[s] = i;
+            s += 1u;
+        }
+    }
+    ordered = m;
+    return true;
+}
+
+// Whether disc i overlaps another (the contact test of `correction`).
+fn overlaps_any(i: u32, n: u32, r: f32) -> bool {
+    var hit = false;
+    for (var q = 0u; q < n; q += 1u) {
+        let d = pos[i] - pos[q];
+        // A little wide: waking a disc too many is harmless.
+        hit = hit || (q != i && dot(d, d) < 4.0 * r * r * (1.0 + 1e-4));
+    }
+    return hit;
+}
+
+// The other disc of the t-th pair checked for the disc at order[k]: every
+// disc for an awake one, the m awake ones for one asleep.
+fn partner(k: u32, m: u32, t: u32) -> u32 {
+    if (k < m) {
+        return t;
+    }
+    return order[t];
+}
+
+// Pairs checked for the disc at order[k].
+fn partners(k: u32, m: u32, n: u32) -> u32 {
+    return select(m, n, k < m);
+}
+
+// The Jacobi correction of disc order[k]: half of every overlap, away from
+// the other disc, and half of the pair's tangential slip this substep, up to
+// friction × depth.
+fn correction(k: u32, m: u32, n: u32, r: f32) -> vec2<f32> {
+    let i = order[k];
     let p = pos[i];
     var c = vec2<f32>(0.0, 0.0);
-    for (var q = 0u; q < n; q += 1u) {
+    let np = partners(k, m, n);
+    for (var t = 0u; t < np; t += 1u) {
+        let q = partner(k, m, t);
         let d = p - pos[q];
         let l2 = dot(d, d);
         if (q != i && l2 < 4.0 * r * r) {
@@ -184,10 +273,10 @@ fn correction(i: u32, n: u32, r: f32) -> vec2<f32> {
                 let nrm = d / l;
                 c += nrm * (depth * 0.5);
                 let rel = (p - start[i]) - (pos[q] - start[q]);
-                let t = rel - nrm * dot(rel, nrm);
-                let tl = length(t);
-                if (tl > 1e-9) {
-                    c -= t * (0.5 * min(params.arm_friction * depth / tl, 1.0));
+                let slip = rel - nrm * dot(rel, nrm);
+                let sl = length(slip);
+                if (sl > 1e-9) {
+                    c -= slip * (0.5 * min(params.arm_friction * depth / sl, 1.0));
                 }
             } else if (i < q) {
                 c += vec2<f32>(0.0, -r);
@@ -199,28 +288,45 @@ fn correction(i: u32, n: u32, r: f32) -> vec2<f32> {
     return c;
 }
 
-// Applies disc i's correction, then the arm and the walls; true if it moved.
+// Applies disc i's correction, then the arm and the walls; true if it moved
+// past the relaxation's tolerance. Any motion at all wakes it.
 fn apply(i: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, job: JobDesc) -> bool {
     let old = pos[i];
     let p = inside_walls(pushed_by_arm(old + corr[i], start[i], tail, tip, reach, heading, motion), job);
     pos[i] = p;
+    if (any(p != old)) {
+        wake(i);
+    }
     return length(p - old) > RELAX_TOL;
 }
 
-// How deep disc i still is into the arm, a wall or another disc (0 if nowhere).
-fn residual(i: u32, n: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, job: JobDesc) -> f32 {
+// How deep disc order[k] still is into the arm, a wall or another disc (0 if
+// nowhere). Two discs asleep do not overlap, so their pair adds nothing.
+fn residual(k: u32, m: u32, n: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, job: JobDesc) -> f32 {
+    let i = order[k];
     let p = pos[i];
     let r = job.radius;
     var d = max(-arm_gap(p, tail, tip, reach), 0.0);
     if (p.x >= 0.0) {
         d = max(d, max(max(r - p.y, p.y - (job.width - r)), p.x - (job.depth - r)));
     }
-    for (var q = 0u; q < n; q += 1u) {
+    let np = partners(k, m, n);
+    for (var t = 0u; t < np; t += 1u) {
+        let q = partner(k, m, t);
         if (q != i) {
             d = max(d, 2.0 * r - length(p - pos[q]));
         }
     }
     return d;
+}
+
+// Loops an invocation runs over its discs of `order` in a pair phase
+// (`correction` or `residual`), m discs awake: the outer loop, then n + 1
+// for each awake disc and m + 1 for each asleep. The awake come first, so
+// no invocation holds more than ceil(m / WG) of them.
+fn pair_loops(per_lane: u32, m: u32, n: u32) -> u32 {
+    let am = min((m + WG - 1u) / WG, per_lane);
+    return per_lane + 1u + am * (n + 1u) + (per_lane - am) * (m + 1u);
 }
 
 fn over_budget(loops: u32) -> bool {
@@ -241,7 +347,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     let job = jobs[j];
     if (job.n_discs > MAX_DISCS) {
         if (lid == 0u) {
-            results[j] = JobResult(FLAG_TOO_MANY, 0u, 0u);
+            results[j] = JobResult(FLAG_TOO_MANY, 0u, 0u, 0u, 0u);
         }
         return;
     }
@@ -255,21 +361,42 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     if (lid == 0u) {
         atomicStore(&gap_bits, FAR_BITS);
         atomicStore(&depth_bits, 0u);
+        ordered = 0xffffffffu;
     }
     workgroupBarrier();
+    for (var i = lid; i < n; i += WG) {
+        if (overlaps_any(i, n, r)) {
+            wake(i);
+        }
+    }
+    workgroupBarrier();
+    if (lid == 0u) {
+        refresh_order(n);
+        sync_state.awake = ordered;
+    }
+    var m = workgroupUniformLoad(&sync_state).awake;
 
     var flags = 0u;
     var substeps = 0u;
     var executed = 0u;
     // FLAG_JAMMED or FLAG_LOOP_LIMIT once the rollout must stop.
     var halt = 0u;
+    // Where a FLAG_LOOP_LIMIT stop goes on from, and whether it came within
+    // a substep (the discs go back to `start`, that substep is not counted).
+    var resume_wp = 0u;
+    var resume_step = 0u;
+    var rollback = false;
     // The tally: each loop counts its iterations plus the one that exits it.
     let per_lane = (n + WG - 1u) / WG;
-    let pass_cost = 3u + per_lane * (n + 3u);
-    let residual_cost = 1u + per_lane * (n + 2u);
+    // A relaxation pass: its own iteration, the pair loops and the apply loop.
+    let pass_base = 2u + per_lane;
+    let build_cost = n + 1u;
+    let worst_pass = pass_base + pair_loops(per_lane, n, n) + build_cost;
+    let worst_residual = pair_loops(per_lane, n, n);
     // The disc stores at the end and the exit of the waypoint loop.
     let reserve = 3u + per_lane;
-    var loops = per_lane + 1u;
+    // The loads, the start's overlap test and the first build of `order`.
+    var loops = 2u * (per_lane + 1u) + per_lane * (n + 1u) + build_cost;
     for (var k = 0u; k + 1u < job.n_wp && halt == 0u; k += 1u) {
         // This iteration and the exit of its substep loop.
         loops += 2u;
@@ -294,8 +421,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             if (s > steps) {
                 break;
             }
-            if (over_budget(loops + 2u + per_lane + pass_cost + residual_cost + reserve)) {
+            if (over_budget(loops + 2u + per_lane + build_cost + worst_pass + worst_residual + reserve)) {
                 halt = FLAG_LOOP_LIMIT;
+                resume_wp = k;
+                resume_step = s;
                 break;
             }
             loops += 2u + per_lane;
@@ -309,6 +438,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 let p = inside_walls(pushed_by_arm(pos[i], pos[i], tail, tip, reach, heading, motion), job);
                 if (any(p != pos[i])) {
                     atomicOr(&changed, 1u);
+                    wake(i);
                 }
                 atomicMin(&gap_bits, bitcast<u32>(max(arm_gap(p, tail, tip, reach), 0.0)));
                 pos[i] = p;
@@ -316,9 +446,14 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             workgroupBarrier();
             if (lid == 0u) {
                 let gap = bitcast<f32>(atomicExchange(&gap_bits, FAR_BITS));
-                signal = select(gap, -1.0, atomicExchange(&changed, 0u) != 0u);
+                sync_state.signal = select(gap, -1.0, atomicExchange(&changed, 0u) != 0u);
+                sync_state.built = u32(refresh_order(n));
+                sync_state.awake = ordered;
             }
-            let sig = workgroupUniformLoad(&signal);
+            let st = workgroupUniformLoad(&sync_state);
+            loops += st.built * build_cost;
+            m = st.awake;
+            let sig = st.signal;
             if (sig > 0.0) {
                 // Nothing touches the arm. (A disc the arm overlaps but could
                 // not move, pinned to a wall, gives 0 and goes on to the
@@ -338,13 +473,19 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             var it = 0u;
             var before = 3.4e38;
             loop {
-                if (over_budget(loops + pass_cost + residual_cost + reserve)) {
+                let pass_cost = pass_base + pair_loops(per_lane, m, n);
+                if (over_budget(loops + pass_cost + build_cost + worst_residual + reserve)) {
                     halt = FLAG_LOOP_LIMIT;
+                    resume_wp = k;
+                    resume_step = s;
+                    rollback = true;
+                    substeps -= 1u;
+                    executed -= 1u;
                     break;
                 }
                 loops += pass_cost;
-                for (var i = lid; i < n; i += WG) {
-                    corr[i] = correction(i, n, r);
+                for (var k = lid; k < n; k += WG) {
+                    corr[order[k]] = correction(k, m, n, r);
                 }
                 workgroupBarrier();
                 for (var i = lid; i < n; i += WG) {
@@ -354,16 +495,21 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 }
                 workgroupBarrier();
                 if (lid == 0u) {
-                    any_changed = atomicExchange(&changed, 0u);
+                    sync_state.changed = atomicExchange(&changed, 0u);
+                    sync_state.built = u32(refresh_order(n));
+                    sync_state.awake = ordered;
                 }
-                let settled = workgroupUniformLoad(&any_changed) == 0u;
+                let sp = workgroupUniformLoad(&sync_state);
+                loops += sp.built * build_cost;
+                m = sp.awake;
+                let settled = sp.changed == 0u;
                 it += 1u;
                 if (it < params.iterations && !settled) {
                     continue;
                 }
-                loops += residual_cost;
-                for (var i = lid; i < n; i += WG) {
-                    atomicMax(&depth_bits, bitcast<u32>(residual(i, n, tail, tip, reach, job)));
+                loops += pair_loops(per_lane, m, n);
+                for (var k = lid; k < n; k += WG) {
+                    atomicMax(&depth_bits, bitcast<u32>(residual(k, m, n, tail, tip, reach, job)));
                 }
                 workgroupBarrier();
                 if (lid == 0u) {
@@ -387,7 +533,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     }
 
     for (var i = lid; i < n; i += WG) {
-        let p = pos[i];
+        let p = select(pos[i], start[i], rollback);
         discs_out[job.disc_offset + i] = p;
         if (!finite(p)) {
             atomicOr(&changed, FLAG_NON_FINITE);
@@ -397,7 +543,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     }
     workgroupBarrier();
     if (lid == 0u) {
-        results[j] = JobResult(flags | halt | atomicLoad(&changed), substeps, executed);
+        results[j] = JobResult(flags | halt | atomicLoad(&changed), substeps, executed, resume_wp, resume_step);
         atomicStore(&changed, 0u);
     }
 }

@@ -434,6 +434,44 @@ fn kernel_matches_the_exact_cpu_copy_on_odd_scenes() {
     assert!(worst <= 1e-4, "worst difference {worst} m");
 }
 
+/// Jobs the kernel stops at llvmpipe's loop limit go on from that substep
+/// on the CPU copy; the whole rollout must come out as the copy's own, to
+/// the bit and the substep. Dense-tier pushes reach the limit.
+#[test]
+fn rollouts_stopped_at_the_loop_limit_go_on_exactly() {
+    let _serial = serial();
+    let Some(gpu) = gpu() else { return };
+    let files = phpush::scene::scene_files(&[std::path::PathBuf::from("scenes/dense")]).unwrap();
+    let scenes: Vec<Scene> = files
+        .iter()
+        .step_by(5)
+        .map(|f| phpush::scene::load_scene(f).unwrap())
+        .collect();
+    let candidates = phpush::planner::root_candidates(&scenes);
+    let jobs = jobs_of(&candidates);
+    let want = QuasiStaticSim::default().run(&jobs).unwrap();
+    let before = gpu.loop_limit_reruns();
+    let got = gpu.run(&jobs).unwrap();
+    let stopped = gpu.loop_limit_reruns() - before;
+    println!(
+        "{} dense-tier jobs on {}: {} stopped at the loop limit and went on on the CPU",
+        jobs.len(),
+        gpu.info().adapter,
+        stopped
+    );
+    if gpu.device_type() == wgpu::DeviceType::Cpu {
+        assert!(stopped > 0, "no job reached the loop limit");
+    }
+    for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+        assert_eq!(g.end, w.end, "job {k}: end state");
+        assert_eq!(
+            (g.substeps, g.executed_substeps, g.jammed),
+            (w.substeps, w.executed_substeps, w.jammed),
+            "job {k}: substeps and jam"
+        );
+    }
+}
+
 /// A seeded shelf of 60 obstacles in front of a deep target: PHIS+ needs
 /// about a second of lavapipe to search it through.
 fn dense_scene() -> Scene {

@@ -23,6 +23,22 @@ pub struct QuasiStaticSim {
     pub params: PhysicsParams,
 }
 
+/// Where a rollout goes on from: the kernel's stop at llvmpipe's loop limit,
+/// at the start of a substep.
+#[derive(Clone, Debug)]
+pub struct Resume {
+    /// The discs (target first) as that substep began.
+    pub discs: Vec<Vec2>,
+    /// The path segment it is on (waypoint index of its start).
+    pub segment: usize,
+    /// The substep of that segment to run next, from 1.
+    pub step: u32,
+    /// Substeps taken so far, the skipped ones included.
+    pub substeps: u64,
+    /// Substeps computed so far.
+    pub executed: u64,
+}
+
 struct Geometry {
     r: f32,
     reach: f32,
@@ -48,6 +64,22 @@ impl QuasiStaticSim {
         job: &Job,
         deadline: Option<std::time::Instant>,
     ) -> Option<Outcome> {
+        self.run(job, None, deadline)
+    }
+
+    /// The rest of a rollout the kernel stopped at `from`: the same outcome
+    /// as the whole rollout here.
+    pub fn resume(&self, job: &Job, from: Resume) -> Outcome {
+        self.run(job, Some(from), None)
+            .unwrap_or_else(|| Outcome::from_states(job, job.start.clone(), 0))
+    }
+
+    fn run(
+        &self,
+        job: &Job,
+        from: Option<Resume>,
+        deadline: Option<std::time::Instant>,
+    ) -> Option<Outcome> {
         let s = job.scene;
         let g = Geometry {
             r: s.object_radius as f32,
@@ -59,17 +91,21 @@ impl QuasiStaticSim {
             friction: self.params.contact_friction as f32,
         };
         let out_x = outside_x(s) as f32;
-        let mut pos: Vec<Vec2> = std::iter::once(&job.start.target)
-            .chain(&job.start.obstacles)
-            .map(|p| p.as_vec2())
-            .collect();
+        let (mut pos, segment, first_step, mut substeps, mut executed) = match from {
+            Some(r) => (r.discs, r.segment, r.step, r.substeps, r.executed),
+            None => {
+                let discs = std::iter::once(&job.start.target)
+                    .chain(&job.start.obstacles)
+                    .map(|p| p.as_vec2())
+                    .collect();
+                (discs, 0, 1, 0, 0)
+            }
+        };
         let mut corr = vec![Vec2::ZERO; pos.len()];
         let mut start = pos.clone();
         let path: Vec<Vec2> = job.path.iter().map(|p| p.as_vec2()).collect();
-        let mut substeps = 0u64;
-        let mut executed = 0u64;
         let mut jammed = false;
-        'path: for w in path.windows(2) {
+        'path: for (wi, w) in path.windows(2).enumerate().skip(segment) {
             let (a, b) = (w[0], w[1]);
             let seg = b - a;
             let len = seg.length();
@@ -80,7 +116,7 @@ impl QuasiStaticSim {
                 steps = 1;
             }
             let step_len = len / steps as f32;
-            let mut k = 1;
+            let mut k = if wi == segment { first_step } else { 1 };
             while k <= steps {
                 let tip = a + seg * (k as f32 / steps as f32);
                 let tail = tip - g.heading * g.arm_len;

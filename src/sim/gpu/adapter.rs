@@ -24,12 +24,13 @@ fn adapters() -> Vec<wgpu::Adapter> {
 
 /// Invocations per workgroup. A GPU wants a whole warp. llvmpipe runs a
 /// workgroup as 8-wide SIMD vectors and switches between them at every
-/// barrier, so small workgroups suit it; 16 measured fastest. Fewer would put
-/// more discs on each invocation and spend llvmpipe's loop budget sooner
+/// barrier, so one vector suits it best (BENCHMARKS.md, "Simulator
+/// throughput": 8 against 16 and 32). Fewer would leave lanes idle and put
+/// more discs on each invocation, spending llvmpipe's loop budget sooner
 /// ([`super::LLVMPIPE_LOOP_LIMIT`]).
 pub fn workgroup_size(t: wgpu::DeviceType) -> u32 {
     match t {
-        wgpu::DeviceType::Cpu => 16,
+        wgpu::DeviceType::Cpu => 8,
         _ => 32,
     }
 }

@@ -297,19 +297,26 @@ impl GpuSim {
             .zip(&packed.jobs)
             .zip(&results)
             .map(|((job, gj), res)| {
+                let d = &discs[gj.disc_offset as usize..(gj.disc_offset + gj.n_discs) as usize];
                 if res.flags & flags::LOOP_LIMIT != 0 {
                     if self.loop_limit_reruns.fetch_add(1, Ordering::Relaxed) == 0 {
                         crate::log::note(
                             "gpu",
-                            "a job reached llvmpipe's loop limit; such jobs rerun on the CPU copy of the kernel (said once)",
+                            "a job reached llvmpipe's loop limit; such jobs go on from there on the CPU copy of the kernel (said once)",
                         );
                     }
                     let cpu = crate::sim::QuasiStaticSim {
                         params: self.params,
                     };
-                    return cpu.rollout(job);
+                    let from = crate::sim::quasi_static::Resume {
+                        discs: d.iter().map(|p| glam::Vec2::new(p[0], p[1])).collect(),
+                        segment: res.resume_wp as usize,
+                        step: res.resume_step,
+                        substeps: res.substeps as u64,
+                        executed: res.executed as u64,
+                    };
+                    return cpu.resume(job, from);
                 }
-                let d = &discs[gj.disc_offset as usize..(gj.disc_offset + gj.n_discs) as usize];
                 let v = |p: &[f32; 2]| DVec2::new(p[0] as f64, p[1] as f64);
                 let end = Config {
                     target: v(&d[0]),

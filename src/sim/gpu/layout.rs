@@ -66,6 +66,11 @@ pub struct GpuResult {
     pub substeps: u32,
     /// Substeps it computed.
     pub executed: u32,
+    /// Under [`flags::LOOP_LIMIT`], the path segment to go on from.
+    pub resume_wp: u32,
+    /// Under [`flags::LOOP_LIMIT`], the substep of that segment to go on
+    /// from; the discs are as that substep began.
+    pub resume_step: u32,
 }
 
 /// Kernel flag bits.
