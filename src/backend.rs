@@ -176,6 +176,10 @@ impl Simulator for Fallback {
         self.gpu.info()
     }
 
+    fn device_split(&self) -> Option<crate::sim::DeviceSplit> {
+        self.gpu.device_split()
+    }
+
     fn run_within(
         &self,
         jobs: &[Job],

@@ -461,6 +461,8 @@ fn rollouts_stopped_at_the_loop_limit_go_on_exactly() {
     );
     if gpu.device_type() == wgpu::DeviceType::Cpu {
         assert!(stopped > 0, "no job reached the loop limit");
+        let split = phpush::sim::Simulator::device_split(&gpu).unwrap();
+        assert!(split.device > 0 && split.cpu_copy > 0, "{split:?}");
     }
     for (k, (g, w)) in got.iter().zip(&want).enumerate() {
         assert_eq!(g.end, w.end, "job {k}: end state");

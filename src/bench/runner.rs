@@ -79,6 +79,8 @@ pub struct Stages {
     pub lockstep: Duration,
     /// The lock-step searches' simulator batches.
     pub lockstep_sim: LockstepStats,
+    /// Where the GPU backend's computed substeps ran, device or CPU copy.
+    pub device_split: Option<crate::sim::DeviceSplit>,
     /// Other planning, and execution.
     pub pairs: Duration,
     /// The whole run (set by the caller).
@@ -106,6 +108,13 @@ impl std::fmt::Display for Stages {
                 s.batches,
                 s.rollouts,
                 s.simulator_time.as_secs_f64()
+            )?;
+        }
+        if let Some(d) = self.device_split.filter(|d| d.cpu_copy > 0) {
+            write!(
+                f,
+                "; {:.1}% of the kernel's computed substeps ran on its CPU copy",
+                100.0 * d.cpu_copy as f64 / (d.device + d.cpu_copy) as f64
             )?;
         }
         Ok(())
@@ -195,6 +204,7 @@ pub fn run(
         runner.waves(level, &lockstep, settings.wave, &mut stages)?;
         runner.pairs(level, &single, &mut stages)?;
     }
+    stages.device_split = backend.sim.device_split();
     let fresh = runner.sink.fresh.into_inner().unwrap_or_default();
     let resumed = lines.len();
     let ran = fresh.len();

@@ -72,6 +72,8 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         backend.info.reason
     );
     let warm = backend.sim.run(&jobs)?;
+    // Where one batch's computed substeps ran (the device split is cumulative).
+    let split = backend.sim.device_split();
     let substeps: u64 = warm.iter().map(|o| o.substeps).sum();
     let executed: u64 = warm.iter().map(|o| o.executed_substeps).sum();
     let mut times = Vec::with_capacity(a.repeat);
@@ -92,7 +94,15 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         "substeps_per_s": substeps as f64 / seconds,
         "executed_substeps": executed,
         "executed_substeps_per_s": executed as f64 / seconds,
+        "executed_substeps_on_cpu_copy": split.map(|s| s.cpu_copy),
     });
+    if let Some(s) = split.filter(|s| s.cpu_copy > 0) {
+        say!(
+            "bench-sim",
+            "{:.1}% of the computed substeps ran on the CPU copy of the kernel (jobs too big for a workgroup, or stopped at the driver's loop limit)",
+            100.0 * s.cpu_copy as f64 / (s.device + s.cpu_copy).max(1) as f64
+        );
+    }
     if a.json {
         super::print_json(&doc);
     } else {

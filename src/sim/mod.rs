@@ -294,6 +294,16 @@ impl EvaluatorChoice {
     }
 }
 
+/// Where a device backend's computed substeps ran.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct DeviceSplit {
+    /// Computed on the device.
+    pub device: u64,
+    /// Computed on the CPU copy: jobs too big for the device, and the rest
+    /// of those it stopped at a driver's loop limit.
+    pub cpu_copy: u64,
+}
+
 /// Which backend runs, on which adapter, and why it was chosen.
 #[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct BackendInfo {
@@ -309,6 +319,12 @@ pub struct BackendInfo {
 pub trait Simulator: Send + Sync {
     /// Which backend this is.
     fn info(&self) -> BackendInfo;
+    /// Substeps computed so far on the device, and on a CPU copy of its
+    /// model where the device could not finish a job; `None` for a backend
+    /// with no device.
+    fn device_split(&self) -> Option<DeviceSplit> {
+        None
+    }
     /// Runs every job; the outcomes are in job order.
     fn run(&self, jobs: &[Job]) -> Result<Vec<Outcome>>;
 

@@ -1,6 +1,6 @@
 use std::sync::Arc;
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use glam::DVec2;
 use rayon::prelude::*;
@@ -36,6 +36,9 @@ pub struct GpuSim {
     said_offloaded: AtomicBool,
     /// Jobs the kernel stopped at llvmpipe's loop limit and the CPU copy reran.
     loop_limit_reruns: std::sync::atomic::AtomicUsize,
+    /// Computed substeps on the device and on the CPU copy.
+    on_device: AtomicU64,
+    on_cpu_copy: AtomicU64,
     /// Seconds and jobs of every batch so far, to cut a batch that would
     /// run past a deadline. Jobs differ a lot, so the average is over all.
     timing: Mutex<(f64, u64)>,
@@ -123,6 +126,8 @@ impl GpuSim {
             lost,
             said_offloaded: AtomicBool::new(false),
             loop_limit_reruns: std::sync::atomic::AtomicUsize::new(0),
+            on_device: AtomicU64::new(0),
+            on_cpu_copy: AtomicU64::new(0),
             timing: Mutex::new((0.0, 0)),
             max_jobs: std::sync::atomic::AtomicUsize::new(usize::MAX),
             device: Mutex::new(Device {
@@ -149,7 +154,7 @@ impl GpuSim {
     }
 
     /// How many jobs so far the kernel stopped at llvmpipe's loop limit (their
-    /// extra jam-telling passes ran long); the CPU copy reran them.
+    /// extra jam-telling passes ran long); the CPU copy went on with them.
     pub fn loop_limit_reruns(&self) -> usize {
         self.loop_limit_reruns.load(Ordering::Relaxed)
     }
@@ -315,8 +320,15 @@ impl GpuSim {
                         substeps: res.substeps as u64,
                         executed: res.executed as u64,
                     };
-                    return cpu.resume(job, from);
+                    let out = cpu.resume(job, from);
+                    self.on_device.fetch_add(res.executed as u64, Ordering::Relaxed);
+                    self.on_cpu_copy.fetch_add(
+                        out.executed_substeps - res.executed as u64,
+                        Ordering::Relaxed,
+                    );
+                    return out;
                 }
+                self.on_device.fetch_add(res.executed as u64, Ordering::Relaxed);
                 let v = |p: &[f32; 2]| DVec2::new(p[0] as f64, p[1] as f64);
                 let end = Config {
                     target: v(&d[0]),
@@ -329,6 +341,11 @@ impl GpuSim {
                 out
             })
             .collect())
+    }
+
+    fn count_on_cpu_copy<'o>(&self, outs: impl Iterator<Item = &'o Outcome>) {
+        let n: u64 = outs.map(|o| o.executed_substeps).sum();
+        self.on_cpu_copy.fetch_add(n, Ordering::Relaxed);
     }
 
     /// Says once that `big` of `total` jobs run on the CPU copy.
@@ -367,6 +384,7 @@ impl GpuSim {
             params: self.params,
         };
         let done: Vec<Outcome> = big.par_iter().map(|&i| cpu.rollout(&jobs[i])).collect();
+        self.count_on_cpu_copy(done.iter());
         for (i, o) in big.into_iter().zip(done) {
             out[i] = Some(o);
         }
@@ -377,6 +395,13 @@ impl GpuSim {
 impl Simulator for GpuSim {
     fn info(&self) -> BackendInfo {
         self.info.clone()
+    }
+
+    fn device_split(&self) -> Option<crate::sim::DeviceSplit> {
+        Some(crate::sim::DeviceSplit {
+            device: self.on_device.load(Ordering::Relaxed),
+            cpu_copy: self.on_cpu_copy.load(Ordering::Relaxed),
+        })
     }
 
     /// A PHIS layer stays one dispatch unless the average time per job says
@@ -403,6 +428,7 @@ impl Simulator for GpuSim {
                 .par_iter()
                 .map(|&i| cpu.rollout_until(&jobs[i], Some(deadline)))
                 .collect();
+            self.count_on_cpu_copy(on_cpu.iter().flatten());
             let mut out = vec![None; jobs.len()];
             for (i, o) in small.into_iter().zip(on_device) {
                 out[i] = o;
