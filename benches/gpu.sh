@@ -42,10 +42,13 @@ if "$BIN" bench-sim --backend auto --batch 1 --repeat 1 --json 2>/dev/null | gre
   done
 fi
 
+# The 121-scene suite the paper's comparisons run on (the dense tier is its own).
+SUITE="scenes/fig1 scenes/papallas scenes/simple scenes/random"
 suite() { # label threads planners backend
   local s e
   s=$(date +%s.%N)
-  if RAYON_NUM_THREADS=$2 timeout "$T" "$BIN" bench scenes --planners "$3" --backend "$4" --jobs "$2" \
+  # shellcheck disable=SC2086
+  if RAYON_NUM_THREADS=$2 timeout "$T" "$BIN" bench $SUITE --planners "$3" --backend "$4" --jobs "$2" \
     --out "$RES/suite.jsonl" >/dev/null 2>"$RES/suite.err"; then
     e=$(date +%s.%N)
     python3 -c "import json,sys; print(json.dumps({'label': sys.argv[1], 'planners': sys.argv[2], 'wall': $e - $s, 'stages': sys.argv[3]}))" \

@@ -113,7 +113,7 @@ impl std::fmt::Display for Stages {
         if let Some(d) = self.device_split.filter(|d| d.cpu_copy > 0) {
             write!(
                 f,
-                "; {:.1}% of the kernel's computed substeps ran on its CPU copy",
+                "; {:.2}% of the kernel's computed substeps ran on its CPU copy",
                 100.0 * d.cpu_copy as f64 / (d.device + d.cpu_copy) as f64
             )?;
         }
