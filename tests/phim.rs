@@ -133,3 +133,37 @@ fn a_fixed_seed_and_batch_give_the_same_plan_and_noise_gives_a_probability() {
         .expect("under noise the plan has a probability");
     assert!((0.0..=1.0).contains(&p));
 }
+
+/// Under its model noise PHIM also replays its best plans with one push left
+/// out. Where that drops a push, the shorter plan must still be what the
+/// search says: its recorded states are its own replay on the reference
+/// physics, and it reaches the goal there.
+#[test]
+fn plans_shortened_at_validation_replay_to_their_recorded_states() {
+    let sim = RapierSim::default();
+    let mut short = PlanSettings::default();
+    short.phim.iterations = 8;
+    short.phim.patience = 2;
+    let mut long = short;
+    long.phim.shorten = false;
+    let (mut fewer, mut pushes) = (0, (0, 0));
+    for k in [20, 43] {
+        let scene = dense(k);
+        let (with, states) = search(&scene, short, &sim);
+        let (without, _) = search(&scene, long, &sim);
+        pushes.0 += with.actions.len();
+        pushes.1 += without.actions.len();
+        fewer += usize::from(with.actions.len() < without.actions.len());
+        let states = states.expect("a plan");
+        assert_eq!(states.len(), with.actions.len(), "dense-{k:03}");
+        let run = execute(&scene, &with.actions, &sim, &ExecuteParams::default());
+        assert!(run.success, "dense-{k:03}: {:?}", run.failure);
+        for (i, (got, want)) in run.states.iter().zip(&states).enumerate() {
+            assert_eq!(got, want, "dense-{k:03} push {i}");
+        }
+    }
+    assert!(
+        fewer > 0 && pushes.0 < pushes.1,
+        "no plan got shorter: {pushes:?}"
+    );
+}

@@ -28,10 +28,11 @@ use crate::uncertainty::{NoiseSeeds, Stream};
 /// uncertainty the candidates also hold `rphis`'s sweeps with wider margins,
 /// and every rollout runs in its own particle (the child's push replayed
 /// from a noisy copy of its parent, with actuation noise), so a node's value
-/// estimates its chance of success; the best plans found are then replayed
-/// on [`PlanSettings::particles`] worlds each, the nominal one first, and
-/// the likeliest that works in the nominal world is returned (the fewest
-/// pushes within one particle of it), with its probability.
+/// estimates its chance of success; the best plans found, and their
+/// variants with one push left out ([`PhimParams::shorten`]), are then
+/// replayed on [`PlanSettings::particles`] worlds each, the nominal one
+/// first, and the likeliest that works in the nominal world is returned (the
+/// fewest pushes within one particle of it), with its probability.
 ///
 /// PHIM plans against at least [`PhimParams::model_noise`] even when no
 /// noise is given: its 2D model is not the world.
@@ -66,6 +67,9 @@ pub struct PhimParams {
     pub patience: usize,
     /// Plans replayed on every particle at the end, under uncertainty.
     pub validate: usize,
+    /// Whether those plans' variants with one push left out are replayed
+    /// too, so a push a later one makes needless is dropped.
+    pub shorten: bool,
     /// The least pose and actuation noise PHIM plans against (m): its own
     /// 2D model is not the world, so a plan that only works in the exact
     /// nominal is not wanted even when no noise is given. 0 plans the
@@ -85,6 +89,7 @@ impl Default for PhimParams {
             iterations: 48,
             patience: 6,
             validate: 8,
+            shorten: true,
             model_noise: 0.005,
         }
     }
@@ -288,6 +293,9 @@ struct Check {
     /// The nominal world, without noise.
     exact: bool,
     rng: rand_chacha::ChaCha8Rng,
+    /// The state after each push so far (kept in the nominal world only: a
+    /// shortened plan's recorded states are these).
+    states: Vec<Config>,
 }
 
 enum Phase {
@@ -876,14 +884,22 @@ impl<'a> PhimSearch<'a> {
         let mut order: Vec<usize> = (0..self.found.len()).collect();
         order.sort_by(|&a, &b| self.found[a].rank(&self.found[b]).then(a.cmp(&b)));
         order.truncate(self.params.validate.max(1));
+        // Each plan, and each of its one-push-shorter variants on the
+        // particles of the plan it comes from.
+        let mut plans: Vec<(usize, usize)> = order.iter().map(|&p| (p, p)).collect();
+        for &p in &order {
+            for v in self.shortened(p) {
+                plans.push((v, p));
+            }
+        }
         let k = self.settings.particles.max(1);
         let root = self.scene.config();
         let mut checks = Vec::new();
-        for &plan in &order {
+        for &(plan, draws) in &plans {
             for j in 0..k {
                 let mut rng = self
                     .seeds
-                    .rng(Stream::Particles, (1 << 40) + (plan * k + j) as u64);
+                    .rng(Stream::Particles, (1 << 40) + (draws * k + j) as u64);
                 // Particle 0 is the nominal world itself, pushed exactly.
                 let state = if j == 0 {
                     root.clone()
@@ -897,6 +913,7 @@ impl<'a> PhimSearch<'a> {
                     failed: false,
                     exact: j == 0,
                     rng,
+                    states: Vec::new(),
                 });
             }
         }
@@ -938,8 +955,50 @@ impl<'a> PhimSearch<'a> {
                     Transition::Failed(_) => c.failed = true,
                 },
             }
+            if c.exact {
+                c.states.push(c.state.clone());
+            }
         }
         self.phase = Phase::Validate(checks);
+    }
+
+    /// Adds to the plans found the variants of plan `p` with one push left
+    /// out, not found already, and returns their indices. A rollout's greedy
+    /// pushes can include one a later push makes needless; validation then
+    /// prefers the shorter plan at the same share. Their states and
+    /// clearance come from their replay in the nominal world.
+    fn shortened(&mut self, p: usize) -> Vec<usize> {
+        let actions = self.found[p].actions.clone();
+        if !self.params.shorten || actions.len() < 2 {
+            return Vec::new();
+        }
+        let home = home(self.scene);
+        let mut added = Vec::new();
+        for skip in 0..actions.len() {
+            let rest: Vec<Action> = actions
+                .iter()
+                .enumerate()
+                .filter(|&(i, _)| i != skip)
+                .map(|(_, a)| a.clone())
+                .collect();
+            if self.found.iter().any(|f| f.actions == rest) {
+                continue;
+            }
+            let mut at = home;
+            let mut cost = 0.0;
+            for a in &rest {
+                cost += a.path_length(at);
+                at = a.end(at);
+            }
+            self.found.push(Found {
+                actions: rest,
+                states: Vec::new(),
+                clear: false,
+                cost,
+            });
+            added.push(self.found.len() - 1);
+        }
+        added
     }
 
     /// The validated plan: of those that reach the goal in the nominal world
@@ -949,6 +1008,16 @@ impl<'a> PhimSearch<'a> {
     fn choose(&mut self, checks: Vec<Check>) {
         let mut share: HashMap<usize, (usize, usize)> = HashMap::new();
         let mut nominal = HashSet::new();
+        let clearance = self.settings.clearance;
+        let mut shortened = HashSet::new();
+        for c in checks.iter().filter(|c| c.exact) {
+            let f = &mut self.found[c.plan];
+            if f.states.is_empty() {
+                f.clear = clearance <= 0.0 || is_goal_with(self.scene, &c.state, clearance);
+                f.states = c.states.clone();
+                shortened.insert(c.plan);
+            }
+        }
         for c in &checks {
             let e = share.entry(c.plan).or_default();
             e.1 += 1;
@@ -964,6 +1033,8 @@ impl<'a> PhimSearch<'a> {
         if !nominal.is_empty() {
             share.retain(|p, _| nominal.contains(p));
         }
+        // A shortened plan must work in the nominal world.
+        share.retain(|p, _| !shortened.contains(p) || nominal.contains(p));
         let rate = |p: usize| {
             let (ok, n) = share[&p];
             ok as f64 / n as f64
