@@ -284,6 +284,15 @@ impl Found {
     }
 }
 
+/// A validated plan's particles: replayed, at the goal by the rule, and at
+/// the goal with Π(X) clear by the clearance.
+#[derive(Clone, Copy, Debug, Default)]
+struct Share {
+    particles: usize,
+    rule: usize,
+    clear: usize,
+}
+
 /// A plan replayed on one particle at the end.
 struct Check {
     plan: usize,
@@ -1001,13 +1010,13 @@ impl<'a> PhimSearch<'a> {
         added
     }
 
-    /// The validated plan: of those that reach the goal in the nominal world
-    /// (particle 0), and within one particle of the largest share at the
-    /// goal, the fewest pushes, then the clearance, then the shortest arm
-    /// path.
-    fn choose(&mut self, checks: Vec<Check>) {
-        let mut share: HashMap<usize, (usize, usize)> = HashMap::new();
-        let mut nominal = HashSet::new();
+    /// Each replayed plan's particles at the goal, the plans that reach it
+    /// in the nominal world, and the shortened plans (whose states and
+    /// clearance are set here, from their nominal replay).
+    fn tally(
+        &mut self,
+        checks: &[Check],
+    ) -> (HashMap<usize, Share>, HashSet<usize>, HashSet<usize>) {
         let clearance = self.settings.clearance;
         let mut shortened = HashSet::new();
         for c in checks.iter().filter(|c| c.exact) {
@@ -1018,16 +1027,34 @@ impl<'a> PhimSearch<'a> {
                 shortened.insert(c.plan);
             }
         }
-        for c in &checks {
+        let mut share: HashMap<usize, Share> = HashMap::new();
+        let mut nominal = HashSet::new();
+        for c in checks {
             let e = share.entry(c.plan).or_default();
-            e.1 += 1;
-            if !c.failed && is_goal_with(self.scene, &c.state, 0.0) {
-                e.0 += 1;
-                if c.exact {
-                    nominal.insert(c.plan);
-                }
+            e.particles += 1;
+            if c.failed || !is_goal_with(self.scene, &c.state, 0.0) {
+                continue;
+            }
+            e.rule += 1;
+            if c.exact {
+                nominal.insert(c.plan);
+            }
+            // An obstacle that the 2D model leaves at Π(X)'s edge is often
+            // left in it by the 3D world: the share that counts is the one
+            // clear by the clearance.
+            if clearance <= 0.0 || is_goal_with(self.scene, &c.state, clearance) {
+                e.clear += 1;
             }
         }
+        (share, nominal, shortened)
+    }
+
+    /// The validated plan: of those that reach the goal in the nominal world
+    /// (particle 0), and within one particle of the largest share at the
+    /// goal with Π(X) clear by the clearance, the fewest pushes, then the
+    /// clearance, then the shortest arm path.
+    fn choose(&mut self, checks: Vec<Check>) {
+        let (mut share, nominal, shortened) = self.tally(&checks);
         // A plan that fails in the nominal world is kept only when every
         // plan does.
         if !nominal.is_empty() {
@@ -1035,9 +1062,13 @@ impl<'a> PhimSearch<'a> {
         }
         // A shortened plan must work in the nominal world.
         share.retain(|p, _| !shortened.contains(p) || nominal.contains(p));
+        // Counted with the clearance unless no particle of any plan is
+        // clear by it.
+        let by_clearance = share.values().any(|s| s.clear > 0);
         let rate = |p: usize| {
-            let (ok, n) = share[&p];
-            ok as f64 / n as f64
+            let s = share[&p];
+            let ok = if by_clearance { s.clear } else { s.rule };
+            ok as f64 / s.particles as f64
         };
         let top = share.keys().map(|&p| rate(p)).fold(0.0, f64::max);
         // Within one particle of the likeliest, the fewest pushes, then the
@@ -1272,6 +1303,70 @@ mod tests {
         assert_eq!(search.descend(&mut closed), None);
     }
 
+    /// A plan of `pushes` pushes whose every particle ends with the
+    /// obstacle `off` beyond the rule's edge of Π(X).
+    fn replayed(search: &mut PhimSearch, pushes: usize, off: f64) -> Vec<Check> {
+        use rand::SeedableRng;
+        let s = search.scene;
+        let push = Action {
+            primitive: crate::planner::Primitive::Sweep,
+            radius: None,
+            objects: vec![0],
+            direction: None,
+            waypoints: vec![DVec2::new(-0.05, 0.3), DVec2::new(0.3, 0.3 + pushes as f64)],
+            heading: DVec2::X,
+        };
+        let mut end = s.config();
+        end.obstacles[0].y = 0.3 + s.corridor_half_width() + off;
+        search.found.push(Found {
+            actions: vec![push; pushes],
+            states: vec![end.clone(); pushes],
+            clear: false,
+            cost: pushes as f64,
+        });
+        let plan = search.found.len() - 1;
+        (0..search.settings.particles)
+            .map(|j| Check {
+                plan,
+                state: end.clone(),
+                step: pushes,
+                failed: false,
+                exact: j == 0,
+                rng: rand_chacha::ChaCha8Rng::seed_from_u64(j as u64),
+                states: vec![end.clone(); pushes],
+            })
+            .collect()
+    }
+
+    #[test]
+    fn validation_counts_the_particles_clear_by_the_clearance() {
+        let s = scene();
+        let choose = |clearance: f64| {
+            let settings = PlanSettings {
+                clearance,
+                ..PlanSettings::default()
+            };
+            let mut search = PhimSearch::new(&s, settings, false);
+            // One push that leaves the obstacle 2 mm past the rule's edge,
+            // and two that leave it 2 cm past.
+            let mut checks = replayed(&mut search, 1, 0.002);
+            checks.extend(replayed(&mut search, 2, 0.02));
+            search.choose(checks);
+            let chosen = search.chosen.map(|p| search.found[p].actions.len());
+            (chosen, search.probability)
+        };
+        assert_eq!(
+            choose(0.01),
+            (Some(2), Some(1.0)),
+            "only the wider one is clear by 1 cm"
+        );
+        assert_eq!(
+            choose(0.0),
+            (Some(1), Some(1.0)),
+            "by the rule both are, and one push is fewer"
+        );
+    }
+
     #[test]
     fn a_leaf_with_nothing_to_simulate_is_expanded_and_the_search_ends() {
         let s = scene();
@@ -1297,7 +1392,7 @@ mod tests {
         let mut an = Analysis::new(&s, &s.config(), &crate::analysis::TopologyParams::default());
         an.deaths = vec![0.05, 0.2];
         let at = |r: f64| Action {
-            primitive: super::super::Primitive::Sweep,
+            primitive: crate::planner::Primitive::Sweep,
             radius: Some(r),
             objects: vec![0],
             direction: None,
