@@ -57,6 +57,12 @@ pub struct Row {
     pub trials: Option<u64>,
     /// Mean pushes over the successes.
     pub mean_actions: Option<f64>,
+    /// Scenes of the folder that every planner of the table solved, at
+    /// this noise level and loop.
+    pub common_scenes: usize,
+    /// Mean pushes over those scenes: planners compared on the same
+    /// scenes, which `mean_actions` is not when one solves harder ones.
+    pub mean_actions_common: Option<f64>,
     /// Mean planning time (s).
     pub mean_planning_s: f64,
     /// Median planning time (s).
@@ -87,10 +93,41 @@ pub fn summarise(lines: &[SolveReport], planners: &[String]) -> Vec<Row> {
             .or_default()
             .push(l);
     }
+    let common = solved_by_all(&groups);
     groups
         .into_iter()
-        .map(|((folder, _, sigma, condition), g)| row(folder, sigma.0, condition, &g))
+        .map(|((folder, _, sigma, condition), g)| {
+            let both = &common[&(folder.clone(), condition.clone())];
+            let mut r = row(folder, sigma.0, condition, &g);
+            let actions = g
+                .iter()
+                .filter(|v| both.contains(v.scene.as_str()))
+                .map(|v| v.actions.len() as f64);
+            r.common_scenes = both.len();
+            r.mean_actions_common = mean(actions);
+            r
+        })
         .collect()
+}
+
+/// Per folder and condition, the scenes that every planner's group there
+/// solved.
+fn solved_by_all<'a>(
+    groups: &BTreeMap<(String, usize, Sigma, String), Vec<&'a SolveReport>>,
+) -> BTreeMap<(String, String), HashSet<&'a str>> {
+    let mut common: BTreeMap<(String, String), HashSet<&'a str>> = BTreeMap::new();
+    for ((folder, _, _, condition), g) in groups {
+        let solved: HashSet<&str> = g
+            .iter()
+            .filter(|v| v.success)
+            .map(|v| v.scene.as_str())
+            .collect();
+        common
+            .entry((folder.clone(), condition.clone()))
+            .and_modify(|c| c.retain(|s| solved.contains(s)))
+            .or_insert(solved);
+    }
+    common
 }
 
 fn row(folder: String, sigma: f64, condition: String, g: &[&SolveReport]) -> Row {
@@ -125,6 +162,8 @@ fn row(folder: String, sigma: f64, condition: String, g: &[&SolveReport]) -> Row
         scenes: g.len(),
         success_rate: ok.len() as f64 / n,
         mean_actions: mean(ok.iter().map(|v| v.actions.len() as f64)),
+        common_scenes: 0,
+        mean_actions_common: None,
         mean_planning_s: mean(plan.iter().copied()).unwrap_or(0.0),
         median_planning_s: plan.get(plan.len() / 2).copied().unwrap_or(0.0),
         mean_execution_s: mean(ok.iter().map(|v| v.execution_time_s)),
@@ -134,13 +173,13 @@ fn row(folder: String, sigma: f64, condition: String, g: &[&SolveReport]) -> Row
 /// The table as Markdown text.
 pub fn table_markdown(rows: &[Row]) -> String {
     let mut out = String::from(
-        "| folder | planner | noise (mm) | scenes | success | 3d | 2d | verdicts agree | success under noise | mean actions | mean planning (s) | median planning (s) | mean execution (s) |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| folder | planner | noise (mm) | scenes | success | 3d | 2d | verdicts agree | success under noise | mean actions | actions where all solve | mean planning (s) | median planning (s) | mean execution (s) |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     let opt = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |x| format!("{x:.p$}"));
     let pct = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{:.0}%", 100.0 * x));
     for r in rows {
         out += &format!(
-            "| {} | {} | {} | {} | {:.0}% ({}) | {} | {} | {} | {} | {} | {:.3} | {:.3} | {} |\n",
+            "| {} | {} | {} | {} | {:.0}% ({}) | {} | {} | {} | {} | {} | {} | {:.3} | {:.3} | {} |\n",
             r.folder,
             r.planner,
             r.condition,
@@ -155,10 +194,57 @@ pub fn table_markdown(rows: &[Row]) -> String {
                 (x, _) => pct(x),
             },
             opt(r.mean_actions, 2),
+            r.mean_actions_common.map_or("–".to_string(), |x| format!(
+                "{x:.2} ({})",
+                r.common_scenes
+            )),
             r.mean_planning_s,
             r.median_planning_s,
             opt(r.mean_execution_s, 1),
         );
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A results line for `scene` by `planner`: solved in `pushes` pushes,
+    /// or failed.
+    fn line(scene: &str, planner: &str, pushes: Option<usize>) -> SolveReport {
+        let mut v: serde_json::Value =
+            serde_json::from_str(include_str!("../../tests/data/result_line.json")).unwrap();
+        let push = v["actions"][0].clone();
+        v["scene"] = scene.into();
+        v["planner"] = planner.into();
+        v["success"] = pushes.is_some().into();
+        v["actions"] = vec![push; pushes.unwrap_or(1)].into();
+        serde_json::from_value(v).unwrap()
+    }
+
+    #[test]
+    fn actions_where_all_solve_count_only_the_scenes_every_planner_solved() {
+        let lines = [
+            line("a", "p", Some(1)),
+            line("b", "p", Some(3)),
+            line("c", "p", None),
+            line("a", "q", Some(2)),
+            line("b", "q", None),
+            line("c", "q", Some(4)),
+        ];
+        let rows = summarise(&lines, &["p".into(), "q".into()]);
+        let got: Vec<_> = rows
+            .iter()
+            .map(|r| (r.mean_actions, r.common_scenes, r.mean_actions_common))
+            .collect();
+        // Only scene a is solved by both: 1 push by p, 2 by q.
+        assert_eq!(got, [(Some(2.0), 1, Some(1.0)), (Some(3.0), 1, Some(2.0))]);
+        // Alone, a planner's common scenes are its own successes.
+        let alone = summarise(&lines[..3], &["p".into()]);
+        assert_eq!(
+            (alone[0].common_scenes, alone[0].mean_actions_common),
+            (2, Some(2.0))
+        );
+    }
 }
