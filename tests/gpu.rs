@@ -103,7 +103,7 @@ fn kernel_matches_the_exact_cpu_copy_within_0_1_mm() {
     let want = common::suite_exact();
     let got = gpu.run(&jobs).unwrap();
     // Every suite job fits llvmpipe's loop limit, so the kernel ran them all.
-    assert_eq!(gpu.loop_limit_reruns(), 0);
+    assert_eq!(gpu.loop_limit_stops(), 0);
     let jams = got.iter().filter(|o| o.jammed).count();
     assert!(jams > 0, "the suite's candidates include jams");
     assert_eq!(got.len(), jobs.len());
@@ -411,7 +411,7 @@ fn kernel_matches_the_exact_cpu_copy_on_odd_scenes() {
     }
     // The kernel itself must have run many of them, not only the CPU copy,
     // and some with more discs than a workgroup has invocations.
-    let on_device = jobs.iter().filter(|j| gpu.runs_on_device(j)).count() - gpu.loop_limit_reruns();
+    let on_device = jobs.iter().filter(|j| gpu.runs_on_device(j)).count() - gpu.loop_limit_stops();
     let crowded = jobs
         .iter()
         .filter(|j| gpu.runs_on_device(j) && j.start.obstacles.len() >= 32)
@@ -450,9 +450,9 @@ fn rollouts_stopped_at_the_loop_limit_go_on_exactly() {
     let candidates = phpush::planner::root_candidates(&scenes);
     let jobs = jobs_of(&candidates);
     let want = QuasiStaticSim::default().run(&jobs).unwrap();
-    let before = gpu.loop_limit_reruns();
+    let before = gpu.loop_limit_stops();
     let got = gpu.run(&jobs).unwrap();
-    let stopped = gpu.loop_limit_reruns() - before;
+    let stopped = gpu.loop_limit_stops() - before;
     println!(
         "{} dense-tier jobs on {}: {} stopped at the loop limit and went on on the CPU",
         jobs.len(),
@@ -581,7 +581,7 @@ fn every_workgroup_width_matches_the_exact_copy() {
             .map(|(a, b)| a.distance(b))
             .fold(0.0, f64::max);
         let on_device =
-            jobs.iter().filter(|j| gpu.runs_on_device(j)).count() - gpu.loop_limit_reruns();
+            jobs.iter().filter(|j| gpu.runs_on_device(j)).count() - gpu.loop_limit_stops();
         println!(
             "workgroups of {wg}: {on_device} of {} jobs on the device, worst disc difference {worst:.2e} m",
             jobs.len()

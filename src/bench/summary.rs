@@ -98,14 +98,7 @@ pub fn summarise(lines: &[SolveReport], planners: &[String]) -> Vec<Row> {
         .into_iter()
         .map(|((folder, _, sigma, condition), g)| {
             let both = &common[&(folder.clone(), condition.clone())];
-            let mut r = row(folder, sigma.0, condition, &g);
-            let actions = g
-                .iter()
-                .filter(|v| both.contains(v.scene.as_str()))
-                .map(|v| v.actions.len() as f64);
-            r.common_scenes = both.len();
-            r.mean_actions_common = mean(actions);
-            r
+            row(folder, sigma.0, condition, &g, both)
         })
         .collect()
 }
@@ -130,7 +123,15 @@ fn solved_by_all<'a>(
     common
 }
 
-fn row(folder: String, sigma: f64, condition: String, g: &[&SolveReport]) -> Row {
+/// The row of one group; `both` holds the scenes every planner of its
+/// folder and condition solved.
+fn row(
+    folder: String,
+    sigma: f64,
+    condition: String,
+    g: &[&SolveReport],
+    both: &HashSet<&str>,
+) -> Row {
     let n = g.len() as f64;
     let ok: Vec<&&SolveReport> = g.iter().filter(|v| v.success).collect();
     let mut plan: Vec<f64> = g.iter().map(|v| v.planning_time_s).collect();
@@ -162,8 +163,12 @@ fn row(folder: String, sigma: f64, condition: String, g: &[&SolveReport]) -> Row
         scenes: g.len(),
         success_rate: ok.len() as f64 / n,
         mean_actions: mean(ok.iter().map(|v| v.actions.len() as f64)),
-        common_scenes: 0,
-        mean_actions_common: None,
+        common_scenes: both.len(),
+        mean_actions_common: mean(
+            g.iter()
+                .filter(|v| both.contains(v.scene.as_str()))
+                .map(|v| v.actions.len() as f64),
+        ),
         mean_planning_s: mean(plan.iter().copied()).unwrap_or(0.0),
         median_planning_s: plan.get(plan.len() / 2).copied().unwrap_or(0.0),
         mean_execution_s: mean(ok.iter().map(|v| v.execution_time_s)),

@@ -32,7 +32,8 @@ use crate::uncertainty::{NoiseSeeds, Stream};
 /// variants with one push left out ([`PhimParams::shorten`]), are then
 /// replayed on [`PlanSettings::particles`] worlds each, the nominal one
 /// first, and the likeliest that works in the nominal world is returned (the
-/// fewest pushes within one particle of it), with its probability.
+/// fewest pushes within one particle of it), with its probability. When none
+/// works there, the likeliest is returned with status infeasible.
 ///
 /// PHIM plans against at least [`PhimParams::model_noise`] even when no
 /// noise is given: its 2D model is not the world.
@@ -301,6 +302,8 @@ struct Check {
     failed: bool,
     /// The nominal world, without noise.
     exact: bool,
+    /// A plan found with one push left out ([`PhimSearch::shortened`]).
+    variant: bool,
     rng: rand_chacha::ChaCha8Rng,
     /// The state after each push so far (kept in the nominal world only: a
     /// shortened plan's recorded states are these).
@@ -341,6 +344,9 @@ pub struct PhimSearch<'a> {
     /// Share of particles the chosen plan brought to the goal.
     probability: Option<f64>,
     chosen: Option<usize>,
+    /// The chosen plan fails in the nominal world (no validated plan
+    /// works there): returned as the likeliest, not as a solution.
+    chosen_fails: bool,
     done_at: Option<std::time::Duration>,
     reached: HashSet<Vec<[i64; 2]>>,
 }
@@ -441,6 +447,7 @@ impl<'a> PhimSearch<'a> {
             rejected: Rejections::new(),
             probability: None,
             chosen: None,
+            chosen_fails: false,
             done_at: None,
         };
         if s.nodes[0].goal {
@@ -921,6 +928,7 @@ impl<'a> PhimSearch<'a> {
                     step: 0,
                     failed: false,
                     exact: j == 0,
+                    variant: plan != draws,
                     rng,
                     states: Vec::new(),
                 });
@@ -1011,22 +1019,26 @@ impl<'a> PhimSearch<'a> {
     }
 
     /// Each replayed plan's particles at the goal, the plans that reach it
-    /// in the nominal world, and the shortened plans (whose states and
-    /// clearance are set here, from their nominal replay).
+    /// in the nominal world, and the shortened plans. Plans without
+    /// recorded states (the shortened ones, and those a rollout found in its
+    /// particle) take their states and clearance from their nominal replay.
     fn tally(
         &mut self,
         checks: &[Check],
     ) -> (HashMap<usize, Share>, HashSet<usize>, HashSet<usize>) {
         let clearance = self.settings.clearance;
-        let mut shortened = HashSet::new();
         for c in checks.iter().filter(|c| c.exact) {
             let f = &mut self.found[c.plan];
             if f.states.is_empty() {
                 f.clear = clearance <= 0.0 || is_goal_with(self.scene, &c.state, clearance);
                 f.states = c.states.clone();
-                shortened.insert(c.plan);
             }
         }
+        let shortened = checks
+            .iter()
+            .filter(|c| c.variant)
+            .map(|c| c.plan)
+            .collect();
         let mut share: HashMap<usize, Share> = HashMap::new();
         let mut nominal = HashSet::new();
         for c in checks {
@@ -1088,6 +1100,7 @@ impl<'a> PhimSearch<'a> {
         });
         let best = plans.first().map(|&p| (p, rate(p)));
         self.chosen = best.map(|b| b.0);
+        self.chosen_fails = nominal.is_empty();
         self.probability = best.map(|b| b.1);
         self.phase = Phase::Done;
     }
@@ -1161,8 +1174,8 @@ impl Search for PhimSearch<'_> {
         // with the best plan found by then.
         let status = match (&chosen, self.budget_hit) {
             (_, true) => Status::Budget,
-            (Some(_), false) => Status::Solved,
-            (None, false) => Status::Infeasible,
+            (Some(_), false) if !self.chosen_fails => Status::Solved,
+            _ => Status::Infeasible,
         };
         let noisy = self.noisy();
         Plan {
@@ -1332,6 +1345,7 @@ mod tests {
                 step: pushes,
                 failed: false,
                 exact: j == 0,
+                variant: false,
                 rng: rand_chacha::ChaCha8Rng::seed_from_u64(j as u64),
                 states: vec![end.clone(); pushes],
             })
@@ -1365,6 +1379,28 @@ mod tests {
             (Some(1), Some(1.0)),
             "by the rule both are, and one push is fewer"
         );
+    }
+
+    #[test]
+    fn with_no_plan_working_nominally_the_likeliest_found_is_returned_as_infeasible() {
+        let s = scene();
+        let mut search = PhimSearch::new(&s, PlanSettings::default(), false);
+        let blocked = |c: &mut Check| c.state.obstacles[0].y = 0.3;
+        // A plan a rollout found in its particle (no recorded states): it
+        // fails in the nominal world and on half the particles.
+        let mut checks = replayed(&mut search, 1, 0.02);
+        search.found[0].states.clear();
+        checks.iter_mut().step_by(2).for_each(blocked);
+        // A shortened variant that fails nominally: never returned, however
+        // likely.
+        let mut variant = replayed(&mut search, 2, 0.02);
+        variant[0].state.obstacles[0].y = 0.3;
+        variant.iter_mut().for_each(|c| c.variant = true);
+        checks.extend(variant);
+        search.choose(checks);
+        assert_eq!(search.chosen, Some(0));
+        assert_eq!(search.probability, Some(0.5));
+        assert_eq!(Box::new(search).finish().status, Status::Infeasible);
     }
 
     #[test]

@@ -35,7 +35,7 @@ pub struct GpuSim {
     /// Whether the note on jobs sent to the CPU copy was printed.
     said_offloaded: AtomicBool,
     /// Jobs the kernel stopped at llvmpipe's loop limit and the CPU copy reran.
-    loop_limit_reruns: std::sync::atomic::AtomicUsize,
+    loop_limit_stops: std::sync::atomic::AtomicUsize,
     /// Computed substeps on the device and on the CPU copy.
     on_device: AtomicU64,
     on_cpu_copy: AtomicU64,
@@ -125,7 +125,7 @@ impl GpuSim {
             device_type: ai.device_type,
             lost,
             said_offloaded: AtomicBool::new(false),
-            loop_limit_reruns: std::sync::atomic::AtomicUsize::new(0),
+            loop_limit_stops: std::sync::atomic::AtomicUsize::new(0),
             on_device: AtomicU64::new(0),
             on_cpu_copy: AtomicU64::new(0),
             timing: Mutex::new((0.0, 0)),
@@ -148,15 +148,15 @@ impl GpuSim {
 
     /// Whether the kernel is sent `job`: it must fit a workgroup. Other jobs
     /// run on the CPU copy, as do those the kernel stops at llvmpipe's loop
-    /// limit ([`GpuSim::loop_limit_reruns`]).
+    /// limit ([`GpuSim::loop_limit_stops`]).
     pub fn runs_on_device(&self, job: &Job) -> bool {
         job.start.obstacles.len() < MAX_DISCS
     }
 
     /// How many jobs so far the kernel stopped at llvmpipe's loop limit (their
     /// extra jam-telling passes ran long); the CPU copy went on with them.
-    pub fn loop_limit_reruns(&self) -> usize {
-        self.loop_limit_reruns.load(Ordering::Relaxed)
+    pub fn loop_limit_stops(&self) -> usize {
+        self.loop_limit_stops.load(Ordering::Relaxed)
     }
 
     /// Splits batches into dispatches of at most `n` jobs, as a device with
@@ -304,7 +304,7 @@ impl GpuSim {
             .map(|((job, gj), res)| {
                 let d = &discs[gj.disc_offset as usize..(gj.disc_offset + gj.n_discs) as usize];
                 if res.flags & flags::LOOP_LIMIT != 0 {
-                    if self.loop_limit_reruns.fetch_add(1, Ordering::Relaxed) == 0 {
+                    if self.loop_limit_stops.fetch_add(1, Ordering::Relaxed) == 0 {
                         crate::log::note(
                             "gpu",
                             "a job reached llvmpipe's loop limit; such jobs go on from there on the CPU copy of the kernel (said once)",
