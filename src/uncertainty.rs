@@ -86,6 +86,39 @@ impl Uncertainty {
     }
 }
 
+/// A cylinder that moved less than this in a push is taken as not pushed
+/// by it, and carries no model error (m).
+pub const PUSHED: f64 = 0.003;
+
+/// The error a 2D model makes on a push: every obstacle that moved more
+/// than [`PUSHED`] from `before` to `after` is displaced by σ = `sigma` on
+/// x and y, redrawn where it would overlap a disc or a wall (left where the
+/// model put it if no draw fits).
+pub fn model_error(
+    scene: &Scene,
+    before: &Config,
+    after: &mut Config,
+    sigma: f64,
+    rng: &mut ChaCha8Rng,
+) {
+    let Some(normal) = normal(sigma) else {
+        return;
+    };
+    for i in 1..after.obstacles.len() + 1 {
+        let home = disc(after, i);
+        if home.distance(disc(before, i)) <= PUSHED {
+            continue;
+        }
+        for _ in 0..MAX_REDRAWS {
+            let p = home + DVec2::new(normal.sample(rng), normal.sample(rng));
+            if fits(scene, after, i, p) {
+                *disc_mut(after, i) = p;
+                break;
+            }
+        }
+    }
+}
+
 fn normal(sigma: f64) -> Option<Normal<f64>> {
     (sigma > 0.0)
         .then(|| Normal::new(0.0, sigma).ok())

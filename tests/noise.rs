@@ -11,7 +11,7 @@ use phpush::execute::{Loop, Replanner, TrialSettings, closed_loop, run_trials};
 use phpush::planner::{Plan, PlanSettings, Planner, Status, planner_by_name};
 use phpush::scene::{Config, Scene, load_scene};
 use phpush::sim::{RapierSim, Simulator};
-use phpush::uncertainty::{MAX_SIGMA, NoiseSeeds, Stream, Uncertainty};
+use phpush::uncertainty::{MAX_SIGMA, NoiseSeeds, PUSHED, Stream, Uncertainty, model_error};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -74,6 +74,66 @@ fn draws_in_a_tight_corner_stay_physical() {
         let c = u.sample_config(&s, &s.config(), &mut ChaCha8Rng::seed_from_u64(seed));
         assert!(overlaps(&s, &c).is_none(), "seed {seed}");
     }
+}
+
+#[test]
+fn model_error_moves_only_the_pushed_obstacles_and_stays_physical() {
+    // Property test over the suite: push every other obstacle 1 cm along x
+    // in the model (where it fits), then draw the model's error on it.
+    let mut disturbed = 0;
+    for s in common::suite() {
+        let before = s.config();
+        let mut after = before.clone();
+        for i in (0..after.obstacles.len()).step_by(2) {
+            let mut p = after.obstacles[i];
+            p.x += 0.01;
+            let mut probe = after.clone();
+            probe.obstacles[i] = p;
+            if overlaps(&s, &probe).is_none() {
+                after = probe;
+            }
+        }
+        for (k, sigma) in [0.005, 0.05].into_iter().enumerate() {
+            let mut rng = ChaCha8Rng::seed_from_u64(k as u64);
+            let mut c = after.clone();
+            model_error(&s, &before, &mut c, sigma, &mut rng);
+            if let Some(why) = overlaps(&s, &c) {
+                panic!("{} at σ = {sigma}: {why}", s.name);
+            }
+            assert_eq!(
+                c.target, after.target,
+                "{}: the target is not an obstacle",
+                s.name
+            );
+            for (i, (p, q)) in c.obstacles.iter().zip(&after.obstacles).enumerate() {
+                let pushed = q.distance(before.obstacles[i]) > PUSHED;
+                assert!(pushed || p == q, "{}: unpushed obstacle {i} moved", s.name);
+                disturbed += (p != q) as usize;
+            }
+            let mut again = after.clone();
+            model_error(
+                &s,
+                &before,
+                &mut again,
+                sigma,
+                &mut ChaCha8Rng::seed_from_u64(k as u64),
+            );
+            assert_eq!(again, c, "{}: a seed gives one draw", s.name);
+        }
+        let mut exact = after.clone();
+        model_error(
+            &s,
+            &before,
+            &mut exact,
+            0.0,
+            &mut ChaCha8Rng::seed_from_u64(0),
+        );
+        assert_eq!(exact, after, "σ = 0 leaves the model's state");
+    }
+    assert!(
+        disturbed > 100,
+        "the error moved almost nothing ({disturbed})"
+    );
 }
 
 #[test]

@@ -76,6 +76,14 @@ pub struct PhimParams {
     /// nominal is not wanted even when no noise is given. 0 plans the
     /// nominal exactly.
     pub model_noise: f64,
+    /// σ of the error the 2D model makes on every cylinder a push moves
+    /// (m), drawn on each particle after each simulated push of its
+    /// rollouts and of the validation, never on the nominal world. The 2D
+    /// model is within a few millimetres of the 3D world on most pushed
+    /// cylinders and centimetres off on some (BENCHMARKS.md, "The 2D models
+    /// against the 3D evaluator"); a plan that needs a cylinder to end just
+    /// so, or needs more pushes, carries more of it. 0 turns it off.
+    pub model_error: f64,
 }
 
 impl Default for PhimParams {
@@ -92,6 +100,7 @@ impl Default for PhimParams {
             validate: 8,
             shorten: true,
             model_noise: 0.005,
+            model_error: 0.005,
         }
     }
 }
@@ -459,6 +468,15 @@ impl<'a> PhimSearch<'a> {
 
     fn noisy(&self) -> bool {
         !self.model.noise.is_exact()
+    }
+
+    /// [`PhimParams::model_error`] on a particle's push from `before` to
+    /// `after`; none when the search plans the nominal exactly.
+    fn model_error(&self, before: &Config, after: &mut Config, rng: &mut rand_chacha::ChaCha8Rng) {
+        if self.noisy() {
+            let sigma = self.settings.phim.model_error.max(0.0);
+            crate::uncertainty::model_error(self.scene, before, after, sigma, rng);
+        }
     }
 
     /// The pushes from the root to `n`, with the state after each.
@@ -833,6 +851,9 @@ impl<'a> PhimSearch<'a> {
                     _ => {}
                 }
             }
+            if let Some((_, c, _)) = best.as_mut() {
+                self.model_error(&r.state, c, &mut r.rng);
+            }
             if replay {
                 r.replayed = true;
                 if let Some((_, c, _)) = best {
@@ -967,7 +988,12 @@ impl<'a> PhimSearch<'a> {
                     c.failed = true;
                 }
                 Some(out) => match judge(self.scene, &self.settings, &out) {
-                    Transition::Moved(s) => c.state = s,
+                    Transition::Moved(mut s) => {
+                        if !c.exact {
+                            self.model_error(&c.state, &mut s, &mut c.rng);
+                        }
+                        c.state = s;
+                    }
                     Transition::Unchanged => {}
                     Transition::Failed(_) => c.failed = true,
                 },
@@ -1401,6 +1427,57 @@ mod tests {
         assert_eq!(search.chosen, Some(0));
         assert_eq!(search.probability, Some(0.5));
         assert_eq!(Box::new(search).finish().status, Status::Infeasible);
+    }
+
+    #[test]
+    fn validation_particles_carry_the_model_error_and_the_nominal_world_does_not() {
+        let s = scene();
+        let replay = |model_error: f64| {
+            let mut settings = PlanSettings::default();
+            settings.phim.model_error = model_error;
+            let mut search = PhimSearch::new(&s, settings, false);
+            let start = s.config();
+            let mut checks = replayed(&mut search, 1, 0.02);
+            let path = vec![
+                DVec2::new(-0.05, 0.3),
+                DVec2::new(0.2, 0.3),
+                DVec2::new(-0.05, 0.3),
+            ];
+            search.found[0].actions[0].waypoints = path.clone();
+            for c in &mut checks {
+                (c.state, c.step) = (start.clone(), 0);
+                c.states.clear();
+            }
+            // The model pushes the obstacle 10 cm north on every particle.
+            let mut end = start.clone();
+            end.obstacles[0].y += 0.1;
+            let job = crate::sim::Job {
+                scene: &s,
+                start: &start,
+                path: &path,
+                heading: DVec2::X,
+            };
+            let outs = checks
+                .iter()
+                .map(|_| Some(Outcome::from_states(&job, end.clone(), 1)))
+                .collect();
+            search.absorb_validation(checks, outs);
+            let Phase::Validate(checks) = std::mem::replace(&mut search.phase, Phase::Done) else {
+                panic!("still validating");
+            };
+            let off: Vec<f64> = checks
+                .iter()
+                .map(|c| c.state.obstacles[0].distance(end.obstacles[0]))
+                .collect();
+            off
+        };
+        let off = replay(0.005);
+        assert_eq!(off[0], 0.0, "the nominal world keeps the model's end");
+        assert!(
+            off[1..].iter().all(|&d| d > 0.0 && d < 0.04),
+            "every particle is off by a few σ: {off:?}"
+        );
+        assert!(replay(0.0).iter().all(|&d| d == 0.0), "0 turns it off");
     }
 
     #[test]
