@@ -15,12 +15,11 @@ use phpush::planner::{Candidate, root_candidates};
 use phpush::region::path_region;
 use phpush::scene::{Scene, load_scene, scene_files};
 use phpush::sim::{Evaluator, Outcome, PhysicsParams, QuasiStaticSim, Rapier3dSim, RapierSim};
+use phpush::uncertainty::PUSHED;
 use phpush::walls::{arm_segment, point_segment_distance};
 
 /// Spacing of the arm poses that sample its swept band (m).
 const BAND_STEP: f64 = 0.005;
-/// A cylinder moved if its centre moved more than this in either model (m).
-const MOVED: f64 = 0.003;
 
 /// One candidate push in both models.
 struct Pair {
@@ -34,7 +33,7 @@ struct Pair {
 
 fn main() {
     println!(
-        "| folder | pushes | 2D jams | 3D stalls, jams or topples | flags agree | same Π(X) obstacles after (unflagged pushes) | carried: median, p90 difference (mm) | chained: median, p90 difference (mm) | chained cylinders | a cylinder 1 cm apart |"
+        "| folder | pushes | 2D jams | 3D stalls, jams, topples or falls | flags agree | same Π(X) obstacles after (unflagged pushes) | carried: median, p90 difference (mm) | chained: median, p90 difference (mm) | chained cylinders | a cylinder 1 cm apart |"
     );
     println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for folder in ["scenes/papallas", "scenes/random", "scenes/dense"] {
@@ -63,7 +62,7 @@ fn compare(c: &Candidate) -> Pair {
     let (mut carried, mut chained) = (Vec::new(), Vec::new());
     for (i, &start) in c.start.obstacles.iter().enumerate() {
         let (a, b) = (two.end.obstacles[i], three.end.obstacles[i]);
-        if a.distance(start) <= MOVED && b.distance(start) <= MOVED {
+        if a.distance(start) <= PUSHED && b.distance(start) <= PUSHED {
             continue;
         }
         let gap = a.distance(b) * 1000.0;

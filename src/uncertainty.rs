@@ -60,16 +60,8 @@ impl Uncertainty {
         let Some(normal) = normal(self.pose) else {
             return c;
         };
-        let n = c.obstacles.len() + 1;
-        for i in 0..n {
-            let home = disc(&c, i);
-            for _ in 0..MAX_REDRAWS {
-                let p = home + DVec2::new(normal.sample(rng), normal.sample(rng));
-                if fits(scene, &c, i, p) {
-                    *disc_mut(&mut c, i) = p;
-                    break;
-                }
-            }
+        for i in 0..c.obstacles.len() + 1 {
+            redraw(scene, &mut c, i, &normal, rng);
         }
         c
     }
@@ -105,16 +97,22 @@ pub fn model_error(
         return;
     };
     for i in 1..after.obstacles.len() + 1 {
-        let home = disc(after, i);
-        if home.distance(disc(before, i)) <= PUSHED {
-            continue;
+        if disc(after, i).distance(disc(before, i)) > PUSHED {
+            redraw(scene, after, i, &normal, rng);
         }
-        for _ in 0..MAX_REDRAWS {
-            let p = home + DVec2::new(normal.sample(rng), normal.sample(rng));
-            if fits(scene, after, i, p) {
-                *disc_mut(after, i) = p;
-                break;
-            }
+    }
+}
+
+/// Moves disc `i` of `c` by a draw of `normal` on x and y, drawn again
+/// while it would overlap a wall or another disc, at most [`MAX_REDRAWS`]
+/// times, else left where it is.
+fn redraw(scene: &Scene, c: &mut Config, i: usize, normal: &Normal<f64>, rng: &mut ChaCha8Rng) {
+    let home = disc(c, i);
+    for _ in 0..MAX_REDRAWS {
+        let p = home + DVec2::new(normal.sample(rng), normal.sample(rng));
+        if fits(scene, c, i, p) {
+            *disc_mut(c, i) = p;
+            return;
         }
     }
 }

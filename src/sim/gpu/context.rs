@@ -34,7 +34,8 @@ pub struct GpuSim {
     lost: Arc<AtomicBool>,
     /// Whether the note on jobs sent to the CPU copy was printed.
     said_offloaded: AtomicBool,
-    /// Jobs the kernel stopped at llvmpipe's loop limit and the CPU copy reran.
+    /// Jobs the kernel stopped at llvmpipe's loop limit; the CPU copy went on
+    /// with them.
     loop_limit_stops: std::sync::atomic::AtomicUsize,
     /// Computed substeps on the device and on the CPU copy.
     on_device: AtomicU64,
