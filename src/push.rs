@@ -132,6 +132,9 @@ pub struct Margins {
     pub wall: f64,
     /// Extra distance the sweep's end goes past its rule's end (m).
     pub overshoot: f64,
+    /// Extra gap between the arm and the group beside which it is
+    /// inserted, beyond [`LANE_MARGIN`] (m).
+    pub lane: f64,
 }
 
 impl Default for Margins {
@@ -139,6 +142,7 @@ impl Default for Margins {
         Margins {
             wall: WALL_CLEARANCE,
             overshoot: 0.0,
+            lane: 0.0,
         }
     }
 }
@@ -153,7 +157,7 @@ pub fn sweep_at_depth(
     m: Margins,
 ) -> Vec<DVec2> {
     let past = scene.arm.radius + scene.object_radius + m.overshoot;
-    sweep_ending(scene, region, rect, dir, reach, past, (m.wall, m.wall))
+    sweep_ending(scene, region, rect, dir, reach, past, (m, m.wall))
 }
 
 /// The sweep at depth `reach` stopped as soon as the cylinders it pushes
@@ -170,7 +174,7 @@ pub fn short_sweep(
     m: Margins,
 ) -> Option<Vec<DVec2>> {
     let past = SHORT_MARGIN + m.overshoot - (scene.arm.radius + scene.object_radius);
-    let w = sweep_ending(scene, region, rect, dir, reach, past, (m.wall, m.wall));
+    let w = sweep_ending(scene, region, rect, dir, reach, past, (m, m.wall));
     let f = &region.frame;
     let (lane, end) = (f.to_local(w[2]).y, f.to_local(w[3]).y);
     (dir.sign() * (end - lane) > LANE_MARGIN).then_some(w)
@@ -194,7 +198,7 @@ pub fn sweep_leaving_room(
     let room = m.wall + 2.0 * scene.object_radius * rows as f64 + ROOM_MARGIN;
     let full = sweep_at_depth(scene, region, rect, dir, reach, m);
     let past = scene.arm.radius + scene.object_radius + m.overshoot;
-    let short = sweep_ending(scene, region, rect, dir, reach, past, (m.wall, room));
+    let short = sweep_ending(scene, region, rect, dir, reach, past, (m, room));
     let f = &region.frame;
     let (end, end_full) = (f.to_local(short[3]).y, f.to_local(full[3]).y);
     let past_centre = dir.sign() * (end - region.centre_y()) > LANE_MARGIN;
@@ -202,8 +206,8 @@ pub fn sweep_leaving_room(
 }
 
 /// The sweep whose arm axis ends `past` beyond Π(X)'s far edge (negative:
-/// inside it), its insertion lane kept `clearance.0` and its end
-/// `clearance.1` off every wall.
+/// inside it), its insertion lane kept `sides.0`'s wall clearance off every
+/// wall and its gap off the group, and its end `sides.1` off every wall.
 fn sweep_ending(
     scene: &Scene,
     region: &PathRegion,
@@ -211,7 +215,7 @@ fn sweep_ending(
     dir: Direction,
     reach: f64,
     past: f64,
-    clearance: (f64, f64),
+    sides: (Margins, f64),
 ) -> Vec<DVec2> {
     let (a, r) = (scene.arm.radius, scene.object_radius);
     let s = dir.sign();
@@ -225,17 +229,10 @@ fn sweep_ending(
         &region.frame,
         reach,
         centre,
-        near - s * (a + r + LANE_MARGIN),
-        clearance.0,
+        near - s * (a + r + LANE_MARGIN + sides.0.lane),
+        sides.0.wall,
     );
-    let end = clamp_lateral_to(
-        scene,
-        &region.frame,
-        reach,
-        centre,
-        far + s * past,
-        clearance.1,
-    );
+    let end = clamp_lateral_to(scene, &region.frame, reach, centre, far + s * past, sides.1);
     let f = &region.frame;
     vec![
         outside_on_line(scene, f, centre),

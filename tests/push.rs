@@ -68,6 +68,43 @@ fn waypoints_follow_the_design_layout() {
 }
 
 #[test]
+fn a_lane_margin_moves_only_the_insertion_lane_away_from_the_group() {
+    use phpush::push::{Margins, paper_reach, short_sweep, sweep_at_depth};
+    // The scene of the layout test: the paper lane is at y = 0.245, 5 mm
+    // below the cylinder's edge band; a 1 cm lane margin puts it at 0.235
+    // and leaves every other waypoint where it was, for each primitive.
+    let s = scene([0.5, 0.3], &[[0.2, 0.32]]);
+    let p = push_of(&s);
+    let region = path_region(&s, &s.config());
+    let reach = paper_reach(&s, &region, &p.rect);
+    let wide = Margins {
+        lane: 0.01,
+        ..Margins::default()
+    };
+    let pairs = [
+        (
+            sweep_at_depth(&s, &region, &p.rect, p.direction, reach, Margins::default()),
+            sweep_at_depth(&s, &region, &p.rect, p.direction, reach, wide),
+        ),
+        (
+            short_sweep(&s, &region, &p.rect, p.direction, reach, Margins::default()).unwrap(),
+            short_sweep(&s, &region, &p.rect, p.direction, reach, wide).unwrap(),
+        ),
+    ];
+    for (paper, copy) in pairs {
+        assert!((paper[1].y - 0.245).abs() < 1e-12, "{paper:?}");
+        for (i, (a, b)) in paper.iter().zip(&copy).enumerate() {
+            let want = if i == 1 || i == 2 {
+                DVec2::new(a.x, a.y - 0.01)
+            } else {
+                *a
+            };
+            assert!(b.distance(want) < 1e-12, "waypoint {i}: {b} vs {want}");
+        }
+    }
+}
+
+#[test]
 fn sweep_is_clamped_off_the_north_wall() {
     // Wanted end y = 0.45 + 0.07 + 0.07 = 0.59, but the capsule must keep 1 mm off y = 0.6.
     let p = push_of(&scene([0.5, 0.45], &[[0.2, 0.48]]));

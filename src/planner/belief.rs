@@ -40,6 +40,15 @@ pub(crate) struct Model {
 /// further past Π(X) (of the pose noise).
 pub(crate) const MARGIN_SIGMAS: f64 = 3.0;
 
+/// How many standard deviations of the arm's position against a cylinder
+/// (pose and actuation noise together) the robust planners' extra sweeps
+/// add to the gap between the insertion lane and the group they push. The
+/// paper's lane passes 5 mm beside the group; with 5 mm of noise on each,
+/// the arm often clips the nearest cylinder on the way in and carries it
+/// along the lane, where it stays in Π(X). 1.5 did better than 3 on the
+/// dense tier (BENCHMARKS.md, "Under noise: failures the 2D model predicts").
+pub(crate) const LANE_SIGMAS: f64 = 1.5;
+
 impl Model {
     /// One exact particle: success is the nominal's.
     pub fn exact() -> Self {
@@ -58,7 +67,8 @@ impl Model {
     /// `s.clearance`. Told of noise (`s.uncertainty`, as in trials and
     /// closed loops), they plan on the nominal still, with the copies of
     /// their sweeps kept [`MARGIN_SIGMAS`] actuation deviations further off
-    /// the walls among their candidates, and prefer plans whose every push
+    /// the walls among their candidates (those copies again inserted
+    /// [`LANE_SIGMAS`] further from the group), and prefer plans whose every push
     /// keeps that margin. Without such a plan they take the one that comes
     /// least close to a wall.
     pub fn exact_plus(s: &PlanSettings) -> Self {
@@ -96,7 +106,8 @@ impl Model {
     /// The candidate pushes from `config`: `set` for an exact model told of
     /// no noise; otherwise the plus set, and its sweeps again kept [`MARGIN_SIGMAS`]
     /// actuation deviations further off the walls, pushed as many pose
-    /// deviations further past Π(X), and both.
+    /// deviations further past Π(X), and both; and inserted [`LANE_SIGMAS`]
+    /// deviations further from the group, alone and with both.
     pub fn candidates(
         &self,
         scene: &Scene,
@@ -111,16 +122,28 @@ impl Model {
             let base = Margins::default();
             let wall = base.wall + MARGIN_SIGMAS * noise.actuation;
             let overshoot = MARGIN_SIGMAS * noise.pose;
+            let lane = LANE_SIGMAS * noise.pose.hypot(noise.actuation);
             // An exact search told of noise keeps its candidates few: the
-            // copies kept off the walls are the only ones it prefers, and
-            // they differ from their originals only beside a wall.
+            // copies kept off the walls are the only ones it prefers (they
+            // differ from their originals only beside a wall), kept off the
+            // group too.
             let copies: &[Margins] = if self.wall > 0.0 {
-                &[Margins { wall, ..base }]
+                &[Margins { wall, ..base }, Margins { wall, lane, ..base }]
             } else {
                 &[
                     Margins { wall, ..base },
                     Margins { overshoot, ..base },
-                    Margins { wall, overshoot },
+                    Margins {
+                        wall,
+                        overshoot,
+                        ..base
+                    },
+                    Margins { lane, ..base },
+                    Margins {
+                        wall,
+                        overshoot,
+                        lane,
+                    },
                 ]
             };
             let mut extra = Vec::new();
