@@ -44,9 +44,10 @@ pub(crate) const MARGIN_SIGMAS: f64 = 3.0;
 /// (pose and actuation noise together) the robust planners' extra sweeps
 /// add to the gap between the insertion lane and the group they push. The
 /// paper's lane passes 5 mm beside the group; with 5 mm of noise on each,
-/// the arm often clips the nearest cylinder on the way in and carries it
-/// along the lane, where it stays in Π(X). 1.5 did better than 3 on the
-/// dense tier (BENCHMARKS.md, "Under noise: failures the 2D model predicts").
+/// that gap is gone on about a fifth of draws, and a cylinder clipped on
+/// the way in can be carried along the lane rather than swept out of Π(X)
+/// (our reading; the measured effect is in BENCHMARKS.md, "PHIM on the
+/// dense tier", where 1.5 also did better than 3).
 pub(crate) const LANE_SIGMAS: f64 = 1.5;
 
 impl Model {
