@@ -347,3 +347,47 @@ fn mean(cs: &[Config]) -> Config {
     }
     m
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::TopologyParams;
+    use crate::scene::toy_scene;
+
+    /// The insertion lanes (waypoint 1's y) of a model's candidates.
+    fn lanes(model: &Model, s: &Scene) -> Vec<f64> {
+        let c = s.config();
+        let an = Analysis::new(s, &c, &TopologyParams::default());
+        let mut y: Vec<f64> = model
+            .candidates(s, &c, &an, PrimitiveSet::Plus)
+            .iter()
+            .map(|a| a.waypoints[1].y)
+            .collect();
+        y.sort_by(f64::total_cmp);
+        y.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+        y
+    }
+
+    #[test]
+    fn told_of_noise_the_models_also_insert_further_from_the_group() {
+        let s = toy_scene([0.5, 0.3], &[[0.2, 0.32]]);
+        let told = PlanSettings {
+            uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
+            ..PlanSettings::default()
+        };
+        // 1.5 deviations of the relative offset, as README documents.
+        let shift = 1.5 * 0.005_f64.hypot(0.005);
+        for model in [Model::exact_plus(&told), Model::robust(&told)] {
+            let y = lanes(&model, &s);
+            // The group sits above the centre line: the paper lane is below
+            // it at 0.245 (tests/push.rs), the copies' lane `shift` lower.
+            assert!(y.iter().any(|&v| (v - 0.245).abs() < 1e-9), "{y:?}");
+            assert!(
+                y.iter().any(|&v| (v - (0.245 - shift)).abs() < 1e-9),
+                "{y:?}"
+            );
+        }
+        let blind = lanes(&Model::exact_plus(&PlanSettings::default()), &s);
+        assert!(blind.iter().all(|&v| v > 0.245 - 1e-9), "{blind:?}");
+    }
+}

@@ -1220,7 +1220,6 @@ impl Search for PhimSearch<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{Arm, Shelf};
 
     fn close(a: f64, b: f64) -> bool {
         (a - b).abs() < 1e-12
@@ -1273,22 +1272,7 @@ mod tests {
     }
 
     fn scene() -> Scene {
-        Scene {
-            name: "toy".into(),
-            source: String::new(),
-            units: "m".into(),
-            shelf: Shelf {
-                depth: 0.6,
-                width: 0.6,
-            },
-            object_radius: 0.03,
-            object_height: 0.1,
-            target: [0.5, 0.3],
-            obstacles: vec![[0.25, 0.3]],
-            arm: Arm::default(),
-            seed: None,
-            generator: None,
-        }
+        crate::scene::toy_scene([0.5, 0.3], &[[0.25, 0.3]])
     }
 
     /// A root with two children of known statistics.

@@ -106,3 +106,25 @@ impl Scene {
         1.1 * self.arm.gripper_width + 2.0 * self.object_radius
     }
 }
+
+/// A 0.6 m × 0.6 m shelf of 3 cm cylinders with the robot defaults, for the
+/// unit tests.
+#[cfg(test)]
+pub(crate) fn toy_scene(target: [f64; 2], obstacles: &[[f64; 2]]) -> Scene {
+    Scene {
+        name: "toy".into(),
+        source: String::new(),
+        units: "m".into(),
+        shelf: Shelf {
+            depth: 0.6,
+            width: 0.6,
+        },
+        object_radius: 0.03,
+        object_height: 0.1,
+        target,
+        obstacles: obstacles.to_vec(),
+        arm: Arm::default(),
+        seed: None,
+        generator: None,
+    }
+}
