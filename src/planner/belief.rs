@@ -124,10 +124,10 @@ impl Model {
             let wall = base.wall + MARGIN_SIGMAS * noise.actuation;
             let overshoot = MARGIN_SIGMAS * noise.pose;
             let lane = LANE_SIGMAS * noise.pose.hypot(noise.actuation);
-            // An exact search told of noise keeps its candidates few: the
-            // copies kept off the walls are the only ones it prefers (they
-            // differ from their originals only beside a wall), kept off the
-            // group too.
+            // An exact search told of noise keeps its candidates few: it
+            // prefers only the copies kept off the walls (they differ from
+            // their originals only beside a wall), so it takes those, and
+            // those again inserted further from the group.
             let copies: &[Margins] = if self.wall > 0.0 {
                 &[Margins { wall, ..base }, Margins { wall, lane, ..base }]
             } else {
