@@ -167,3 +167,26 @@ fn plans_shortened_at_validation_replay_to_their_recorded_states() {
         "no plan got shorter: {pushes:?}"
     );
 }
+
+#[test]
+fn its_validation_replays_the_plan_phis_plus_makes_and_returns_it_when_the_tree_has_none() {
+    // No iteration of the tree: the only plan to validate is the warm start's.
+    let scene = dense(1);
+    let sim = RapierSim::default();
+    let mut s = PlanSettings {
+        uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
+        ..PlanSettings::default()
+    };
+    s.phim.iterations = 0;
+    let warm = planner_by_name("phis+")
+        .unwrap()
+        .plan(&scene, &sim, &s)
+        .unwrap();
+    assert_eq!(warm.status, Status::Solved);
+    let (plan, _) = search(&scene, s, &sim);
+    assert_eq!(plan.actions, warm.actions);
+    assert!(plan.probability.is_some_and(|p| p > 0.0));
+    s.phim.seed_with_phis = false;
+    let (cold, _) = search(&scene, s, &sim);
+    assert!(cold.actions.is_empty(), "{:?}", cold.actions);
+}

@@ -4,6 +4,7 @@ use glam::DVec2;
 
 use super::belief::{Model, particle_seeds};
 use super::greedy::home;
+use super::phis::PhisSearch;
 use super::{
     Action, Clock, Plan, PlanSettings, Planner, PrimitiveSet, Rejections, Search, Status,
     Transition, candidate_actions, judge, note,
@@ -84,6 +85,11 @@ pub struct PhimParams {
     /// against the 3D evaluator"); a plan that needs a cylinder to end just
     /// so, or needs more pushes, carries more of it. 0 turns it off.
     pub model_error: f64,
+    /// Whether the validation also replays the plan `phis+` makes, told
+    /// of the noise PHIM plans against (a warm start, searched before the
+    /// tree on the same simulator batches): where the tree finds no plan
+    /// as likely as that one, PHIM returns it.
+    pub seed_with_phis: bool,
 }
 
 impl Default for PhimParams {
@@ -101,6 +107,7 @@ impl Default for PhimParams {
             shorten: true,
             model_noise: 0.005,
             model_error: 0.005,
+            seed_with_phis: true,
         }
     }
 }
@@ -358,6 +365,10 @@ pub struct PhimSearch<'a> {
     chosen_fails: bool,
     done_at: Option<std::time::Duration>,
     reached: HashSet<Vec<[i64; 2]>>,
+    /// The `phis+` search of [`PhimParams::seed_with_phis`] while it runs.
+    warm: Option<Box<PhisSearch<'a>>>,
+    /// Its plan, replayed with the tree's best in the validation.
+    warm_plan: Option<Found>,
 }
 
 fn blockers(scene: &Scene, c: &Config, clearance: f64) -> usize {
@@ -376,6 +387,17 @@ fn state_key(c: &Config) -> Vec<[i64; 2]> {
         .chain(&c.obstacles)
         .map(|p| [(p.x / g).round() as i64, (p.y / g).round() as i64])
         .collect()
+}
+
+/// Metres of arm path of `actions` from home, the final reach left out.
+fn plan_cost(scene: &Scene, actions: &[Action]) -> f64 {
+    let mut at = home(scene);
+    let mut cost = 0.0;
+    for a in actions {
+        cost += a.path_length(at);
+        at = a.end(at);
+    }
+    cost
 }
 
 /// The PH prior of each action ([`Phim`]), normalised to sum to 1.
@@ -458,12 +480,35 @@ impl<'a> PhimSearch<'a> {
             chosen: None,
             chosen_fails: false,
             done_at: None,
+            warm: (params.seed_with_phis && !planned.uncertainty.is_exact())
+                .then(|| Box::new(PhisSearch::new(scene, planned, PrimitiveSet::Plus))),
+            warm_plan: None,
         };
         if s.nodes[0].goal {
             let end = s.end_state(&s.nodes[0].state, 0.0, s.nodes[0].at);
             s.record_goal((Vec::new(), Vec::new()), end, 0.0);
         }
         s
+    }
+
+    /// The warm start's next batch while it runs (`Some(n)`, n > 0); once
+    /// it ends, keeps its plan for the validation and gives `None`.
+    fn expand_warm(&mut self) -> Option<usize> {
+        let n = self.warm.as_mut()?.expand();
+        if n > 0 {
+            return Some(n);
+        }
+        let plan = self.warm.take()?.finish();
+        if plan.status == Status::Solved && !plan.actions.is_empty() {
+            let cost = plan_cost(self.scene, &plan.actions);
+            self.warm_plan = Some(Found {
+                actions: plan.actions,
+                states: Vec::new(),
+                clear: false,
+                cost,
+            });
+        }
+        None
     }
 
     fn noisy(&self) -> bool {
@@ -913,14 +958,24 @@ impl<'a> PhimSearch<'a> {
     /// every particle; otherwise takes the best by its key.
     fn start_validation(&mut self) {
         self.done_at.get_or_insert_with(|| self.clock.elapsed());
-        if self.found.is_empty() || !self.noisy() {
+        let mut order: Vec<usize> = (0..self.found.len()).collect();
+        order.sort_by(|&a, &b| self.found[a].rank(&self.found[b]).then(a.cmp(&b)));
+        order.truncate(self.params.validate.max(1));
+        if let Some(w) = self.warm_plan.take() {
+            match self.found.iter().position(|f| f.actions == w.actions) {
+                Some(i) if order.contains(&i) => {}
+                Some(i) => order.push(i),
+                None => {
+                    self.found.push(w);
+                    order.push(self.found.len() - 1);
+                }
+            }
+        }
+        if order.is_empty() || !self.noisy() {
             self.chosen = self.best;
             self.phase = Phase::Done;
             return;
         }
-        let mut order: Vec<usize> = (0..self.found.len()).collect();
-        order.sort_by(|&a, &b| self.found[a].rank(&self.found[b]).then(a.cmp(&b)));
-        order.truncate(self.params.validate.max(1));
         // Each plan, and each of its one-push-shorter variants on the
         // particles of the plan it comes from.
         let mut plans: Vec<(usize, usize)> = order.iter().map(|&p| (p, p)).collect();
@@ -1015,7 +1070,6 @@ impl<'a> PhimSearch<'a> {
         if !self.params.shorten || actions.len() < 2 {
             return Vec::new();
         }
-        let home = home(self.scene);
         let mut added = Vec::new();
         for skip in 0..actions.len() {
             let rest: Vec<Action> = actions
@@ -1027,12 +1081,7 @@ impl<'a> PhimSearch<'a> {
             if self.found.iter().any(|f| f.actions == rest) {
                 continue;
             }
-            let mut at = home;
-            let mut cost = 0.0;
-            for a in &rest {
-                cost += a.path_length(at);
-                at = a.end(at);
-            }
+            let cost = plan_cost(self.scene, &rest);
             self.found.push(Found {
                 actions: rest,
                 states: Vec::new(),
@@ -1161,6 +1210,9 @@ impl<'a> PhimSearch<'a> {
 
 impl Search for PhimSearch<'_> {
     fn expand(&mut self) -> usize {
+        if let Some(n) = self.expand_warm() {
+            return n;
+        }
         loop {
             let n = self.prepare();
             if n > 0 || matches!(self.phase, Phase::Done) {
@@ -1170,6 +1222,9 @@ impl Search for PhimSearch<'_> {
     }
 
     fn jobs(&self) -> Vec<Job<'_>> {
+        if let Some(w) = &self.warm {
+            return w.jobs();
+        }
         self.work
             .iter()
             .map(|w| Job {
@@ -1182,6 +1237,9 @@ impl Search for PhimSearch<'_> {
     }
 
     fn absorb(&mut self, outcomes: Vec<Option<Outcome>>) {
+        if let Some(w) = &mut self.warm {
+            return w.absorb(outcomes);
+        }
         let mut outcomes = outcomes;
         outcomes.resize(self.work.len(), None);
         self.work.clear();
