@@ -1525,7 +1525,10 @@ mod tests {
     #[test]
     fn a_leaf_with_nothing_to_simulate_is_expanded_and_the_search_ends() {
         let s = scene();
-        let mut search = PhimSearch::new(&s, PlanSettings::default(), false);
+        // The tree alone: the warm start would run its own batches first.
+        let mut settings = PlanSettings::default();
+        settings.phim.seed_with_phis = false;
+        let mut search = PhimSearch::new(&s, settings, false);
         // An iteration whose only leaf had no candidate push: no work to run.
         search.phase = Phase::Expand(vec![(
             Expanding {
