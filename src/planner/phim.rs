@@ -34,7 +34,9 @@ use crate::uncertainty::{NoiseSeeds, Stream};
 /// replayed on [`PlanSettings::particles`] worlds each, the nominal one
 /// first, and the likeliest that works in the nominal world is returned (the
 /// fewest pushes within one particle of it), with its probability. When none
-/// works there, the likeliest is returned with status infeasible.
+/// works there, the likeliest is returned with status infeasible. The
+/// plan `phis+` makes, told of the same noise, is searched first on the
+/// same batches and replayed with them ([`PhimParams::seed_with_phis`]).
 ///
 /// PHIM plans against at least [`PhimParams::model_noise`] even when no
 /// noise is given: its 2D model is not the world.
