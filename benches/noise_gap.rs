@@ -149,8 +149,15 @@ fn cause(scene: &Scene, actions: &[Action], params: &ExecuteParams, e: &Executio
                 };
                 sim.replay(&job).stalled
             };
-            // Waypoints: home, the lane outside, inserted, swept, retracted.
-            return if (2..=3.min(path.len())).any(stalls) {
+            // The whole path must stall again, or these are not the
+            // executor's draws (its draw order changed).
+            assert!(
+                stalls(path.len()),
+                "noise_gap no longer draws as the executor does"
+            );
+            // Waypoints: home, the lane outside, inserted, swept, retracted;
+            // the first two lie outside the shelf.
+            return if stalls(3.min(path.len())) {
                 Cause::StalledIn(lane_holds_another(scene, &before, a))
             } else {
                 Cause::StalledSweeping
