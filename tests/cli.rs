@@ -653,6 +653,35 @@ fn phim_lines_carry_iterations_and_rollouts_and_do_not_depend_on_jobs() {
 }
 
 #[test]
+fn a_bench_runs_on_every_thread_and_at_least_one_per_job() {
+    let dir = tempfile::tempdir().unwrap();
+    let adapter = |threads: &str, jobs: &str| {
+        let out = dir.path().join(format!("t{threads}j{jobs}.jsonl"));
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_phpush"))
+            .args([
+                "bench",
+                "scenes/fig1",
+                "--planners",
+                "phia+",
+                "--backend",
+                "cpu",
+            ])
+            .args(["--jobs", jobs, "--out", &out.to_string_lossy()])
+            .env("RAYON_NUM_THREADS", threads)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let line: serde_json::Value =
+            serde_json::from_str(std::fs::read_to_string(&out).unwrap().trim()).unwrap();
+        line["backend"]["adapter"].as_str().unwrap().to_string()
+    };
+    // One pair at a time still plans on every thread.
+    assert_eq!(adapter("3", "1"), "rapier2d on 3 threads");
+    // More pairs than threads start a thread for each.
+    assert_eq!(adapter("1", "3"), "rapier2d on 3 threads");
+}
+
+#[test]
 fn disc_spin_is_recorded_only_when_asked_for_and_changes_the_fingerprint() {
     let run = |extra: &[&str]| -> serde_json::Value {
         let mut args = vec![

@@ -282,6 +282,66 @@ fn the_closed_loop_replans_from_the_observation_not_the_truth() {
     assert!(e.actions.len() <= settings.budget.max_depth);
 }
 
+/// A planner with nothing to offer from any observation.
+struct Empty;
+
+impl Planner for Empty {
+    fn name(&self) -> &'static str {
+        "empty"
+    }
+
+    fn plan(&self, _: &Scene, _: &dyn Simulator, _: &PlanSettings) -> phpush::Result<Plan> {
+        Ok(Plan {
+            status: Status::Infeasible,
+            actions: Vec::new(),
+            nodes_expanded: 0,
+            planning_time: std::time::Duration::ZERO,
+            rejected: Default::default(),
+            probability: None,
+            iterations: None,
+            rollouts: None,
+        })
+    }
+}
+
+#[test]
+fn a_closed_loop_whose_replan_finds_nothing_goes_on_with_its_plan() {
+    let s = load_scene(std::path::Path::new("scenes/random/random-007.json")).unwrap();
+    let sim = RapierSim::default();
+    let settings = PlanSettings::default();
+    let first = planner_by_name("phia+")
+        .unwrap()
+        .plan(&s, &sim, &settings)
+        .unwrap();
+    assert!(first.actions.len() >= 2, "{:?}", first.status);
+    let params = phpush::execute::ExecuteParams {
+        noise: Uncertainty::new(0.002, 0.0).unwrap(),
+        seed: 11,
+        ..Default::default()
+    };
+    let e = closed_loop(
+        &s,
+        &first.actions,
+        &Empty,
+        &sim,
+        &settings,
+        &sim,
+        &params,
+        &mut ChaCha8Rng::seed_from_u64(12),
+    )
+    .unwrap();
+    // The pushes run are the plan's, in order, and all of them ran unless
+    // one broke a rule.
+    assert_eq!(e.actions, first.actions[..e.actions.len()]);
+    let broke = e.outcomes.iter().any(|o| o.failure().is_some());
+    assert!(
+        broke || e.actions.len() == first.actions.len(),
+        "stopped after {} pushes",
+        e.actions.len()
+    );
+    assert_eq!(e.replans, e.actions.len().min(first.actions.len() - 1));
+}
+
 #[test]
 fn the_closed_loop_runs_as_trials() {
     let s = fig1();

@@ -1,6 +1,6 @@
 //! Scene discovery: the files of a run and the table folder of each.
 
-use std::path::PathBuf;
+use std::path::{Component, PathBuf};
 
 use crate::error::{Error, Result};
 use crate::scene::{Scene, load_scene, scene_files};
@@ -53,8 +53,12 @@ pub fn folders(files: &[PathBuf]) -> Vec<String> {
             f.parent()
                 .map(|d| {
                     d.components()
-                        .filter(|c| !matches!(c, std::path::Component::CurDir))
-                        .map(|c| c.as_os_str().to_string_lossy().into_owned())
+                        .filter(|c| !matches!(c, Component::CurDir))
+                        // The root joins as the leading `/` of an absolute path.
+                        .map(|c| match c {
+                            Component::RootDir => String::new(),
+                            c => c.as_os_str().to_string_lossy().into_owned(),
+                        })
                         .collect()
                 })
                 .unwrap_or_default()
@@ -74,4 +78,30 @@ pub fn folders(files: &[PathBuf]) -> Vec<String> {
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn of(paths: &[&str]) -> Vec<String> {
+        folders(&paths.iter().map(PathBuf::from).collect::<Vec<_>>())
+    }
+
+    #[test]
+    fn folders_drop_the_shared_part_and_keep_absolute_paths_readable() {
+        assert_eq!(
+            of(&["scenes/random/a.json", "scenes/dense/b.json"]),
+            ["random", "dense"]
+        );
+        assert_eq!(
+            of(&["scenes/papallas/s1.json", "/tmp/held/x.json"]),
+            ["scenes/papallas", "/tmp/held"]
+        );
+        assert_eq!(
+            of(&["/tmp/held/x.json", "/tmp/held/y.json"]),
+            ["held", "held"]
+        );
+        assert_eq!(of(&["./a.json"]), ["."]);
+    }
 }

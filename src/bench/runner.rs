@@ -31,8 +31,13 @@ pub struct BenchSettings {
     /// Keep the valid lines already in the results file that the same
     /// settings made on the same scenes, and run only the missing pairs.
     pub resume: bool,
-    /// Pairs run in parallel.
+    /// Pairs run at once.
     pub jobs: usize,
+    /// Worker threads: the pairs in flight and the simulator batches inside
+    /// each share them (at least `jobs` are started). With fewer pairs
+    /// than threads each pair's batches get the spare ones, so `jobs: 1`
+    /// times every planner alone on all of them.
+    pub threads: usize,
     /// Run only this shard of the pairs.
     pub shard: Option<Shard>,
     /// PHIS searches planned together on the GPU: each layer of a wave is
@@ -48,6 +53,7 @@ impl Default for BenchSettings {
             levels: vec![RunSettings::default()],
             resume: false,
             jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            threads: rayon::current_num_threads(),
             shard: None,
             wave: 1024,
         }
@@ -175,14 +181,16 @@ pub fn run(
         .open(out)
         .map_err(|e| Error::io(out, e))?;
     let jobs = settings.jobs.max(1);
+    let threads = settings.threads.max(jobs);
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs)
+        .num_threads(threads)
         .build()
-        .map_err(|e| Error::Input(format!("cannot start {jobs} threads: {e}")))?;
+        .map_err(|e| Error::Input(format!("cannot start {threads} threads: {e}")))?;
     let runner = Runner {
         scenes,
         backend,
         pool: &pool,
+        jobs,
         sink: Sink {
             out,
             file: Mutex::new(file),
@@ -254,6 +262,8 @@ struct Runner<'a> {
     scenes: &'a [SceneEntry],
     backend: &'a Backend,
     pool: &'a rayon::ThreadPool,
+    /// Pairs in flight at once.
+    jobs: usize,
     sink: Sink<'a>,
 }
 
@@ -290,8 +300,7 @@ impl Runner<'_> {
                 .zip(plans)
                 .map(|(&(i, p), plan)| (i, p, Some(plan)))
                 .collect();
-            self.pool
-                .install(|| work.par_iter().try_for_each(|w| self.finish(level, w)))?;
+            self.finish_all(level, &work)?;
             stages.pairs += t.elapsed();
         }
         Ok(())
@@ -301,10 +310,22 @@ impl Runner<'_> {
     fn pairs(&self, level: &RunSettings, pairs: &[Pair], stages: &mut Stages) -> Result<()> {
         let t = Instant::now();
         let work: Vec<_> = pairs.iter().map(|&(i, p)| (i, p, None)).collect();
-        self.pool
-            .install(|| work.par_iter().try_for_each(|w| self.finish(level, w)))?;
+        self.finish_all(level, &work)?;
         stages.pairs += t.elapsed();
         Ok(())
+    }
+
+    /// [`Runner::finish`] on every pair, `jobs` at a time on the pool.
+    fn finish_all(&self, level: &RunSettings, work: &[(usize, &str, Option<Plan>)]) -> Result<()> {
+        self.pool.install(|| {
+            if self.jobs >= self.pool.current_num_threads() {
+                work.par_iter().try_for_each(|w| self.finish(level, w))
+            } else {
+                // Fewer pairs than threads: a pair's batches take the rest.
+                work.chunks(self.jobs)
+                    .try_for_each(|c| c.par_iter().try_for_each(|w| self.finish(level, w)))
+            }
+        })
     }
 
     /// One pair: plan (unless a lock-step wave already did), execute, record.

@@ -30,7 +30,10 @@ pub struct Args {
     /// a half-written last line is dropped and redone.
     #[arg(long)]
     resume: bool,
-    /// Pairs run in parallel (default: the number of cores).
+    /// Pairs run at once (default: the number of cores). The run starts as
+    /// many worker threads as there are cores (or RAYON_NUM_THREADS), and at
+    /// least this many; a pair's simulator batches use the threads no other
+    /// pair holds, so --jobs 1 times each planner alone on all of them.
     #[arg(long)]
     jobs: Option<usize>,
     /// Run only shard K of N (1-based): every N-th scene × planner pair in the
@@ -73,6 +76,16 @@ fn check_jobs(jobs: Option<usize>) -> phpush::Result<usize> {
             "--jobs must be between 1 and {MAX_JOBS}, got {n}"
         ))),
     }
+}
+
+/// The global pool's size as rayon would choose it (RAYON_NUM_THREADS, else
+/// every core), found without starting that pool.
+fn default_threads() -> usize {
+    std::env::var("RAYON_NUM_THREADS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .filter(|&n: &usize| n > 0)
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }
 
 /// The settings of each level a run covers: the flags as given, or one
@@ -122,6 +135,13 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
     let scenes = discover(&a.scenes)?;
+    let threads = default_threads().max(jobs);
+    // The run's pool has at least `jobs` threads; the global one is sized to
+    // match, so the backend's adapter line names the threads it runs on. An
+    // already started global pool keeps its size.
+    let _ = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global();
     let backend = select(a.opts.backend, a.opts.physics())?;
     let loaded = started.elapsed();
     say!(
@@ -136,6 +156,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         levels,
         resume: a.resume,
         jobs,
+        threads,
         shard: a.shard,
         wave: a.wave as usize,
     };

@@ -11,9 +11,9 @@ use crate::sim::{Evaluator, Simulator};
 /// nominal poses), then an observation of the true world through fresh pose
 /// noise drawn from `observe`, a new plan from that observation with
 /// `planner` on `sim`, its first push, and so on, until the observation
-/// looks solved, the planner has nothing to offer, a rule is broken or
-/// `settings.budget.max_depth` pushes are spent. The episode is judged on
-/// the true world.
+/// looks solved, neither the new plan nor the rest of the last one has a
+/// push left, a rule is broken or `settings.budget.max_depth` pushes are
+/// spent. The episode is judged on the true world.
 #[allow(clippy::too_many_arguments)]
 pub fn closed_loop(
     scene: &Scene,
@@ -36,10 +36,18 @@ pub fn closed_loop(
         if is_goal(scene, &seen) || run.pushes() >= settings.budget.max_depth {
             break;
         }
-        plan = planner
+        let replan = planner
             .plan(&scene.with_config(&seen), sim, settings)?
             .actions;
         replans += 1;
+        // A robot whose replan finds nothing from what it sees goes on with
+        // the rest of the plan it had (made for a world close to this one)
+        // rather than reach into a region it saw blocked.
+        plan = if replan.is_empty() {
+            plan.split_off(1)
+        } else {
+            replan
+        };
     }
     Ok(run.finish_with(replans))
 }
