@@ -27,7 +27,7 @@ pub struct Args {
     #[arg(long, default_value_t = 5)]
     repeat: usize,
     /// Invocations per workgroup for the WGSL kernel (1 to 256), instead of
-    /// the adapter's own (32 on GPUs, 16 on llvmpipe); gpu backend only.
+    /// the adapter's own (32 on GPUs, 8 on llvmpipe); gpu backend only.
     #[arg(long, value_name = "N")]
     workgroup_size: Option<u32>,
     /// Print the throughput as one JSON document.
