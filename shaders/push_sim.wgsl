@@ -28,7 +28,6 @@ const FLAG_TOO_MANY: u32 = 8u;
 const FLAG_JAMMED: u32 = 16u;
 const FLAG_LOOP_LIMIT: u32 = 32u;
 const RELAX_TOL: f32 = 1e-5;
-const MASK_WORDS: u32 = MAX_DISCS / 32u;
 
 struct Params {
     n_jobs: u32,
@@ -83,8 +82,10 @@ var<workgroup> gap_bits: atomic<u32>;
 // The deepest overlap left after a contact solve, as f32 bits (like gap_bits).
 var<workgroup> depth_bits: atomic<u32>;
 var<workgroup> residual_depth: f32;
-// Which discs are awake, a bit each, and how many.
-var<workgroup> awake: array<atomic<u32>, MASK_WORDS>;
+// Which discs are awake, and how many. Disc i is only ever woken by
+// invocation i % WG (every loop that wakes goes over the discs by index), so
+// its flag needs no atomic; each invocation adds its count once a phase.
+var<workgroup> awake: array<u32, MAX_DISCS>;
 var<workgroup> awake_count: atomic<u32>;
 // Disc indices, the awake first; `ordered` awake discs when last built.
 var<workgroup> order: array<u32, MAX_DISCS>;
@@ -196,15 +197,23 @@ fn arm_hits_wall(tail: vec2<f32>, tip: vec2<f32>, job: JobDesc) -> bool {
     return m < job.arm_radius;
 }
 
-fn wake(i: u32) {
-    let bit = 1u << (i & 31u);
-    if ((atomicOr(&awake[i >> 5u], bit) & bit) == 0u) {
-        atomicAdd(&awake_count, 1u);
+// Wakes disc i (from invocation i % WG only); 1 if it was asleep.
+fn wake(i: u32) -> u32 {
+    if (awake[i] != 0u) {
+        return 0u;
+    }
+    awake[i] = 1u;
+    return 1u;
+}
+
+fn add_woken(woken: u32) {
+    if (woken != 0u) {
+        atomicAdd(&awake_count, woken);
     }
 }
 
 fn is_awake(i: u32) -> bool {
-    return (atomicLoad(&awake[i >> 5u]) & (1u << (i & 31u))) != 0u;
+    return awake[i] != 0u;
 }
 
 // Invocation 0 only: rebuilds `order` if a disc woke since it was last
@@ -288,16 +297,18 @@ fn correction(k: u32, m: u32, n: u32, r: f32) -> vec2<f32> {
     return c;
 }
 
-// Applies disc i's correction, then the arm and the walls; true if it moved
-// past the relaxation's tolerance. Any motion at all wakes it.
-fn apply(i: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, job: JobDesc) -> bool {
+// Applies disc i's correction, then the arm and the walls. Any motion at
+// all wakes it. x: 1 if it moved past the relaxation's tolerance; y: 1 if
+// it woke.
+fn apply(i: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, job: JobDesc) -> vec2<u32> {
     let old = pos[i];
     let p = inside_walls(pushed_by_arm(old + corr[i], start[i], tail, tip, reach, heading, motion), job);
     pos[i] = p;
+    var woke = 0u;
     if (any(p != old)) {
-        wake(i);
+        woke = wake(i);
     }
-    return length(p - old) > RELAX_TOL;
+    return vec2<u32>(u32(length(p - old) > RELAX_TOL), woke);
 }
 
 // How deep disc order[k] still is into the arm, a wall or another disc (0 if
@@ -364,11 +375,13 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
         ordered = 0xffffffffu;
     }
     workgroupBarrier();
+    var woken = 0u;
     for (var i = lid; i < n; i += WG) {
         if (overlaps_any(i, n, r)) {
-            wake(i);
+            woken += wake(i);
         }
     }
+    add_woken(woken);
     workgroupBarrier();
     if (lid == 0u) {
         refresh_order(n);
@@ -433,16 +446,25 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             let motion = seg / f32(steps);
             substeps += 1u;
             executed += 1u;
+            // Each invocation folds its discs, then adds one atomic of each.
+            var moved = false;
+            var woken = 0u;
+            var gap = bitcast<f32>(FAR_BITS);
             for (var i = lid; i < n; i += WG) {
                 start[i] = pos[i];
                 let p = inside_walls(pushed_by_arm(pos[i], pos[i], tail, tip, reach, heading, motion), job);
                 if (any(p != pos[i])) {
-                    atomicOr(&changed, 1u);
-                    wake(i);
+                    moved = true;
+                    woken += wake(i);
                 }
-                atomicMin(&gap_bits, bitcast<u32>(max(arm_gap(p, tail, tip, reach), 0.0)));
+                gap = min(gap, max(arm_gap(p, tail, tip, reach), 0.0));
                 pos[i] = p;
             }
+            if (moved) {
+                atomicOr(&changed, 1u);
+            }
+            add_woken(woken);
+            atomicMin(&gap_bits, bitcast<u32>(gap));
             workgroupBarrier();
             if (lid == 0u) {
                 let gap = bitcast<f32>(atomicExchange(&gap_bits, FAR_BITS));
@@ -488,11 +510,17 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                     corr[order[k]] = correction(k, m, n, r);
                 }
                 workgroupBarrier();
+                var relaxed = 0u;
+                var woken = 0u;
                 for (var i = lid; i < n; i += WG) {
-                    if (apply(i, tail, tip, reach, heading, motion, job)) {
-                        atomicOr(&changed, 1u);
-                    }
+                    let a = apply(i, tail, tip, reach, heading, motion, job);
+                    relaxed |= a.x;
+                    woken += a.y;
                 }
+                if (relaxed != 0u) {
+                    atomicOr(&changed, 1u);
+                }
+                add_woken(woken);
                 workgroupBarrier();
                 if (lid == 0u) {
                     sync_state.changed = atomicExchange(&changed, 0u);
@@ -508,9 +536,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                     continue;
                 }
                 loops += pair_loops(per_lane, m, n);
+                var deep = 0.0;
                 for (var k = lid; k < n; k += WG) {
-                    atomicMax(&depth_bits, bitcast<u32>(residual(k, m, n, tail, tip, reach, job)));
+                    deep = max(deep, residual(k, m, n, tail, tip, reach, job));
                 }
+                atomicMax(&depth_bits, bitcast<u32>(deep));
                 workgroupBarrier();
                 if (lid == 0u) {
                     residual_depth = bitcast<f32>(atomicExchange(&depth_bits, 0u));
