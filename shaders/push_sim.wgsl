@@ -6,12 +6,14 @@
 // `iterations` passes are done. Floor friction is implicit: a disc only moves
 // when something pushes it. src/sim/quasi_static.rs is the exact CPU copy.
 //
-// Two discs that did not overlap when the rollout began and have not moved
-// since do not overlap now, so only pairs with an awake disc are checked:
-// one that has moved, or that overlapped another at the start. `order` lists the
-// awake discs first, both parts in index order, so that sums run in the CPU
-// copy's order (the pairs skipped add nothing) and awake discs, which check
-// every pair, share as few SIMD vectors as possible.
+// A disc's pairs are checked against a neighbour list (a Verlet list): the
+// discs within 2r + SKIN of it when the list was built, in index order.
+// Lists are rebuilt before a pair phase once any disc has moved more than
+// SKIN / 2 since; until then no disc left out can be within 2r of it, so
+// every pair skipped adds nothing, and the sums run in the CPU copy's order.
+// llvmpipe loads workgroup memory one lane at a time, so the pair loops,
+// which were most of its time, load a few neighbours instead of every disc.
+// A disc with more than LIST_MAX neighbours checks every disc.
 //
 // llvmpipe stops every loop of an invocation after 65,535 iterations in all,
 // with no error. So the kernel tallies, loop for loop, an upper bound of the
@@ -28,6 +30,17 @@ const FLAG_TOO_MANY: u32 = 8u;
 const FLAG_JAMMED: u32 = 16u;
 const FLAG_LOOP_LIMIT: u32 = 32u;
 const RELAX_TOL: f32 = 1e-5;
+// How far past contact a neighbour list reaches (m). The pushed discs move
+// max_step (2 mm) a substep, so their lists last about five substeps; 1, 2,
+// 3 and 4 cm ran within a few percent of each other on dense-tier PHIM.
+const SKIN: f32 = 0.02;
+// A list goes stale once a disc has moved this far from where it was built:
+// half the skin, less a margin far above f32 rounding on a shelf.
+const STALE: f32 = 0.5 * SKIN - 1e-5;
+// Neighbours a list holds, four 8-bit disc indices a word.
+const LIST_MAX: u32 = 12u;
+const LIST_WORDS: u32 = 3u;
+const LIST_FULL: u32 = 0xffffffffu;
 
 struct Params {
     n_jobs: u32,
@@ -82,24 +95,25 @@ var<workgroup> gap_bits: atomic<u32>;
 // The deepest overlap left after a contact solve, as f32 bits (like gap_bits).
 var<workgroup> depth_bits: atomic<u32>;
 var<workgroup> residual_depth: f32;
-// Which discs are awake, and how many. Disc i is only ever woken by
-// invocation i % WG (every loop that wakes goes over the discs by index), so
-// its flag needs no atomic; each invocation adds its count once a phase.
-var<workgroup> awake: array<u32, MAX_DISCS>;
-var<workgroup> awake_count: atomic<u32>;
-// Disc indices, the awake first; `ordered` awake discs when last built.
-var<workgroup> order: array<u32, MAX_DISCS>;
-var<workgroup> ordered: u32;
+// Disc i's neighbour list, where it was built, and its length (LIST_FULL
+// past LIST_MAX). Only invocation i % WG reads or writes them: every loop
+// over the discs goes by index.
+var<workgroup> list: array<u32, MAX_DISCS * LIST_WORDS>;
+var<workgroup> list_len: array<u32, MAX_DISCS>;
+var<workgroup> anchor: array<vec2<f32>, MAX_DISCS>;
+// Set when a disc has moved STALE from its anchor; the longest list built.
+var<workgroup> stale: atomic<u32>;
+var<workgroup> longest: atomic<u32>;
 
 // What invocation 0 tells the workgroup after each phase.
 struct Sync {
     // −1 when a disc moved this substep, else the smallest disc–arm gap.
     signal: f32,
     changed: u32,
-    // Awake discs at the head of `order`.
-    awake: u32,
-    // Whether `order` was rebuilt (its loop counts towards the tally).
-    built: u32,
+    // Whether the lists must be rebuilt before the next pair phase.
+    stale: u32,
+    // The longest list: the pair loops' length, for the tally.
+    longest: u32,
 }
 var<workgroup> sync_state: Sync;
 
@@ -197,83 +211,73 @@ fn arm_hits_wall(tail: vec2<f32>, tip: vec2<f32>, job: JobDesc) -> bool {
     return m < job.arm_radius;
 }
 
-// Wakes disc i (from invocation i % WG only); 1 if it was asleep.
-fn wake(i: u32) -> u32 {
-    if (awake[i] != 0u) {
-        return 0u;
-    }
-    awake[i] = 1u;
-    return 1u;
-}
-
-fn add_woken(woken: u32) {
-    if (woken != 0u) {
-        atomicAdd(&awake_count, woken);
-    }
-}
-
-fn is_awake(i: u32) -> bool {
-    return awake[i] != 0u;
-}
-
-// Invocation 0 only: rebuilds `order` if a disc woke since it was last
-// built; true if it did. Its loop runs n + 1 times.
-fn refresh_order(n: u32) -> bool {
-    let m = atomicLoad(&awake_count);
-    if (m == ordered) {
-        return false;
-    }
-    var a = 0u;
-    var s = m;
-    for (var i = 0u; i < n; i += 1u) {
-        if (is_awake(i)) {
-            order[a] = i;
-            a += 1u;
-        } else {
-            order[s] = i;
-            s += 1u;
+// Builds disc i's list from the discs within 2r + SKIN, in index order;
+// returns the length its pair loops run (n when it is full). Its loop runs
+// n + 1 times.
+fn build_list(i: u32, n: u32, r: f32) -> u32 {
+    let p = pos[i];
+    let within = (2.0 * r + SKIN) * (2.0 * r + SKIN);
+    var len = 0u;
+    var word = 0u;
+    for (var q = 0u; q < n; q += 1u) {
+        let d = p - pos[q];
+        if (q != i && dot(d, d) < within) {
+            if (len < LIST_MAX) {
+                word |= q << (8u * (len % 4u));
+                if (len % 4u == 3u) {
+                    list[i * LIST_WORDS + len / 4u] = word;
+                    word = 0u;
+                }
+            }
+            len += 1u;
         }
     }
-    ordered = m;
-    return true;
-}
-
-// Whether disc i overlaps another (the contact test of `correction`).
-fn overlaps_any(i: u32, n: u32, r: f32) -> bool {
-    var hit = false;
-    for (var q = 0u; q < n; q += 1u) {
-        let d = pos[i] - pos[q];
-        // A little wide: waking a disc too many is harmless.
-        hit = hit || (q != i && dot(d, d) < 4.0 * r * r * (1.0 + 1e-4));
+    if (len < LIST_MAX && len % 4u != 0u) {
+        list[i * LIST_WORDS + len / 4u] = word;
     }
-    return hit;
+    anchor[i] = p;
+    if (len > LIST_MAX) {
+        list_len[i] = LIST_FULL;
+        return n;
+    }
+    list_len[i] = len;
+    return len;
 }
 
-// The other disc of the t-th pair checked for the disc at order[k]: every
-// disc for an awake one, the m awake ones for one asleep.
-fn partner(k: u32, m: u32, t: u32) -> u32 {
-    if (k < m) {
+// Disc i's partners in a pair phase: its list, or every disc once it is full.
+fn partners(i: u32, n: u32) -> u32 {
+    let len = list_len[i];
+    return select(len, n, len == LIST_FULL);
+}
+
+// The t-th partner of disc i; `word` holds the list word of t, loaded when
+// t reaches it.
+fn partner(i: u32, t: u32, full: bool, word: ptr<function, u32>) -> u32 {
+    if (full) {
         return t;
     }
-    return order[t];
+    if (t % 4u == 0u) {
+        *word = list[i * LIST_WORDS + t / 4u];
+    }
+    return (*word >> (8u * (t % 4u))) & 0xffu;
 }
 
-// Pairs checked for the disc at order[k].
-fn partners(k: u32, m: u32, n: u32) -> u32 {
-    return select(m, n, k < m);
-}
-
-// The Jacobi correction of disc order[k]: half of every overlap, away from
-// the other disc, and half of the pair's tangential slip this substep, up to
+// The Jacobi correction of disc i: half of every overlap, away from the
+// other disc, and half of the pair's tangential slip this substep, up to
 // friction × depth.
-fn correction(k: u32, m: u32, n: u32, r: f32) -> vec2<f32> {
-    let i = order[k];
+fn correction(i: u32, n: u32, r: f32) -> vec2<f32> {
     let p = pos[i];
+    // llvmpipe loads workgroup memory one lane at a time, so each value is
+    // loaded once.
+    let moved = p - start[i];
     var c = vec2<f32>(0.0, 0.0);
-    let np = partners(k, m, n);
+    let np = partners(i, n);
+    let full = list_len[i] == LIST_FULL;
+    var word = 0u;
     for (var t = 0u; t < np; t += 1u) {
-        let q = partner(k, m, t);
-        let d = p - pos[q];
+        let q = partner(i, t, full, &word);
+        let pq = pos[q];
+        let d = p - pq;
         let l2 = dot(d, d);
         if (q != i && l2 < 4.0 * r * r) {
             let l = sqrt(l2);
@@ -281,7 +285,7 @@ fn correction(k: u32, m: u32, n: u32, r: f32) -> vec2<f32> {
                 let depth = 2.0 * r - l;
                 let nrm = d / l;
                 c += nrm * (depth * 0.5);
-                let rel = (p - start[i]) - (pos[q] - start[q]);
+                let rel = moved - (pq - start[q]);
                 let slip = rel - nrm * dot(rel, nrm);
                 let sl = length(slip);
                 if (sl > 1e-9) {
@@ -297,33 +301,35 @@ fn correction(k: u32, m: u32, n: u32, r: f32) -> vec2<f32> {
     return c;
 }
 
-// Applies disc i's correction, then the arm and the walls. Any motion at
-// all wakes it. x: 1 if it moved past the relaxation's tolerance; y: 1 if
-// it woke.
+// Whether a disc at p has moved far enough from its list's anchor that the
+// lists must be rebuilt.
+fn left_anchor(i: u32, p: vec2<f32>) -> bool {
+    return length(p - anchor[i]) > STALE;
+}
+
+// Applies disc i's correction, then the arm and the walls. x: 1 if it
+// moved past the relaxation's tolerance; y: 1 if it left its anchor.
 fn apply(i: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, job: JobDesc) -> vec2<u32> {
     let old = pos[i];
     let p = inside_walls(pushed_by_arm(old + corr[i], start[i], tail, tip, reach, heading, motion), job);
     pos[i] = p;
-    var woke = 0u;
-    if (any(p != old)) {
-        woke = wake(i);
-    }
-    return vec2<u32>(u32(length(p - old) > RELAX_TOL), woke);
+    return vec2<u32>(u32(length(p - old) > RELAX_TOL), u32(left_anchor(i, p)));
 }
 
-// How deep disc order[k] still is into the arm, a wall or another disc (0 if
-// nowhere). Two discs asleep do not overlap, so their pair adds nothing.
-fn residual(k: u32, m: u32, n: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, job: JobDesc) -> f32 {
-    let i = order[k];
+// How deep disc i still is into the arm, a wall or another disc (0 if
+// nowhere). A disc off its list is more than 2r away and adds nothing.
+fn residual(i: u32, n: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, job: JobDesc) -> f32 {
     let p = pos[i];
     let r = job.radius;
     var d = max(-arm_gap(p, tail, tip, reach), 0.0);
     if (p.x >= 0.0) {
         d = max(d, max(max(r - p.y, p.y - (job.width - r)), p.x - (job.depth - r)));
     }
-    let np = partners(k, m, n);
+    let np = partners(i, n);
+    let full = list_len[i] == LIST_FULL;
+    var word = 0u;
     for (var t = 0u; t < np; t += 1u) {
-        let q = partner(k, m, t);
+        let q = partner(i, t, full, &word);
         if (q != i) {
             d = max(d, 2.0 * r - length(p - pos[q]));
         }
@@ -331,13 +337,10 @@ fn residual(k: u32, m: u32, n: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32,
     return d;
 }
 
-// Loops an invocation runs over its discs of `order` in a pair phase
-// (`correction` or `residual`), m discs awake: the outer loop, then n + 1
-// for each awake disc and m + 1 for each asleep. The awake come first, so
-// no invocation holds more than ceil(m / WG) of them.
-fn pair_loops(per_lane: u32, m: u32, n: u32) -> u32 {
-    let am = min((m + WG - 1u) / WG, per_lane);
-    return per_lane + 1u + am * (n + 1u) + (per_lane - am) * (m + 1u);
+// Loops an invocation runs in a pair phase whose lists run `len` long: the
+// outer loop over its discs, then len + 1 for each.
+fn pair_loops(per_lane: u32, len: u32) -> u32 {
+    return per_lane + 1u + per_lane * (len + 1u);
 }
 
 fn over_budget(loops: u32) -> bool {
@@ -347,6 +350,16 @@ fn over_budget(loops: u32) -> bool {
 fn finite(v: vec2<f32>) -> bool {
     // NaN fails every comparison; infinities exceed any shelf.
     return abs(v.x) < 1e30 && abs(v.y) < 1e30;
+}
+
+// Rebuilds every list of this invocation's discs; returns the longest pair
+// loop among them (reduce with `longest` across the workgroup).
+fn build_lists(lid: u32, n: u32, r: f32) -> u32 {
+    var most = 0u;
+    for (var i = lid; i < n; i += WG) {
+        most = max(most, build_list(i, n, r));
+    }
+    return most;
 }
 
 @compute @workgroup_size(WG)
@@ -372,22 +385,15 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     if (lid == 0u) {
         atomicStore(&gap_bits, FAR_BITS);
         atomicStore(&depth_bits, 0u);
-        ordered = 0xffffffffu;
     }
     workgroupBarrier();
-    var woken = 0u;
-    for (var i = lid; i < n; i += WG) {
-        if (overlaps_any(i, n, r)) {
-            woken += wake(i);
-        }
-    }
-    add_woken(woken);
+    atomicMax(&longest, build_lists(lid, n, r));
     workgroupBarrier();
     if (lid == 0u) {
-        refresh_order(n);
-        sync_state.awake = ordered;
+        sync_state.longest = atomicExchange(&longest, 0u);
     }
-    var m = workgroupUniformLoad(&sync_state).awake;
+    // The pair loops' length while the lists last.
+    var len = workgroupUniformLoad(&sync_state).longest;
 
     var flags = 0u;
     var substeps = 0u;
@@ -399,42 +405,47 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     var resume_wp = 0u;
     var resume_step = 0u;
     var rollback = false;
+    // Whether the lists must be rebuilt before the next pair phase.
+    var rebuild = false;
     // The tally: each loop counts its iterations plus the one that exits it.
     let per_lane = (n + WG - 1u) / WG;
-    // A relaxation pass: its own iteration, the pair loops and the apply loop.
+    // A relaxation pass: its own iteration and the apply loop (its pair
+    // loops are counted apart).
     let pass_base = 2u + per_lane;
-    let build_cost = n + 1u;
-    let worst_pass = pass_base + pair_loops(per_lane, n, n) + build_cost;
-    let worst_residual = pair_loops(per_lane, n, n);
+    // Rebuilding the lists: the loop over the discs and n + 1 for each.
+    let build_cost = pair_loops(per_lane, n);
+    // The most a pair phase can run, lists rebuilt first, and a pass.
+    let worst_pairs = build_cost + pair_loops(per_lane, n);
+    let worst_pass = pass_base + worst_pairs;
     // The disc stores at the end and the exit of the waypoint loop.
     let reserve = 3u + per_lane;
-    // The loads, the start's overlap test and the first build of `order`.
-    var loops = 2u * (per_lane + 1u) + per_lane * (n + 1u) + build_cost;
+    // The loads and the first lists.
+    var loops = per_lane + 1u + build_cost;
     for (var k = 0u; k + 1u < job.n_wp && halt == 0u; k += 1u) {
         // This iteration and the exit of its substep loop.
         loops += 2u;
         let a = waypoints[job.wp_offset + k];
         let b = waypoints[job.wp_offset + k + 1u];
         let seg = b - a;
-        let len = length(seg);
+        let seg_len = length(seg);
         if (arm_hits_wall(b - heading * job.arm_len, b, job) || (k == 0u && arm_hits_wall(a - heading * job.arm_len, a, job))) {
             flags |= FLAG_ARM_WALL;
         }
         // Outside the shelf the arm touches nothing; backing out along its own
         // link sweeps no new area. Both take one step.
         let outside = a.x <= job.outside_x + 1e-6 && b.x <= job.outside_x + 1e-6;
-        let backward = dot(seg, heading) <= -0.999999 * len;
-        var steps = u32(ceil(len / params.max_step));
+        let backward = dot(seg, heading) <= -0.999999 * seg_len;
+        var steps = u32(ceil(seg_len / params.max_step));
         if (outside || backward || steps == 0u) {
             steps = 1u;
         }
-        let step_len = len / f32(steps);
+        let step_len = seg_len / f32(steps);
         var s = 1u;
         loop {
             if (s > steps) {
                 break;
             }
-            if (over_budget(loops + 2u + per_lane + build_cost + worst_pass + worst_residual + reserve)) {
+            if (over_budget(loops + 2u + per_lane + worst_pass + worst_pairs + reserve)) {
                 halt = FLAG_LOOP_LIMIT;
                 resume_wp = k;
                 resume_step = s;
@@ -448,14 +459,14 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             executed += 1u;
             // Each invocation folds its discs, then adds one atomic of each.
             var moved = false;
-            var woken = 0u;
+            var away = false;
             var gap = bitcast<f32>(FAR_BITS);
             for (var i = lid; i < n; i += WG) {
                 start[i] = pos[i];
                 let p = inside_walls(pushed_by_arm(pos[i], pos[i], tail, tip, reach, heading, motion), job);
                 if (any(p != pos[i])) {
                     moved = true;
-                    woken += wake(i);
+                    away = away || left_anchor(i, p);
                 }
                 gap = min(gap, max(arm_gap(p, tail, tip, reach), 0.0));
                 pos[i] = p;
@@ -463,18 +474,18 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             if (moved) {
                 atomicOr(&changed, 1u);
             }
-            add_woken(woken);
+            if (away) {
+                atomicOr(&stale, 1u);
+            }
             atomicMin(&gap_bits, bitcast<u32>(gap));
             workgroupBarrier();
             if (lid == 0u) {
                 let gap = bitcast<f32>(atomicExchange(&gap_bits, FAR_BITS));
                 sync_state.signal = select(gap, -1.0, atomicExchange(&changed, 0u) != 0u);
-                sync_state.built = u32(refresh_order(n));
-                sync_state.awake = ordered;
+                sync_state.stale = atomicExchange(&stale, 0u);
             }
             let st = workgroupUniformLoad(&sync_state);
-            loops += st.built * build_cost;
-            m = st.awake;
+            rebuild = rebuild || st.stale != 0u;
             let sig = st.signal;
             if (sig > 0.0) {
                 // Nothing touches the arm. (A disc the arm overlaps but could
@@ -495,8 +506,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             var it = 0u;
             var before = 3.4e38;
             loop {
-                let pass_cost = pass_base + pair_loops(per_lane, m, n);
-                if (over_budget(loops + pass_cost + build_cost + worst_residual + reserve)) {
+                let pairs_now = select(pair_loops(per_lane, len), worst_pairs, rebuild);
+                if (over_budget(loops + pass_base + pairs_now + worst_pairs + reserve)) {
                     halt = FLAG_LOOP_LIMIT;
                     resume_wp = k;
                     resume_step = s;
@@ -505,40 +516,60 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                     executed -= 1u;
                     break;
                 }
-                loops += pass_cost;
-                for (var k = lid; k < n; k += WG) {
-                    corr[order[k]] = correction(k, m, n, r);
+                if (rebuild) {
+                    loops += build_cost;
+                    atomicMax(&longest, build_lists(lid, n, r));
+                    workgroupBarrier();
+                    if (lid == 0u) {
+                        sync_state.longest = atomicExchange(&longest, 0u);
+                    }
+                    len = workgroupUniformLoad(&sync_state).longest;
+                    rebuild = false;
+                }
+                loops += pass_base + pair_loops(per_lane, len);
+                for (var i = lid; i < n; i += WG) {
+                    corr[i] = correction(i, n, r);
                 }
                 workgroupBarrier();
                 var relaxed = 0u;
-                var woken = 0u;
+                var away = 0u;
                 for (var i = lid; i < n; i += WG) {
                     let a = apply(i, tail, tip, reach, heading, motion, job);
                     relaxed |= a.x;
-                    woken += a.y;
+                    away |= a.y;
                 }
                 if (relaxed != 0u) {
                     atomicOr(&changed, 1u);
                 }
-                add_woken(woken);
+                if (away != 0u) {
+                    atomicOr(&stale, 1u);
+                }
                 workgroupBarrier();
                 if (lid == 0u) {
                     sync_state.changed = atomicExchange(&changed, 0u);
-                    sync_state.built = u32(refresh_order(n));
-                    sync_state.awake = ordered;
+                    sync_state.stale = atomicExchange(&stale, 0u);
                 }
                 let sp = workgroupUniformLoad(&sync_state);
-                loops += sp.built * build_cost;
-                m = sp.awake;
+                rebuild = rebuild || sp.stale != 0u;
                 let settled = sp.changed == 0u;
                 it += 1u;
                 if (it < params.iterations && !settled) {
                     continue;
                 }
-                loops += pair_loops(per_lane, m, n);
+                if (rebuild) {
+                    loops += build_cost;
+                    atomicMax(&longest, build_lists(lid, n, r));
+                    workgroupBarrier();
+                    if (lid == 0u) {
+                        sync_state.longest = atomicExchange(&longest, 0u);
+                    }
+                    len = workgroupUniformLoad(&sync_state).longest;
+                    rebuild = false;
+                }
+                loops += pair_loops(per_lane, len);
                 var deep = 0.0;
-                for (var k = lid; k < n; k += WG) {
-                    deep = max(deep, residual(k, m, n, tail, tip, reach, job));
+                for (var i = lid; i < n; i += WG) {
+                    deep = max(deep, residual(i, n, tail, tip, reach, job));
                 }
                 atomicMax(&depth_bits, bitcast<u32>(deep));
                 workgroupBarrier();

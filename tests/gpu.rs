@@ -436,7 +436,8 @@ fn kernel_matches_the_exact_cpu_copy_on_odd_scenes() {
 
 /// Jobs the kernel stops at llvmpipe's loop limit go on from that substep
 /// on the CPU copy; the whole rollout must come out as the copy's own, to
-/// the bit and the substep. Dense-tier pushes reach the limit.
+/// the bit and the substep. A few of the dense tier's root pushes (17 of
+/// 605 with the neighbour lists) reach the limit.
 #[test]
 fn rollouts_stopped_at_the_loop_limit_go_on_exactly() {
     let _serial = serial();
@@ -444,7 +445,6 @@ fn rollouts_stopped_at_the_loop_limit_go_on_exactly() {
     let files = phpush::scene::scene_files(&[std::path::PathBuf::from("scenes/dense")]).unwrap();
     let scenes: Vec<Scene> = files
         .iter()
-        .step_by(5)
         .map(|f| phpush::scene::load_scene(f).unwrap())
         .collect();
     let candidates = phpush::planner::root_candidates(&scenes);
@@ -590,4 +590,83 @@ fn every_workgroup_width_matches_the_exact_copy() {
     }
     let bad = GpuSim::with_workgroup_size(PhysicsParams::default(), AdapterChoice::Any, Some(0));
     assert!(bad.is_err());
+}
+
+/// A constant of the kernel, read from its source so the test follows it.
+fn kernel_const(name: &str) -> f64 {
+    let line = PUSH_SIM_WGSL
+        .lines()
+        .find(|l| l.starts_with(&format!("const {name}:")))
+        .unwrap_or_else(|| panic!("const {name} in the kernel"));
+    let value = line.split('=').nth(1).unwrap().trim().trim_end_matches(';');
+    value.trim_end_matches('u').parse().unwrap()
+}
+
+/// Discs packed so close that their neighbour lists overflow (the kernel then
+/// checks every disc for them), pushed far past the lists' skin so the lists
+/// are rebuilt: the kernel must still agree with the CPU copy. (Not to the
+/// bit: on these 5 mm discs llvmpipe and the copy part by up to 1.3e-5 m,
+/// with the kernel before the lists too.)
+#[test]
+fn crowded_discs_past_the_neighbour_lists_match_the_exact_copy() {
+    let _serial = serial();
+    let Some(gpu) = gpu() else { return };
+    let (r, spacing) = (0.005, 0.0106);
+    let mut obstacles = Vec::new();
+    for a in 0..4 {
+        for b in 0..12 {
+            obstacles.push([0.15 + a as f64 * spacing, 0.22 + b as f64 * spacing]);
+        }
+    }
+    let doc = serde_json::json!({
+        "units": "m", "shelf": {"depth": 0.6, "width": 0.6}, "object_radius": r,
+        "target": [0.5, 0.3], "obstacles": obstacles,
+        "arm": {"radius": 0.02, "gripper_width": 0.018, "speed": 0.1}
+    });
+    let text = serde_json::to_vec(&doc).unwrap();
+    let scene = phpush::scene::parse_scene(&text, std::path::Path::new("crowd.json")).unwrap();
+    // Some disc has more neighbours within 2r + SKIN than a list holds.
+    let reach = 2.0 * r + kernel_const("SKIN");
+    let most = obstacles
+        .iter()
+        .map(|p| {
+            obstacles
+                .iter()
+                .filter(|q| (p[0] - q[0]).hypot(p[1] - q[1]) < reach)
+                .count()
+                - 1
+        })
+        .max()
+        .unwrap();
+    assert!(most as f64 > kernel_const("LIST_MAX"), "{most} neighbours");
+    let candidates = phpush::planner::root_candidates(std::slice::from_ref(&scene));
+    let jobs = jobs_of(&candidates);
+    let want = QuasiStaticSim::default().run(&jobs).unwrap();
+    let got = gpu.run(&jobs).unwrap();
+    // The pushes carry discs past the skin, so their lists are rebuilt.
+    let carried = want
+        .iter()
+        .flat_map(|w| w.end.obstacles.iter().zip(&scene.obstacles))
+        .map(|(a, b)| a.distance((*b).into()))
+        .fold(0.0, f64::max);
+    assert!(carried > 2.0 * kernel_const("SKIN"), "carried {carried} m");
+    for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+        let worst = std::iter::once((g.end.target, w.end.target))
+            .chain(
+                g.end
+                    .obstacles
+                    .iter()
+                    .copied()
+                    .zip(w.end.obstacles.iter().copied()),
+            )
+            .map(|(a, b)| a.distance(b))
+            .fold(0.0, f64::max);
+        assert!(worst <= 1e-4, "job {k}: {worst} m");
+        assert_eq!(g.jammed, w.jammed, "job {k}: jam");
+    }
+    println!(
+        "{} pushes through {} crowded discs ({most} neighbours at most), carried up to {carried:.3} m: the kernel matches the copy",
+        jobs.len(),
+        obstacles.len()
+    );
 }
