@@ -83,6 +83,18 @@ fn gpu() -> Option<GpuSim> {
     }
 }
 
+/// The most a disc may end apart on the kernel and on its exact CPU copy:
+/// nothing on a software adapter (llvmpipe computes in the copy's order, in
+/// IEEE f32), 0.1 mm on a hardware GPU, whose driver may fuse a*b+c (SPIR-V
+/// allows it).
+fn copy_tolerance(gpu: &GpuSim) -> f64 {
+    if gpu.device_type() == wgpu::DeviceType::Cpu {
+        0.0
+    } else {
+        1e-4
+    }
+}
+
 /// The kernel with its default workgroups on [`common::suite_jobs`], run
 /// once for the tests that compare it with something else.
 fn suite_on_gpu(gpu: &GpuSim) -> &'static [phpush::sim::Outcome] {
@@ -95,7 +107,7 @@ fn jobs_of<'a>(candidates: &'a [phpush::planner::Candidate]) -> Vec<Job<'a>> {
 }
 
 #[test]
-fn kernel_matches_the_exact_cpu_copy_within_0_1_mm() {
+fn kernel_matches_the_exact_cpu_copy_on_the_suite() {
     let _serial = serial();
     let Some(gpu) = gpu() else { return };
     let jobs = common::suite_jobs();
@@ -142,7 +154,7 @@ fn kernel_matches_the_exact_cpu_copy_within_0_1_mm() {
         worst,
         other_counts
     );
-    assert!(worst <= 1e-4, "worst difference {worst} m");
+    assert!(worst <= copy_tolerance(&gpu), "worst difference {worst} m");
 }
 
 #[test]
@@ -431,7 +443,7 @@ fn kernel_matches_the_exact_cpu_copy_on_odd_scenes() {
         jobs.len()
     );
     assert!(crowded > 0);
-    assert!(worst <= 1e-4, "worst difference {worst} m");
+    assert!(worst <= copy_tolerance(&gpu), "worst difference {worst} m");
 }
 
 /// Jobs the kernel stops at llvmpipe's loop limit go on from that substep
@@ -586,7 +598,10 @@ fn every_workgroup_width_matches_the_exact_copy() {
             "workgroups of {wg}: {on_device} of {} jobs on the device, worst disc difference {worst:.2e} m",
             jobs.len()
         );
-        assert!(worst <= 1e-4, "workgroups of {wg}: {worst} m");
+        assert!(
+            worst <= copy_tolerance(&gpu),
+            "workgroups of {wg}: {worst} m"
+        );
     }
     let bad = GpuSim::with_workgroup_size(PhysicsParams::default(), AdapterChoice::Any, Some(0));
     assert!(bad.is_err());
@@ -604,9 +619,10 @@ fn kernel_const(name: &str) -> f64 {
 
 /// Discs packed so close that their neighbour lists overflow (the kernel then
 /// checks every disc for them), pushed far past the lists' skin so the lists
-/// are rebuilt: the kernel must still agree with the CPU copy. (Not to the
-/// bit: on these 5 mm discs llvmpipe and the copy part by up to 1.3e-5 m,
-/// with the kernel before the lists too.)
+/// are rebuilt: the kernel must still be the CPU copy (to the bit on
+/// lavapipe). A 2 cm arm beside 5 mm discs also checks that the copy sums
+/// the arm's reach in f32 as the kernel does: the f64 sum rounded is an ulp
+/// off, and the two parted by 1.3e-5 m.
 #[test]
 fn crowded_discs_past_the_neighbour_lists_match_the_exact_copy() {
     let _serial = serial();
@@ -661,7 +677,7 @@ fn crowded_discs_past_the_neighbour_lists_match_the_exact_copy() {
             )
             .map(|(a, b)| a.distance(b))
             .fold(0.0, f64::max);
-        assert!(worst <= 1e-4, "job {k}: {worst} m");
+        assert!(worst <= copy_tolerance(&gpu), "job {k}: {worst} m");
         assert_eq!(g.jammed, w.jammed, "job {k}: jam");
     }
     println!(

@@ -83,7 +83,9 @@ impl QuasiStaticSim {
         let s = job.scene;
         let g = Geometry {
             r: s.object_radius as f32,
-            reach: (s.arm.radius + s.object_radius) as f32,
+            // Summed in f32, as the kernel sums them: the f64 sum rounded
+            // can be an ulp off (a 2 cm arm and 5 mm discs).
+            reach: s.arm.radius as f32 + s.object_radius as f32,
             depth: s.shelf.depth as f32,
             width: s.shelf.width as f32,
             heading: job.heading.as_vec2(),
