@@ -95,6 +95,20 @@ fn copy_tolerance(gpu: &GpuSim) -> f64 {
     }
 }
 
+/// How far apart two rollouts of the same job leave their furthest disc (m).
+fn end_difference(g: &phpush::sim::Outcome, w: &phpush::sim::Outcome) -> f64 {
+    std::iter::once((g.end.target, w.end.target))
+        .chain(
+            g.end
+                .obstacles
+                .iter()
+                .copied()
+                .zip(w.end.obstacles.iter().copied()),
+        )
+        .map(|(a, b)| a.distance(b))
+        .fold(0.0, f64::max)
+}
+
 /// The kernel with its default workgroups on [`common::suite_jobs`], run
 /// once for the tests that compare it with something else.
 fn suite_on_gpu(gpu: &GpuSim) -> &'static [phpush::sim::Outcome] {
@@ -476,6 +490,15 @@ fn rollouts_stopped_at_the_loop_limit_go_on_exactly() {
         let split = phpush::sim::Simulator::device_split(&gpu).unwrap();
         assert!(split.device > 0 && split.cpu_copy > 0, "{split:?}");
     }
+    // A hardware GPU has no loop limit and may fuse a*b+c: there the
+    // kernel's own answers only have to be within the copy's tolerance.
+    if gpu.device_type() != wgpu::DeviceType::Cpu {
+        for (g, w) in got.iter().zip(&want) {
+            let worst = end_difference(g, w);
+            assert!(worst <= copy_tolerance(&gpu), "{worst} m");
+        }
+        return;
+    }
     for (k, (g, w)) in got.iter().zip(&want).enumerate() {
         assert_eq!(g.end, w.end, "job {k}: end state");
         assert_eq!(
@@ -581,16 +604,7 @@ fn every_workgroup_width_matches_the_exact_copy() {
         let worst = got
             .iter()
             .zip(&want)
-            .flat_map(|(g, w)| {
-                std::iter::once((g.end.target, w.end.target)).chain(
-                    g.end
-                        .obstacles
-                        .iter()
-                        .copied()
-                        .zip(w.end.obstacles.iter().copied()),
-                )
-            })
-            .map(|(a, b)| a.distance(b))
+            .map(|(g, w)| end_difference(g, w))
             .fold(0.0, f64::max);
         let on_device =
             jobs.iter().filter(|j| gpu.runs_on_device(j)).count() - gpu.loop_limit_stops();
@@ -667,16 +681,7 @@ fn crowded_discs_past_the_neighbour_lists_match_the_exact_copy() {
         .fold(0.0, f64::max);
     assert!(carried > 2.0 * kernel_const("SKIN"), "carried {carried} m");
     for (k, (g, w)) in got.iter().zip(&want).enumerate() {
-        let worst = std::iter::once((g.end.target, w.end.target))
-            .chain(
-                g.end
-                    .obstacles
-                    .iter()
-                    .copied()
-                    .zip(w.end.obstacles.iter().copied()),
-            )
-            .map(|(a, b)| a.distance(b))
-            .fold(0.0, f64::max);
+        let worst = end_difference(g, w);
         assert!(worst <= copy_tolerance(&gpu), "job {k}: {worst} m");
         assert_eq!(g.jammed, w.jammed, "job {k}: jam");
     }
