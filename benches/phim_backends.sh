@@ -22,8 +22,8 @@ else
   for k in 001 002 003 004 005 006 007 008 009 010; do cp "scenes/dense/dense-$k.json" "$RES/scenes/"; done
   SCENES=$RES/scenes
 fi
-echo "| backend | batch | scenes | iterations | planning s | iterations/s | rollouts | 2D success |"
-echo "|---|---:|---:|---:|---:|---:|---:|---:|"
+echo "| backend | batch | scenes | iterations | planning s | iterations/s | rollouts | 2D success | substeps on the CPU copy |"
+echo "|---|---:|---:|---:|---:|---:|---:|---:|---:|"
 for b in cpu gpu; do
   # shellcheck disable=SC2086
   if RAYON_NUM_THREADS=2 timeout "$T" "$BIN" bench $SCENES --planners phim --batch "$BATCH" \
@@ -38,9 +38,13 @@ if sys.argv[2] == "gpu":
 else:
     t = sum(r["planning_time_s"] for r in rows)
 ok = sum(r["success"] for r in rows)
-print(f"| {sys.argv[2]} | {sys.argv[3]} | {len(rows)} | {it} | {t:.1f} | {it / t:.2f} | {sum(r['rollouts'] for r in rows)} | {ok}/{len(rows)} |")
+# The kernel's jobs stopped at llvmpipe's loop limit go on on its CPU copy;
+# the stage line names their share only when there is one.
+share = re.search(r"([0-9.]+)% of the kernel's computed substeps ran on its CPU copy", stages)
+copy = "" if sys.argv[2] != "gpu" else (share.group(1) + "%" if share else "0%")
+print(f"| {sys.argv[2]} | {sys.argv[3]} | {len(rows)} | {it} | {t:.1f} | {it / t:.2f} | {sum(r['rollouts'] for r in rows)} | {ok}/{len(rows)} | {copy} |")
 PY
   else
-    echo "| $b | $BATCH | failed or timed out | | | | | |"
+    echo "| $b | $BATCH | failed or timed out | | | | | | |"
   fi
 done
