@@ -32,7 +32,8 @@ const FLAG_LOOP_LIMIT: u32 = 32u;
 const RELAX_TOL: f32 = 1e-5;
 // How far past contact a neighbour list reaches (m). The pushed discs move
 // max_step (2 mm) a substep, so their lists last about five substeps; 1, 2,
-// 3 and 4 cm ran within a few percent of each other on dense-tier PHIM.
+// 3 and 4 cm ran within about 5% of each other on dense-tier PHIM
+// (BENCHMARKS.md, "Neighbour lists").
 const SKIN: f32 = 0.02;
 // A list goes stale once a disc has moved this far from where it was built:
 // half the skin, less a margin far above f32 rounding on a shelf.
@@ -244,12 +245,6 @@ fn build_list(i: u32, n: u32, r: f32) -> u32 {
     return len;
 }
 
-// Disc i's partners in a pair phase: its list, or every disc once it is full.
-fn partners(i: u32, n: u32) -> u32 {
-    let len = list_len[i];
-    return select(len, n, len == LIST_FULL);
-}
-
 // The t-th partner of disc i; `word` holds the list word of t, loaded when
 // t reaches it.
 fn partner(i: u32, t: u32, full: bool, word: ptr<function, u32>) -> u32 {
@@ -271,8 +266,10 @@ fn correction(i: u32, n: u32, r: f32) -> vec2<f32> {
     // loaded once.
     let moved = p - start[i];
     var c = vec2<f32>(0.0, 0.0);
-    let np = partners(i, n);
-    let full = list_len[i] == LIST_FULL;
+    // Its list's partners, or every disc once the list is full.
+    let listed = list_len[i];
+    let full = listed == LIST_FULL;
+    let np = select(listed, n, full);
     var word = 0u;
     for (var t = 0u; t < np; t += 1u) {
         let q = partner(i, t, full, &word);
@@ -325,8 +322,10 @@ fn residual(i: u32, n: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, job: Jo
     if (p.x >= 0.0) {
         d = max(d, max(max(r - p.y, p.y - (job.width - r)), p.x - (job.depth - r)));
     }
-    let np = partners(i, n);
-    let full = list_len[i] == LIST_FULL;
+    // Its list's partners, or every disc once the list is full.
+    let listed = list_len[i];
+    let full = listed == LIST_FULL;
+    let np = select(listed, n, full);
     var word = 0u;
     for (var t = 0u; t < np; t += 1u) {
         let q = partner(i, t, full, &word);
@@ -352,14 +351,19 @@ fn finite(v: vec2<f32>) -> bool {
     return abs(v.x) < 1e30 && abs(v.y) < 1e30;
 }
 
-// Rebuilds every list of this invocation's discs; returns the longest pair
-// loop among them (reduce with `longest` across the workgroup).
-fn build_lists(lid: u32, n: u32, r: f32) -> u32 {
+// Rebuilds every disc's list (each invocation its own discs') and returns
+// the longest pair loop of the workgroup. Call it from uniform control flow.
+fn rebuild_lists(lid: u32, n: u32, r: f32) -> u32 {
     var most = 0u;
     for (var i = lid; i < n; i += WG) {
         most = max(most, build_list(i, n, r));
     }
-    return most;
+    atomicMax(&longest, most);
+    workgroupBarrier();
+    if (lid == 0u) {
+        sync_state.longest = atomicExchange(&longest, 0u);
+    }
+    return workgroupUniformLoad(&sync_state).longest;
 }
 
 @compute @workgroup_size(WG)
@@ -387,13 +391,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
         atomicStore(&depth_bits, 0u);
     }
     workgroupBarrier();
-    atomicMax(&longest, build_lists(lid, n, r));
-    workgroupBarrier();
-    if (lid == 0u) {
-        sync_state.longest = atomicExchange(&longest, 0u);
-    }
     // The pair loops' length while the lists last.
-    var len = workgroupUniformLoad(&sync_state).longest;
+    var len = rebuild_lists(lid, n, r);
 
     var flags = 0u;
     var substeps = 0u;
@@ -518,12 +517,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 }
                 if (rebuild) {
                     loops += build_cost;
-                    atomicMax(&longest, build_lists(lid, n, r));
-                    workgroupBarrier();
-                    if (lid == 0u) {
-                        sync_state.longest = atomicExchange(&longest, 0u);
-                    }
-                    len = workgroupUniformLoad(&sync_state).longest;
+                    len = rebuild_lists(lid, n, r);
                     rebuild = false;
                 }
                 loops += pass_base + pair_loops(per_lane, len);
@@ -558,12 +552,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 }
                 if (rebuild) {
                     loops += build_cost;
-                    atomicMax(&longest, build_lists(lid, n, r));
-                    workgroupBarrier();
-                    if (lid == 0u) {
-                        sync_state.longest = atomicExchange(&longest, 0u);
-                    }
-                    len = workgroupUniformLoad(&sync_state).longest;
+                    len = rebuild_lists(lid, n, r);
                     rebuild = false;
                 }
                 loops += pair_loops(per_lane, len);
