@@ -9,7 +9,7 @@ use common::Counting;
 
 use std::process::Command;
 
-use phpush::execute::{Loop, TrialSettings, run_trials};
+use phpush::execute::{Loop, TrialSettings, Trials, run_trials};
 use phpush::planner::{Plan, PlanSettings, Status, planner_by_name};
 use phpush::scene::{Scene, load_scene};
 use phpush::sim::{RapierSim, Simulator};
@@ -108,9 +108,9 @@ fn a_layer_simulates_each_surviving_candidate_on_every_particle() {
     }
 }
 
-/// `name`'s plan of `s`, told of the 5 mm noise or not, and its success
-/// rate in 20 trials under that noise.
-fn under_noise(name: &str, s: &Scene, file: &str, told: bool) -> (f64, Plan) {
+/// `name`'s plan of `s`, told of the 5 mm noise or not, and its 20 trials
+/// under that noise.
+fn under_noise(name: &str, s: &Scene, file: &str, told: bool) -> (Trials, Plan) {
     let sim = RapierSim::default();
     let settings = noisy(16);
     let planned = if told {
@@ -125,8 +125,10 @@ fn under_noise(name: &str, s: &Scene, file: &str, told: bool) -> (f64, Plan) {
         ..TrialSettings::default()
     };
     let seeds = NoiseSeeds::new(0, file, name);
-    let r = run_trials(s, &p.actions, &sim, &seeds, &t, Loop::Open).unwrap();
-    (r.success_rate(), p)
+    (
+        run_trials(s, &p.actions, &sim, &seeds, &t, Loop::Open).unwrap(),
+        p,
+    )
 }
 
 /// The least clearance between the arm and a wall at the in-shelf
@@ -149,6 +151,7 @@ fn rphis_plans_off_the_walls_where_phis_plus_touches_them() {
     let (blind, b) = under_noise("phis+", &s, file, false);
     let (told, t) = under_noise("phis+", &s, file, true);
     let (robust, p) = under_noise("rphis", &s, file, true);
+    let [blind, told, robust] = [blind, told, robust].map(|r| r.success_rate());
     println!(
         "phis+ {blind:.2} (told of the noise {told:.2}), rphis {robust:.2} (plan probability {:?})",
         p.probability
@@ -163,6 +166,50 @@ fn rphis_plans_off_the_walls_where_phis_plus_touches_them() {
         wall_clearance(&s, &t)
     );
     assert!(told >= blind + 0.2, "phis+ {blind}, told {told}");
+}
+
+#[test]
+fn without_room_for_the_full_margin_phis_plus_keeps_what_margin_it_can() {
+    // These scenes' pushes have no room for the 3 σ_a wall margin, and
+    // phis+ told of the noise used to fall back on its flush sweeps. Its
+    // copies kept 1 and 2 σ_a off give the fallback a plan less close to
+    // the wall, which touches it in fewer trials.
+    for file in [
+        "scenes/random/random-049.json",
+        "scenes/random/random-086.json",
+    ] {
+        let s = scene(file);
+        let (blind, b) = under_noise("phis+", &s, file, false);
+        let (told, t) = under_noise("phis+", &s, file, true);
+        let (wb, wt) = (wall_clearance(&s, &b), wall_clearance(&s, &t));
+        let touches = |r: &Trials| {
+            r.failures
+                .get("the arm touched a wall")
+                .copied()
+                .unwrap_or(0)
+        };
+        println!(
+            "{file}: blind {:.2} at {wb:.4} m ({} touches), told {:.2} at {wt:.4} m ({} touches)",
+            blind.success_rate(),
+            touches(&blind),
+            told.success_rate(),
+            touches(&told)
+        );
+        assert_eq!(t.status, Status::Solved, "{file}");
+        assert!(wb < 0.002, "{file}: the blind plan keeps {wb} m");
+        assert!(wt >= 0.001 + 0.005 - 1e-6, "{file}: told, {wt} m");
+        assert!(
+            wt < 0.001 + 3.0 * 0.005 - 1e-6,
+            "{file}: the full margin fits"
+        );
+        assert!(touches(&blind) >= 4, "{file}: blind {:?}", blind.failures);
+        assert!(
+            touches(&told) < touches(&blind) / 2,
+            "{file}: told {:?}",
+            told.failures
+        );
+        assert!(told.successes >= blind.successes, "{file}");
+    }
 }
 
 #[test]

@@ -40,6 +40,14 @@ pub(crate) struct Model {
 /// further past Π(X) (of the pose noise).
 pub(crate) const MARGIN_SIGMAS: f64 = 3.0;
 
+/// The smaller wall margins, in actuation deviations beyond the paper's
+/// 1 mm, that an exact search told of noise also tries, for pushes that
+/// have no room for [`MARGIN_SIGMAS`]: its fallback then comes as little
+/// close to a wall as the scene allows. An in-shelf waypoint 1 mm off a
+/// wall, drawn with σ_a on each axis, crosses it on 42% of draws; 1 σ_a
+/// further off on 12%, 2 σ_a on 1.4% and 3 σ_a on 0.07%.
+pub(crate) const FALLBACK_WALL_SIGMAS: [f64; 2] = [1.0, 2.0];
+
 /// How many standard deviations of the arm's position against a cylinder
 /// (pose and actuation noise together) the robust planners' extra sweeps
 /// add to the gap between the insertion lane and the group they push. The
@@ -71,7 +79,8 @@ impl Model {
     /// the walls among their candidates (those copies again inserted
     /// [`LANE_SIGMAS`] further from the group), and prefer plans whose every push
     /// keeps that margin. Without such a plan they take the one that comes
-    /// least close to a wall.
+    /// least close to a wall, which the copies kept
+    /// [`FALLBACK_WALL_SIGMAS`] off offer where the full margin has no room.
     pub fn exact_plus(s: &PlanSettings) -> Self {
         let n = s.uncertainty;
         Model {
@@ -126,10 +135,20 @@ impl Model {
             let lane = LANE_SIGMAS * noise.pose.hypot(noise.actuation);
             // An exact search told of noise keeps its candidates few: it
             // prefers only the copies kept off the walls (they differ from
-            // their originals only beside a wall), so it takes those, and
-            // those again inserted further from the group.
+            // their originals only beside a wall), so it takes those, those
+            // again inserted further from the group, and the copies kept
+            // less far off for its fallback.
+            let fallback = FALLBACK_WALL_SIGMAS.map(|k| Margins {
+                wall: base.wall + k * noise.actuation,
+                ..base
+            });
             let copies: &[Margins] = if self.wall > 0.0 {
-                &[Margins { wall, ..base }, Margins { wall, lane, ..base }]
+                &[
+                    Margins { wall, ..base },
+                    Margins { wall, lane, ..base },
+                    fallback[0],
+                    fallback[1],
+                ]
             } else {
                 &[
                     Margins { wall, ..base },
