@@ -60,6 +60,41 @@ pub fn path_clearance(scene: &Scene, waypoints: &[DVec2], heading: DVec2) -> f64
         .fold(f64::INFINITY, f64::min)
 }
 
+/// The chance that the arm, its tip drawn around `tip` with σ = `sigma` on
+/// x and y (the actuation noise), touches a wall. Each wall's clearance is
+/// taken as linear in the draw, with a gradient of unit length (exact for a
+/// tip against a wall's face), and the walls as independent.
+pub fn touch_probability(scene: &Scene, tip: DVec2, heading: DVec2, sigma: f64) -> f64 {
+    if arm_clearance(scene, tip, heading) < -scene.arm.radius {
+        // Beyond a wall's face: the link does not reach the wall's segment,
+        // but the arm went through it.
+        return 1.0;
+    }
+    let (a, b) = arm_segment(scene, tip, heading);
+    let keeps_off: f64 = wall_segments(scene)
+        .iter()
+        .map(|&(p, q)| {
+            let c = segment_distance(a, b, p, q) - scene.arm.radius;
+            if sigma > 0.0 {
+                1.0 - 0.5 * libm::erfc(c / (sigma * std::f64::consts::SQRT_2))
+            } else {
+                f64::from(u8::from(c >= 0.0))
+            }
+        })
+        .product();
+    1.0 - keeps_off
+}
+
+/// The chance that none of an arm path's in-shelf waypoints (those the
+/// actuation noise moves) touches a wall, by [`touch_probability`].
+pub fn wall_survival(scene: &Scene, waypoints: &[DVec2], heading: DVec2, sigma: f64) -> f64 {
+    waypoints
+        .iter()
+        .filter(|p| p.x > 0.0)
+        .map(|&p| 1.0 - touch_probability(scene, p, heading, sigma))
+        .product()
+}
+
 /// Distance from point `p` to segment `ab`.
 pub fn point_segment_distance(p: DVec2, a: DVec2, b: DVec2) -> f64 {
     let ab = b - a;

@@ -499,3 +499,59 @@ fn bench_noise_levels_make_a_robustness_curve() {
     twice[8] = "0.005,0.005";
     assert_eq!(phpush(&twice).status.code(), Some(2));
 }
+
+#[test]
+fn the_wall_touch_chance_matches_the_drawn_arm() {
+    use glam::DVec2;
+    use phpush::walls::{arm_clearance, touch_probability, wall_survival};
+    // PHIM counts wall touches by this chance instead of on its particles:
+    // it must agree with drawing the in-shelf waypoints as the trials do.
+    let s = load_scene(std::path::Path::new("scenes/papallas/s6.json")).unwrap();
+    let noise = Uncertainty::new(0.0, 0.005).unwrap();
+    let (w, d, r) = (s.shelf.width, s.shelf.depth, s.arm.radius);
+    let straight = DVec2::X;
+    let diagonal = DVec2::new(0.73, -0.68).normalize();
+    let cases = [
+        (
+            "1 mm off the N wall",
+            DVec2::new(0.3, w - r - 0.001),
+            straight,
+        ),
+        (
+            "6 mm off the N wall",
+            DVec2::new(0.3, w - r - 0.006),
+            straight,
+        ),
+        (
+            "in the NE corner",
+            DVec2::new(d - r - 0.004, w - r - 0.004),
+            straight,
+        ),
+        (
+            "diagonal, 3 mm off the S wall",
+            DVec2::new(0.4, r + 0.003),
+            diagonal,
+        ),
+        ("mid-shelf", DVec2::new(0.3, w / 2.0), straight),
+    ];
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let n = 20_000;
+    for (what, tip, heading) in cases {
+        let touched = (0..n)
+            .filter(|_| {
+                let drawn = noise.sample_path(&[tip], &mut rng)[0];
+                arm_clearance(&s, drawn, heading) < 0.0
+            })
+            .count() as f64
+            / n as f64;
+        let p = touch_probability(&s, tip, heading, 0.005);
+        println!("{what}: {p:.4} against {touched:.4} drawn");
+        assert!((p - touched).abs() < 0.015, "{what}: {p} against {touched}");
+    }
+    // Only in-shelf waypoints are drawn, so only they count.
+    let tip = DVec2::new(0.3, w - r - 0.001);
+    let outside = DVec2::new(-0.05, w - r - 0.001);
+    let both = wall_survival(&s, &[outside, tip], straight, 0.005);
+    assert!((both - (1.0 - touch_probability(&s, tip, straight, 0.005))).abs() < 1e-12);
+    assert_eq!(wall_survival(&s, &[tip], straight, 0.0), 1.0);
+}

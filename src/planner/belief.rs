@@ -195,6 +195,35 @@ impl Model {
         }
     }
 
+    /// The chance that `action`'s arm keeps off the walls under the model's
+    /// actuation noise ([`crate::walls::wall_survival`]); 1 for a model
+    /// without it, whose particles' nominal paths are judged by the rule.
+    pub fn keeps_off_walls(&self, scene: &Scene, action: &Action) -> f64 {
+        let sigma = self.noise.actuation;
+        if sigma > 0.0 {
+            crate::walls::wall_survival(scene, &action.waypoints, action.heading, sigma)
+        } else {
+            1.0
+        }
+    }
+
+    /// One particle's push judged by every rule, except that under
+    /// actuation noise a wall touch is not: [`Model::keeps_off_walls`]
+    /// counts those exactly. A sweep 1 mm off a wall touches it on 42% of
+    /// draws of 5 mm, so 16 particles, which rate a plan, say little of
+    /// that chance.
+    pub fn judge(&self, scene: &Scene, settings: &PlanSettings, out: &Outcome) -> Transition {
+        if out.arm_hit_wall && self.noise.actuation > 0.0 {
+            let off_the_walls = Outcome {
+                arm_hit_wall: false,
+                ..out.clone()
+            };
+            judge(scene, settings, &off_the_walls)
+        } else {
+            judge(scene, settings, out)
+        }
+    }
+
     /// The robust planners' model from the settings. Without noise every
     /// particle would be the nominal, so one is drawn.
     pub fn robust(s: &PlanSettings) -> Self {

@@ -33,7 +33,11 @@ use crate::uncertainty::{NoiseSeeds, Stream};
 /// variants with one push left out ([`PhimParams::shorten`]), are then
 /// replayed on [`PlanSettings::particles`] worlds each, the nominal one
 /// first, and the likeliest that works in the nominal world is returned (the
-/// fewest pushes within one particle of it), with its probability. When none
+/// fewest pushes within one particle of it), with its probability. A
+/// plan's share there is of the particles that reach the goal by every rule
+/// but the walls, times the chance that its arm keeps off the walls under
+/// the actuation noise ([`crate::walls::wall_survival`]), which is known
+/// exactly and so is not left to the draws. When none
 /// works there, the likeliest is returned with status infeasible. The
 /// plan `phis+` makes, told of the same noise, is searched first on the
 /// same batches and replayed with them ([`PhimParams::seed_with_phis`]).
@@ -1044,16 +1048,25 @@ impl<'a> PhimSearch<'a> {
                     self.budget_hit = true;
                     c.failed = true;
                 }
-                Some(out) => match judge(self.scene, &self.settings, &out) {
-                    Transition::Moved(mut s) => {
-                        if !c.exact {
-                            self.model_error(&c.state, &mut s, &mut c.rng);
+                Some(out) => {
+                    // Wall touches are counted exactly by the plan's wall
+                    // survival (`choose`), not drawn on the particles.
+                    let judged = if c.exact {
+                        judge(self.scene, &self.settings, &out)
+                    } else {
+                        self.model.judge(self.scene, &self.settings, &out)
+                    };
+                    match judged {
+                        Transition::Moved(mut s) => {
+                            if !c.exact {
+                                self.model_error(&c.state, &mut s, &mut c.rng);
+                            }
+                            c.state = s;
                         }
-                        c.state = s;
+                        Transition::Unchanged => {}
+                        Transition::Failed(_) => c.failed = true,
                     }
-                    Transition::Unchanged => {}
-                    Transition::Failed(_) => c.failed = true,
-                },
+                }
             }
             if c.exact {
                 c.states.push(c.state.clone());
@@ -1140,8 +1153,9 @@ impl<'a> PhimSearch<'a> {
 
     /// The validated plan: of those that reach the goal in the nominal world
     /// (particle 0), and within one particle of the largest share at the
-    /// goal with Π(X) clear by the clearance, the fewest pushes, then the
-    /// clearance, then the shortest arm path.
+    /// goal with Π(X) clear by the clearance (times the plan's wall
+    /// survival), the fewest pushes, then the clearance, then the shortest
+    /// arm path.
     fn choose(&mut self, checks: Vec<Check>) {
         let (mut share, nominal, shortened) = self.tally(&checks);
         // A plan that fails in the nominal world is kept only when every
@@ -1154,10 +1168,12 @@ impl<'a> PhimSearch<'a> {
         // Counted with the clearance unless no particle of any plan is
         // clear by it.
         let by_clearance = share.values().any(|s| s.clear > 0);
+        let survival: HashMap<usize, f64> =
+            share.keys().map(|&p| (p, self.wall_survival(p))).collect();
         let rate = |p: usize| {
             let s = share[&p];
             let ok = if by_clearance { s.clear } else { s.rule };
-            ok as f64 / s.particles as f64
+            ok as f64 / s.particles as f64 * survival[&p]
         };
         let top = share.keys().map(|&p| rate(p)).fold(0.0, f64::max);
         // Within one particle of the likeliest, the fewest pushes, then the
@@ -1180,6 +1196,19 @@ impl<'a> PhimSearch<'a> {
         self.chosen_fails = nominal.is_empty();
         self.probability = best.map(|b| b.1);
         self.phase = Phase::Done;
+    }
+
+    /// The chance that plan `p`'s arm keeps off the walls under the
+    /// actuation noise PHIM plans against ([`Model::keeps_off_walls`]).
+    /// A sweep 1 mm off a wall touches it on 42% of draws of 5 mm; on 16
+    /// particles that share is a coarse draw of its own, and the likeliest of
+    /// several plans is then often one whose particles were lucky.
+    fn wall_survival(&self, p: usize) -> f64 {
+        self.found[p]
+            .actions
+            .iter()
+            .map(|a| self.model.keeps_off_walls(self.scene, a))
+            .product()
     }
 
     /// Prepares the current phase's work; 0 when it moved on without any.
@@ -1396,7 +1425,10 @@ mod tests {
             radius: None,
             objects: vec![0],
             direction: None,
-            waypoints: vec![DVec2::new(-0.05, 0.3), DVec2::new(0.3, 0.3 + pushes as f64)],
+            waypoints: vec![
+                DVec2::new(-0.05, 0.3),
+                DVec2::new(0.3, 0.3 + 0.01 * pushes as f64),
+            ],
             heading: DVec2::X,
         };
         let mut end = s.config();
@@ -1449,6 +1481,32 @@ mod tests {
             (Some(1), Some(1.0)),
             "by the rule both are, and one push is fewer"
         );
+    }
+
+    #[test]
+    fn validation_takes_a_plans_wall_touches_by_their_chance() {
+        let s = scene();
+        let mut search = PhimSearch::new(&s, PlanSettings::default(), false);
+        // Two one-push plans that every particle brings to the goal: one
+        // mid-shelf, one whose sweep ends 1 mm off the N wall, which 5 mm of
+        // actuation noise (PHIM's floor) puts into it on 42% of draws.
+        // The flush one comes first, so a tie would go to it.
+        let mut checks = replayed(&mut search, 1, 0.02);
+        let y = s.shelf.width - s.arm.radius - 0.001;
+        search.found[0].actions[0].waypoints[1].y = y;
+        checks.extend(replayed(&mut search, 1, 0.02));
+        search.choose(checks);
+        assert_eq!(search.chosen, Some(1));
+        assert_eq!(search.probability, Some(1.0));
+        let flush_share = search.wall_survival(0);
+        assert!((flush_share - 0.579).abs() < 0.01, "{flush_share}");
+        // The flush plan alone is returned with that share.
+        let mut search = PhimSearch::new(&s, PlanSettings::default(), false);
+        let checks = replayed(&mut search, 1, 0.02);
+        search.found[0].actions[0].waypoints[1].y = y;
+        search.choose(checks);
+        assert_eq!(search.chosen, Some(0));
+        assert!((search.probability.unwrap() - flush_share).abs() < 1e-12);
     }
 
     #[test]
