@@ -554,4 +554,8 @@ fn the_wall_touch_chance_matches_the_drawn_arm() {
     let both = wall_survival(&s, &[outside, tip], straight, 0.005);
     assert!((both - (1.0 - touch_probability(&s, tip, straight, 0.005))).abs() < 1e-12);
     assert_eq!(wall_survival(&s, &[tip], straight, 0.0), 1.0);
+    // A tip through a wall has touched it, however far its link is from
+    // the wall's segment.
+    let through = DVec2::new(0.3, w + 0.2);
+    assert_eq!(touch_probability(&s, through, straight, 0.005), 1.0);
 }

@@ -1199,10 +1199,9 @@ impl<'a> PhimSearch<'a> {
     }
 
     /// The chance that plan `p`'s arm keeps off the walls under the
-    /// actuation noise PHIM plans against ([`Model::keeps_off_walls`]).
-    /// A sweep 1 mm off a wall touches it on 42% of draws of 5 mm; on 16
-    /// particles that share is a coarse draw of its own, and the likeliest of
-    /// several plans is then often one whose particles were lucky.
+    /// actuation noise PHIM plans against ([`Model::keeps_off_walls`]): left
+    /// to 16 particles ([`Model::judge`]), the likeliest of several plans
+    /// beside a wall is often one whose particles were lucky.
     fn wall_survival(&self, p: usize) -> f64 {
         self.found[p]
             .actions
