@@ -37,8 +37,7 @@ pub fn wall_segments(scene: &Scene) -> [(DVec2, DVec2); 3] {
 /// Signed clearance between the arm capsule and the nearest wall (m): negative
 /// when it cuts into one, or when the tip is beyond a wall.
 pub fn arm_clearance(scene: &Scene, tip: DVec2, heading: DVec2) -> f64 {
-    let beyond = tip.y < 0.0 || tip.y > scene.shelf.width || tip.x > scene.shelf.depth;
-    if beyond {
+    if beyond_walls(scene, tip) {
         return -1.0;
     }
     let (a, b) = arm_segment(scene, tip, heading);
@@ -60,14 +59,18 @@ pub fn path_clearance(scene: &Scene, waypoints: &[DVec2], heading: DVec2) -> f64
         .fold(f64::INFINITY, f64::min)
 }
 
+/// A tip past a wall's face: the arm went through it.
+fn beyond_walls(scene: &Scene, tip: DVec2) -> bool {
+    tip.y < 0.0 || tip.y > scene.shelf.width || tip.x > scene.shelf.depth
+}
+
 /// The chance that the arm, its tip drawn around `tip` with σ = `sigma` on
 /// x and y (the actuation noise), touches a wall. Each wall's clearance is
 /// taken as linear in the draw, with a gradient of unit length (exact for a
 /// tip against a wall's face), and the walls as independent.
 pub fn touch_probability(scene: &Scene, tip: DVec2, heading: DVec2, sigma: f64) -> f64 {
-    if arm_clearance(scene, tip, heading) < -scene.arm.radius {
-        // Beyond a wall's face: the link does not reach the wall's segment,
-        // but the arm went through it.
+    // The link of a tip past a wall may not reach the wall's segment.
+    if beyond_walls(scene, tip) {
         return 1.0;
     }
     let (a, b) = arm_segment(scene, tip, heading);
@@ -77,8 +80,10 @@ pub fn touch_probability(scene: &Scene, tip: DVec2, heading: DVec2, sigma: f64) 
             let c = segment_distance(a, b, p, q) - scene.arm.radius;
             if sigma > 0.0 {
                 1.0 - 0.5 * libm::erfc(c / (sigma * std::f64::consts::SQRT_2))
+            } else if c >= 0.0 {
+                1.0
             } else {
-                f64::from(u8::from(c >= 0.0))
+                0.0
             }
         })
         .product();

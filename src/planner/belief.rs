@@ -138,16 +138,13 @@ impl Model {
             // their originals only beside a wall), so it takes those, those
             // again inserted further from the group, and the copies kept
             // less far off for its fallback.
-            let fallback = FALLBACK_WALL_SIGMAS.map(|k| Margins {
-                wall: base.wall + k * noise.actuation,
-                ..base
-            });
+            let [w1, w2] = FALLBACK_WALL_SIGMAS.map(|k| base.wall + k * noise.actuation);
             let copies: &[Margins] = if self.wall > 0.0 {
                 &[
                     Margins { wall, ..base },
                     Margins { wall, lane, ..base },
-                    fallback[0],
-                    fallback[1],
+                    Margins { wall: w1, ..base },
+                    Margins { wall: w2, ..base },
                 ]
             } else {
                 &[
