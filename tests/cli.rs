@@ -179,6 +179,22 @@ fn help_is_real_and_exits_zero() {
     }
 }
 
+#[test]
+fn solve_and_bench_help_name_every_planner() {
+    for cmd in ["solve", "bench"] {
+        let out = phpush(&[cmd, "--help"]);
+        assert!(out.status.success());
+        let text = String::from_utf8_lossy(&out.stdout);
+        // The list is built from the planner table, so a new planner
+        // cannot be left out of the help as phim once was.
+        let names = phpush::planner::PLANNER_NAMES.join(", ");
+        assert!(
+            text.contains(&names),
+            "{cmd} --help lacks '{names}': {text}"
+        );
+    }
+}
+
 fn assert_bad(args: &[&str], want: &str) {
     let out = phpush(args);
     let err = String::from_utf8_lossy(&out.stderr);

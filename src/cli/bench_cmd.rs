@@ -9,7 +9,7 @@ use phpush::bench::{
     BenchSettings, Progress, Shard, discover, summarise, table_markdown, write_report,
 };
 use phpush::error::Error;
-use phpush::planner::{DEFAULT_PLANNERS, planner_by_name};
+use phpush::planner::{DEFAULT_PLANNERS, PLANNER_NAMES, planner_by_name};
 use phpush::report::{RunOptions, RunSettings, SolveReport};
 
 /// Runs every scene × planner, appending one JSONL line per finished pair,
@@ -19,8 +19,15 @@ pub struct Args {
     /// Scene files or directories (searched recursively).
     #[arg(required = true)]
     scenes: Vec<PathBuf>,
-    /// Comma-separated planners (the robust rphia and rphis too when named).
-    #[arg(long, value_delimiter = ',', default_values_t = DEFAULT_PLANNERS.iter().map(|s| s.to_string()))]
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_values_t = DEFAULT_PLANNERS.iter().map(|s| s.to_string()),
+        help = format!(
+            "Comma-separated planners, of {}; rphia, rphis and phim plan many worlds at a time and run only when named",
+            PLANNER_NAMES.join(", ")
+        )
+    )]
     planners: Vec<String>,
     /// JSONL results file; each finished pair is appended and flushed at once
     /// (one line per pair, every field: docs/results.md).

@@ -2,7 +2,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use phpush::backend::select;
-use phpush::planner::planner_by_name;
+use phpush::planner::{PLANNER_NAMES, planner_by_name};
 use phpush::report::{Context, RunOptions, solve};
 use phpush::scene::load_scene;
 
@@ -11,8 +11,7 @@ use phpush::scene::load_scene;
 pub struct Args {
     /// The scene file (format and frames: docs/scene-format.md).
     scene: PathBuf,
-    /// phia, phis, phia+, phis+, rphia, rphis, ooa, grtc or random.
-    #[arg(long, default_value = "phis+")]
+    #[arg(long, default_value = "phis+", help = format!("The planner: {}", PLANNER_NAMES.join(", ")))]
     planner: String,
     #[command(flatten)]
     opts: RunOptions,

@@ -28,7 +28,8 @@ pub struct RunOptions {
     /// Most pushes per plan.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = Budget::default().max_depth))]
     pub max_depth: usize,
-    /// Seed of the sampling planners (grtc, random) and of the noise.
+    /// Seed of the sampling planners (grtc, random), of the particles of
+    /// rphia, rphis and phim, and of the trials' noise.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = 0))]
     pub seed: u64,
     /// Pose noise σ_p of the trials: std. dev. of every cylinder's x and y
@@ -45,7 +46,8 @@ pub struct RunOptions {
     #[cfg_attr(feature = "cli", arg(long, default_value_t = TrialSettings::default().trials))]
     pub trials: usize,
     /// Particles per belief of the robust planners (rphia, rphis): each
-    /// candidate push is simulated on every one.
+    /// candidate push is simulated on every one; phim replays its best
+    /// plans on as many worlds.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = PlanSettings::default().particles))]
     pub particles: usize,
     /// Share of their particles the robust planners must bring to the goal,
@@ -61,7 +63,7 @@ pub struct RunOptions {
     #[cfg_attr(feature = "cli", arg(long, default_value_t = 0.05))]
     pub max_target_shift: f64,
     /// How far beyond Π(X)'s edge (m) the improved planners (phia+, phis+,
-    /// rphia, rphis) aim to push what they clear; where no plan gets that
+    /// rphia, rphis, phim) aim to push what they clear; where no plan gets that
     /// far they take one that meets the rule. 0 plans to the rule itself.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = PlanSettings::default().clearance))]
     pub clearance: f64,
