@@ -144,46 +144,36 @@ impl Outcome {
     /// exactly, so float noise never reads as a change of configuration.
     pub fn from_states(job: &Job, mut end: Config, substeps: u64) -> Outcome {
         let finite = end.target.is_finite() && end.obstacles.iter().all(|p| p.is_finite());
-        if !finite {
-            return Outcome {
-                end: job.start.clone(),
-                moved: Vec::new(),
-                left_shelf: false,
-                arm_hit_wall: arm_hits_wall(job),
-                non_finite: true,
-                jammed: false,
-                stalled: false,
-                toppled: false,
-                fell: false,
-                substeps,
-                executed_substeps: substeps,
-            };
-        }
         let mut moved = Vec::new();
-        for (i, (e, s)) in end
-            .obstacles
-            .iter_mut()
-            .zip(&job.start.obstacles)
-            .enumerate()
-        {
-            if e.distance(*s) > MOVE_TOL {
-                moved.push(i);
-            } else {
-                *e = *s;
+        if finite {
+            for (i, (e, s)) in end
+                .obstacles
+                .iter_mut()
+                .zip(&job.start.obstacles)
+                .enumerate()
+            {
+                if e.distance(*s) > MOVE_TOL {
+                    moved.push(i);
+                } else {
+                    *e = *s;
+                }
             }
+            if end.target.distance(job.start.target) <= MOVE_TOL {
+                end.target = job.start.target;
+            }
+        } else {
+            end = job.start.clone();
         }
-        if end.target.distance(job.start.target) <= MOVE_TOL {
-            end.target = job.start.target;
-        }
-        let left_shelf = std::iter::once(&end.target)
-            .chain(&end.obstacles)
-            .any(|p| off_shelf(job.scene, *p));
+        let left_shelf = finite
+            && std::iter::once(&end.target)
+                .chain(&end.obstacles)
+                .any(|p| off_shelf(job.scene, *p));
         Outcome {
             end,
             moved,
             left_shelf,
             arm_hit_wall: arm_hits_wall(job),
-            non_finite: false,
+            non_finite: !finite,
             jammed: false,
             stalled: false,
             toppled: false,
