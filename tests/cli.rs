@@ -161,6 +161,7 @@ fn gen_knobs_shape_the_scenes_and_gen_never_overwrites_silently() {
         (&["--obstacles", "9-3"], "--obstacles 9-3"),
         (&["--obstacles", "5000"], "--obstacles 5000-5000"),
         (&["--shelf", "0.1x0.1"], "too small"),
+        (&["--count", "0"], "--count must be at least 1"),
     ];
     for (extra, want) in bad {
         let mut a = vec!["gen", "--kind", "random", "--out", o, "--force"];

@@ -61,6 +61,11 @@ fn parse_shelf(s: &str) -> Result<Shelf, String> {
 }
 
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
+    if a.count == 0 {
+        return Err(Error::Input(
+            "--count must be at least 1 (gen would write nothing)".into(),
+        ));
+    }
     let d = GenParams::default();
     let params = GenParams {
         shelf: a.shelf.unwrap_or(d.shelf),
