@@ -94,10 +94,15 @@ fn a_layer_simulates_each_surviving_candidate_on_every_particle() {
     let p = plan("rphis", &s, &sim, &noisy(16));
     let batches = sim.batches.lock().unwrap().clone();
     // Screens (one job per candidate) alternate with the survivors' other
-    // 15 particles each.
+    // 15 particles each, and the exact world's push while no push has
+    // broken a rule there: n survivors make 15n to 16n jobs.
     assert!(batches.len() >= 2, "{batches:?}");
     assert!(
-        batches.iter().skip(1).step_by(2).all(|b| b % 15 == 0),
+        batches
+            .iter()
+            .skip(1)
+            .step_by(2)
+            .all(|&b| b.div_ceil(16) <= b / 15),
         "{batches:?}"
     );
     assert!(batches.iter().any(|&b| b >= 15 * 3), "{batches:?}");
@@ -241,6 +246,29 @@ fn phis_plus_told_of_noise_still_solves_what_it_solves_blind() {
 }
 
 #[cfg(feature = "cli")]
+#[test]
+fn robust_plans_work_in_the_exact_world_where_one_does() {
+    // On random-096 the likeliest plan of rphis' 16 particles used to be
+    // eight pushes that fail in the scene's own poses (13 of 16 particles
+    // at the goal, the exact world not); the search now tracks that world
+    // beside the particles and returns a plan that works in it.
+    let s = scene("scenes/random/random-096.json");
+    let sim = RapierSim::default();
+    let p = plan("rphis", &s, &sim, &noisy(16));
+    let exact = phpush::execute::execute(
+        &s,
+        &p.actions,
+        &sim,
+        &phpush::execute::ExecuteParams::default(),
+    );
+    assert!(
+        exact.success,
+        "its {} pushes fail in 2D without noise: {:?}",
+        p.actions.len(),
+        exact.failure
+    );
+}
+
 #[test]
 fn bad_robust_settings_exit_2() {
     let cases: &[(&[&str], &str)] = &[

@@ -245,13 +245,29 @@ impl Model {
 }
 
 /// What a search knows of one configuration: the particles that broke no
-/// rule so far, out of those drawn at the root, and the nominal that
-/// candidate pushes are generated from (the alive particles' mean).
+/// rule so far, out of those drawn at the root, the nominal that
+/// candidate pushes are generated from (the alive particles' mean), and,
+/// under noise, the nominal world pushed without noise.
 #[derive(Clone, Debug)]
 pub(crate) struct Belief {
     pub alive: Vec<Config>,
     pub drawn: usize,
     pub nominal: Config,
+    pub exact: Exact,
+}
+
+/// The scene's own poses pushed by the same pushes with no noise, beside
+/// the particles of a model with noise: the world the plan is executed in
+/// when the poses are right, in which a plan must work (as PHIM's must).
+/// It is not a particle: it counts in no share.
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Exact {
+    /// A model without noise, whose one particle is that world.
+    Untracked,
+    /// No push has broken a rule there; its configuration now.
+    Alive(Config),
+    /// A push broke a rule there.
+    Failed,
 }
 
 /// The seeds of a planner's own draws: the Particles stream, never the
@@ -269,11 +285,40 @@ impl Belief {
         let alive = (0..model.particles)
             .map(|_| model.noise.sample_config(scene, &nominal, &mut rng))
             .collect();
+        let exact = if model.noise.is_exact() {
+            Exact::Untracked
+        } else {
+            Exact::Alive(nominal.clone())
+        };
         Belief {
             alive,
             drawn: model.particles,
             nominal,
+            exact,
         }
+    }
+
+    /// The exact world's configuration while no rule is broken there.
+    fn exact_config(&self) -> Option<&Config> {
+        match &self.exact {
+            Exact::Alive(c) => Some(c),
+            _ => None,
+        }
+    }
+
+    /// The plan so far works in the exact world: Π(X) empty by the rule and
+    /// a clear reach there (always, for a model without noise).
+    pub fn exact_at_goal(&self, scene: &Scene) -> bool {
+        match &self.exact {
+            Exact::Untracked => true,
+            Exact::Alive(c) => is_goal_with(scene, c, 0.0),
+            Exact::Failed => false,
+        }
+    }
+
+    /// No push so far broke a rule in the exact world.
+    pub fn exact_alive(&self) -> bool {
+        self.exact != Exact::Failed
     }
 
     /// Share of the drawn particles still alive: no descendant can reach
@@ -313,20 +358,26 @@ impl Belief {
         sum.map(|v| v / n)
     }
 
-    /// `action`'s waypoints as each alive particle's arm executes them.
+    /// `action`'s waypoints as each alive particle's arm executes them,
+    /// then as planned, for the exact world while it is tracked and alive.
     pub fn paths(
         &self,
         action: &Action,
         noise: &Uncertainty,
         rng: &mut ChaCha8Rng,
     ) -> Vec<Vec<DVec2>> {
-        self.alive
+        let mut paths: Vec<Vec<DVec2>> = self
+            .alive
             .iter()
             .map(|_| noise.sample_path(&action.waypoints, rng))
-            .collect()
+            .collect();
+        if self.exact_config().is_some() {
+            paths.push(action.waypoints.clone());
+        }
+        paths
     }
 
-    /// One job per alive particle, on its own path.
+    /// One job per alive particle, on its own path, then the exact world's.
     pub fn jobs<'a>(
         &'a self,
         scene: &'a Scene,
@@ -334,7 +385,8 @@ impl Belief {
         paths: &'a [Vec<DVec2>],
     ) -> impl Iterator<Item = Job<'a>> {
         let heading = action.heading;
-        self.alive.iter().zip(paths).map(move |(start, path)| Job {
+        let starts = self.alive.iter().chain(self.exact_config());
+        starts.zip(paths).map(move |(start, path)| Job {
             scene,
             start,
             path,
@@ -343,9 +395,9 @@ impl Belief {
     }
 
     /// The belief after a push with these outcomes (one per alive particle,
-    /// in order): a particle on which it broke a rule dies. `None` when none
-    /// is left, or when nothing moved on any (a failure in the paper's
-    /// sense); the reasons go to `rejected`.
+    /// in order, then the exact world's): a particle on which it broke a
+    /// rule dies. `None` when none is left, or when nothing moved on any (a
+    /// failure in the paper's sense); the reasons go to `rejected`.
     pub fn after(
         &self,
         scene: &Scene,
@@ -355,6 +407,15 @@ impl Belief {
     ) -> Option<Belief> {
         let mut alive = Vec::with_capacity(outcomes.len());
         let mut moved = false;
+        let exact = match (self.exact_config(), outcomes.get(self.alive.len())) {
+            (Some(c), Some(out)) => match judge(scene, settings, out) {
+                Transition::Moved(next) => Exact::Alive(next),
+                Transition::Unchanged => Exact::Alive(c.clone()),
+                Transition::Failed(_) => Exact::Failed,
+            },
+            (Some(_), None) => Exact::Failed,
+            (None, _) => self.exact.clone(),
+        };
         for (c, out) in self.alive.iter().zip(outcomes) {
             match judge(scene, settings, out) {
                 Transition::Moved(next) => {
@@ -378,6 +439,7 @@ impl Belief {
             nominal: mean(&alive),
             alive,
             drawn: self.drawn,
+            exact,
         })
     }
 }
@@ -411,6 +473,35 @@ mod tests {
         y.sort_by(f64::total_cmp);
         y.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
         y
+    }
+
+    #[test]
+    fn under_noise_the_exact_world_follows_the_planned_path_beside_the_particles() {
+        let s = toy_scene([0.5, 0.3], &[[0.2, 0.32]]);
+        let c = s.config();
+        let an = Analysis::new(&s, &c, &TopologyParams::default());
+        let told = PlanSettings {
+            uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
+            particles: 4,
+            ..PlanSettings::default()
+        };
+        let seeds = particle_seeds(&s, &told, "rphis");
+        for (settings, tracked) in [(told, true), (PlanSettings::default(), false)] {
+            let model = Model::robust(&settings);
+            let b = Belief::root(&s, &model, &seeds);
+            let a = &model.candidates(&s, &c, &an, PrimitiveSet::Plus)[0];
+            let mut rng = seeds.rng(Stream::Particles, 1);
+            let paths = b.paths(a, &model.noise, &mut rng);
+            assert_eq!(paths.len(), model.particles + usize::from(tracked));
+            assert_eq!(b.jobs(&s, a, &paths).count(), paths.len());
+            if tracked {
+                assert_eq!(paths.last(), Some(&a.waypoints));
+                assert!(paths[..model.particles].iter().all(|p| p != &a.waypoints));
+                assert_eq!(b.exact, Exact::Alive(c.clone()));
+            } else {
+                assert_eq!(b.exact, Exact::Untracked);
+            }
+        }
     }
 
     #[test]

@@ -21,8 +21,10 @@ use crate::uncertainty::{NoiseSeeds, Stream};
 /// [`PlanSettings::uncertainty`], each candidate push is simulated on every
 /// particle with its own actuation noise, and a node is a goal when the
 /// share of particles with an empty Π(X) and a clear reach reaches
-/// [`PlanSettings::confidence`]. It returns the cheapest such plan, and
-/// otherwise the most likely one, with its probability.
+/// [`PlanSettings::confidence`]. Beside the particles it pushes the scene's
+/// own poses without noise, in the same batch, and a goal must work there
+/// too. It returns the cheapest such plan, and otherwise the most likely
+/// one (those that work without noise first), with its probability.
 #[derive(Clone, Debug)]
 pub struct Phis {
     set: PrimitiveSet,
@@ -113,6 +115,8 @@ struct Found {
     cost: f64,
     node: usize,
     depth: usize,
+    /// The plan works in the exact world ([`Belief::exact_at_goal`]).
+    exact: bool,
 }
 
 /// One PHIS search as a state machine, so a bench can put the layers of many
@@ -231,12 +235,14 @@ impl<'a> PhisSearch<'a> {
         self.best.is_some_and(|b| cost >= b.cost)
     }
 
-    /// A belief that keeps this share of its particles alive can still
-    /// give a better plan than the ones found.
-    fn promising(&self, alive_share: f64) -> bool {
+    /// A belief can still give a better plan than the ones found: one that
+    /// keeps enough of its particles alive, and no plan that fails in the
+    /// exact world beats one that works there.
+    fn promising(&self, belief: &Belief) -> bool {
+        let alive_share = belief.alive_share();
         match (self.best, self.likely) {
-            (Some(_), _) => alive_share >= self.model.confidence,
-            (None, Some(l)) => alive_share > l.share,
+            (Some(_), _) => alive_share >= self.model.confidence && belief.exact_alive(),
+            (None, Some(l)) => (belief.exact_alive(), alive_share) > (l.exact, l.share),
             (None, None) => true,
         }
     }
@@ -244,12 +250,16 @@ impl<'a> PhisSearch<'a> {
     /// Records `n` if some of its particles are at the goal; true when it
     /// meets the confidence, with the model's clearance or by the rule
     /// alone (a goal: not expanded further; past the rule's goal no push has
-    /// anything to clear). A node that meets it by the rule alone, or only
-    /// by a push closer to a wall than the model's margin, is the
-    /// fallback: the search goes one layer deeper for a plan with the
-    /// clearance, and returns the fallback when it finds none.
+    /// anything to clear), and works in the exact world. A node that meets
+    /// it by the rule alone, or only by a push closer to a wall than the
+    /// model's margin, is the fallback: the search goes one layer deeper
+    /// for a plan with the clearance, and returns the fallback when it
+    /// finds none. Short of the confidence, or failing in the exact world,
+    /// it may be the likeliest plan, those that work in the exact world
+    /// first.
     fn goal_test(&mut self, n: usize) -> bool {
         let node = &self.nodes[n];
+        let exact = node.belief.exact_at_goal(self.scene);
         let clearance = self.model.clearance;
         let rule = node.belief.goal_share(self.scene, 0.0);
         if rule <= 0.0 {
@@ -267,17 +277,18 @@ impl<'a> PhisSearch<'a> {
             cost,
             node: n,
             depth: node.depth,
+            exact,
         };
         let confidence = self.model.confidence;
         // Within a micrometre: the margin copies are built to it exactly.
         let wall = self.wall_clearance(n);
-        if share >= confidence && wall >= self.model.wall - 1e-6 {
+        if exact && share >= confidence && wall >= self.model.wall - 1e-6 {
             if !self.beaten(cost) {
                 self.best = Some(found(share));
             }
             return true;
         }
-        if rule >= confidence {
+        if exact && rule >= confidence {
             // The fallback that comes least close to a wall, then the
             // cheapest: without a wall margin, the cheapest.
             let better = self.fallback.is_none_or(|f| {
@@ -291,7 +302,7 @@ impl<'a> PhisSearch<'a> {
         }
         let better = self
             .likely
-            .is_none_or(|l| (rule, -cost) > (l.share, -l.cost));
+            .is_none_or(|l| (exact, rule, -cost) > (l.exact, l.share, -l.cost));
         if better {
             self.likely = Some(found(rule));
         }
@@ -446,7 +457,7 @@ impl Search for PhisSearch<'_> {
             else {
                 continue;
             };
-            if !self.promising(belief.alive_share()) {
+            if !self.promising(&belief) {
                 *self.rejected.entry("too likely to fail").or_default() += 1;
                 continue;
             }

@@ -17,8 +17,11 @@ use crate::uncertainty::Stream;
 /// no rule on it), and takes, among the candidates that keep at least
 /// [`PlanSettings::confidence`] of the particles alive, the one that leaves
 /// the fewest obstacles in Π(X) on average; when none keeps that many, the
-/// one that keeps the most. It stops when the share of particles at the goal
-/// reaches the confidence. With one exact particle this is PHIA+.
+/// one that keeps the most, never one that breaks a rule in the scene's own
+/// poses pushed without noise (simulated beside the particles) over one
+/// that does not. It stops when the share of particles at the goal reaches
+/// the confidence and the plan works in those poses. With one exact
+/// particle this is PHIA+.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Rphia;
 
@@ -39,14 +42,15 @@ impl Planner for Rphia {
         // Π(X) but not with the clearance: one more push is tried.
         let mut fallback: Option<(usize, Belief)> = None;
         let status = loop {
-            if belief.goal_share(scene, model.clearance) >= model.confidence {
+            let exact = belief.exact_at_goal(scene);
+            if exact && belief.goal_share(scene, model.clearance) >= model.confidence {
                 fallback = None;
                 break Status::Solved;
             }
             if fallback.as_ref().is_some_and(|(k, _)| actions.len() > *k) {
                 break Status::Budget;
             }
-            if fallback.is_none() && belief.goal_share(scene, 0.0) >= model.confidence {
+            if exact && fallback.is_none() && belief.goal_share(scene, 0.0) >= model.confidence {
                 fallback = Some((actions.len(), belief.clone()));
             }
             let b = &settings.budget;
@@ -92,7 +96,8 @@ impl Planner for Rphia {
                 break Status::Budget;
             };
             let mut rest = rest.into_iter();
-            let k = belief.alive.len();
+            // Each candidate's jobs: its particles', then the exact world's.
+            let k = paths.first().map_or(0, Vec::len);
             let outcomes: Vec<Option<Vec<_>>> = screen
                 .into_iter()
                 .zip(&keep)
@@ -148,9 +153,14 @@ impl Planner for Rphia {
     }
 }
 
-/// `y` beats `x`: safe before unsafe; among safe ones fewer obstacles left
+/// `y` beats `x`: one that breaks no rule in the exact world before one
+/// that does; then safe before unsafe; among safe ones fewer obstacles left
 /// in Π(X), then in its clearance; among unsafe ones more particles alive.
 fn better<A>(y: &(A, Belief, bool, [f64; 2]), x: &(A, Belief, bool, [f64; 2])) -> bool {
+    let (ye, xe) = (y.1.exact_alive(), x.1.exact_alive());
+    if ye != xe {
+        return ye;
+    }
     match (y.2, x.2) {
         (true, false) => true,
         (false, true) => false,
