@@ -196,6 +196,52 @@ fn solve_and_bench_help_name_every_planner() {
     }
 }
 
+#[test]
+fn solve_prints_one_line_with_the_plans_own_odds_beside_the_trials() {
+    let out = phpush(&[
+        "solve",
+        "scenes/fig1/fig1.json",
+        "--planner",
+        "rphis",
+        "--backend",
+        "cpu",
+        "--pose-noise",
+        "0.005",
+        "--actuation-noise",
+        "0.005",
+        "--trials",
+        "2",
+    ]);
+    let text = String::from_utf8_lossy(&out.stdout);
+    let v = json(&phpush(&[
+        "solve",
+        "scenes/fig1/fig1.json",
+        "--planner",
+        "rphis",
+        "--backend",
+        "cpu",
+        "--pose-noise",
+        "0.005",
+        "--actuation-noise",
+        "0.005",
+        "--trials",
+        "2",
+        "--json",
+    ]));
+    let n = v["actions"].as_array().unwrap().len();
+    let pushes = if n == 1 {
+        "1 push ".to_string()
+    } else {
+        format!("{n} pushes ")
+    };
+    let odds = format!(
+        "on {:.0}% of its particles",
+        100.0 * v["plan_probability"].as_f64().unwrap()
+    );
+    assert!(text.contains(&pushes) && text.contains(&odds), "{text}");
+    assert!(text.contains("of 2 trials under noise"), "{text}");
+}
+
 fn assert_bad(args: &[&str], want: &str) {
     let out = phpush(args);
     let err = String::from_utf8_lossy(&out.stderr);

@@ -50,12 +50,17 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
                 t.trials
             )
         });
+        // The planner's own estimate beside the trials' measure of it.
+        let believed = r.plan_probability.map_or(String::new(), |p| {
+            format!(" (at the goal on {:.0}% of its particles)", 100.0 * p)
+        });
+        let n = r.actions.len();
         println!(
-            "{}: {} {} in {} pushes{under_noise}, planning {:.3} s, execution {:.1} s, {} nodes",
+            "{}: {} {} in {n} push{}{believed}{under_noise}, planning {:.3} s, execution {:.1} s, {} nodes",
             a.scene.display(),
             a.planner,
             if r.success { "succeeded" } else { "failed" },
-            r.actions.len(),
+            if n == 1 { "" } else { "es" },
             r.planning_time_s,
             r.execution_time_s,
             r.nodes_expanded,
