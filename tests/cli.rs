@@ -198,7 +198,7 @@ fn solve_and_bench_help_name_every_planner() {
 
 #[test]
 fn solve_prints_one_line_with_the_plans_own_odds_beside_the_trials() {
-    let out = phpush(&[
+    let mut args = vec![
         "solve",
         "scenes/fig1/fig1.json",
         "--planner",
@@ -211,23 +211,11 @@ fn solve_prints_one_line_with_the_plans_own_odds_beside_the_trials() {
         "0.005",
         "--trials",
         "2",
-    ]);
+    ];
+    let out = phpush(&args);
     let text = String::from_utf8_lossy(&out.stdout);
-    let v = json(&phpush(&[
-        "solve",
-        "scenes/fig1/fig1.json",
-        "--planner",
-        "rphis",
-        "--backend",
-        "cpu",
-        "--pose-noise",
-        "0.005",
-        "--actuation-noise",
-        "0.005",
-        "--trials",
-        "2",
-        "--json",
-    ]));
+    args.push("--json");
+    let v = json(&phpush(&args));
     let n = v["actions"].as_array().unwrap().len();
     let pushes = if n == 1 {
         "1 push ".to_string()
