@@ -24,7 +24,8 @@ use crate::uncertainty::{NoiseSeeds, Stream};
 /// [`PlanSettings::confidence`]. Beside the particles it pushes the scene's
 /// own poses without noise, in the same batch, and a goal must work there
 /// too. It returns the cheapest such plan, and otherwise the most likely
-/// one (those that work without noise first), with its probability.
+/// one (those that work without noise first, each push discounting its
+/// share by 5%), with its probability.
 #[derive(Clone, Debug)]
 pub struct Phis {
     set: PrimitiveSet,
@@ -156,6 +157,14 @@ pub struct PhisSearch<'a> {
     /// state reached again at no less cost has nothing new below it.
     reached: std::collections::HashMap<Vec<[i64; 2]>, f64>,
 }
+
+/// The share of pushes on whose outcome the 2D model and the 3D world agree
+/// (BENCHMARKS.md, "The 2D models against the 3D evaluator": 95% of the
+/// suite's root pushes are flagged alike and leave the same obstacles in
+/// Π(X)): among plans short of the confidence, a plan's particles count
+/// for this much less with every push, so a long plan must be clearly
+/// likelier than a short one in the model to be taken.
+const PUSH_TRUST: f64 = 0.95;
 
 /// A configuration on a grid of [`crate::sim::MOVE_TOL`].
 fn state_key(c: &Config) -> Vec<[i64; 2]> {
@@ -300,9 +309,10 @@ impl<'a> PhisSearch<'a> {
             }
             return true;
         }
-        let better = self
-            .likely
-            .is_none_or(|l| (exact, rule, -cost) > (l.exact, l.share, -l.cost));
+        let trust = |share: f64, depth: usize| share * PUSH_TRUST.powi(depth as i32);
+        let better = self.likely.is_none_or(|l| {
+            (exact, trust(rule, node.depth), -cost) > (l.exact, trust(l.share, l.depth), -l.cost)
+        });
         if better {
             self.likely = Some(found(rule));
         }
