@@ -318,7 +318,7 @@ impl Belief {
 
     /// No push so far broke a rule in the exact world.
     pub fn exact_alive(&self) -> bool {
-        self.exact != Exact::Failed
+        !matches!(self.exact, Exact::Failed)
     }
 
     /// Share of the drawn particles still alive: no descendant can reach
