@@ -43,7 +43,8 @@ pub(crate) const MARGIN_SIGMAS: f64 = 3.0;
 /// The smaller wall margins, in actuation deviations beyond the paper's
 /// 1 mm, that an exact search told of noise also tries, for pushes that
 /// have no room for [`MARGIN_SIGMAS`]: its fallback then comes as little
-/// close to a wall as the scene allows. An in-shelf waypoint 1 mm off a
+/// close to a wall as the scene allows. The robust planners try them too,
+/// and their particles judge what each copy is worth. An in-shelf waypoint 1 mm off a
 /// wall, drawn with σ_a on each axis, crosses it on 42% of draws; 1 σ_a
 /// further off on 12%, 2 σ_a on 1.4% and 3 σ_a on 0.07%.
 pub(crate) const FALLBACK_WALL_SIGMAS: [f64; 2] = [1.0, 2.0];
@@ -116,8 +117,10 @@ impl Model {
     /// The candidate pushes from `config`: `set` for an exact model told of
     /// no noise; otherwise the plus set, and its sweeps again kept [`MARGIN_SIGMAS`]
     /// actuation deviations further off the walls, pushed as many pose
-    /// deviations further past Π(X), and both; and inserted [`LANE_SIGMAS`]
-    /// deviations further from the group, alone and with both.
+    /// deviations further past Π(X), and both; inserted [`LANE_SIGMAS`]
+    /// deviations further from the group, alone and with both; and kept
+    /// [`FALLBACK_WALL_SIGMAS`] off the walls, where the full margin leaves
+    /// a sweep no room.
     pub fn candidates(
         &self,
         scene: &Scene,
@@ -161,6 +164,8 @@ impl Model {
                         overshoot,
                         lane,
                     },
+                    Margins { wall: w1, ..base },
+                    Margins { wall: w2, ..base },
                 ]
             };
             let mut extra = Vec::new();
@@ -525,5 +530,34 @@ mod tests {
         }
         let blind = lanes(&Model::exact_plus(&PlanSettings::default()), &s);
         assert!(blind.iter().all(|&v| v > 0.245 - 1e-9), "{blind:?}");
+    }
+
+    #[test]
+    fn told_of_noise_every_model_keeps_sweeps_one_and_two_deviations_off_the_walls() {
+        // A shelf so narrow that a sweep has no room for 3 σ_a off the wall
+        // it heads for: the copies kept less far off differ from it.
+        let mut s = toy_scene([0.5, 0.15], &[[0.2, 0.16]]);
+        s.shelf.width = 0.3;
+        let c = s.config();
+        let an = Analysis::new(&s, &c, &TopologyParams::default());
+        let told = PlanSettings {
+            uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
+            ..PlanSettings::default()
+        };
+        let base = Margins::default().wall;
+        for model in [Model::exact_plus(&told), Model::robust(&told)] {
+            let kept: Vec<f64> = model
+                .candidates(&s, &c, &an, PrimitiveSet::Plus)
+                .iter()
+                .map(|a| crate::walls::path_clearance(&s, &a.waypoints, a.heading))
+                .collect();
+            for k in FALLBACK_WALL_SIGMAS {
+                let want = base + k * 0.005;
+                assert!(
+                    kept.iter().any(|&v| (v - want).abs() < 1e-6),
+                    "no sweep {want} m off the walls: {kept:?}"
+                );
+            }
+        }
     }
 }

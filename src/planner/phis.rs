@@ -3,10 +3,12 @@ use glam::DVec2;
 use super::belief::{Belief, Model, particle_seeds};
 use super::greedy::home;
 use super::{
-    Action, Clock, Plan, PlanSettings, Planner, PrimitiveSet, Search, Status, Transition, judge,
+    Action, Clock, Plan, PlanSettings, Planner, Primitive, PrimitiveSet, Search, Status,
+    Transition, judge,
 };
 use crate::analysis::Analysis;
 use crate::error::Result;
+use crate::push::Direction;
 use crate::reach::reach_path;
 use crate::scene::{Config, Scene};
 use crate::sim::{Job, Outcome, Simulator, polyline_length};
@@ -165,6 +167,14 @@ pub struct PhisSearch<'a> {
 /// for this much less with every push, so a long plan must be clearly
 /// likelier than a short one in the model to be taken.
 const PUSH_TRUST: f64 = 0.95;
+
+/// [`PhisSearch::push_kind`]'s key.
+type PushKind<'a> = (
+    Option<usize>,
+    Option<Primitive>,
+    Option<&'a [usize]>,
+    Option<Direction>,
+);
 
 /// A configuration on a grid of [`crate::sim::MOVE_TOL`].
 fn state_key(c: &Config) -> Vec<[i64; 2]> {
@@ -332,9 +342,23 @@ impl<'a> PhisSearch<'a> {
         self.best.is_none() && self.fallback.is_some_and(|f| depth > f.depth)
     }
 
+    /// What node `n`'s last push does, whatever its margins: its parent,
+    /// primitive, group and direction.
+    fn push_kind(&self, n: usize) -> PushKind<'_> {
+        let node = &self.nodes[n];
+        let a = node.action.as_ref();
+        (
+            node.parent,
+            a.map(|a| a.primitive),
+            a.map(|a| a.objects.as_slice()),
+            a.and_then(|a| a.direction),
+        )
+    }
+
     /// The nodes of a layer a robust search expands: at most
     /// [`Model::beam`], the likeliest first, then those with the fewest
-    /// blockers, then the cheapest. Cutting a layer makes the search
+    /// blockers, then the cheapest, one of each [`PhisSearch::push_kind`]
+    /// before a second of any. Cutting a layer makes the search
     /// incomplete, so it counts as a budget.
     fn beam(&mut self, mut open: Vec<usize>) -> Vec<usize> {
         if open.len() <= self.model.beam {
@@ -352,6 +376,20 @@ impl<'a> PhisSearch<'a> {
                 .find(|o| o.is_ne())
                 .unwrap_or(std::cmp::Ordering::Equal)
         });
+        // The margin copies of a push leave states a few millimetres
+        // apart and rank alike, and would fill the beam with one push: each
+        // parent's push of a group in a direction gets a place before any
+        // gets a second.
+        let mut kinds = Vec::new();
+        let (first, rest): (Vec<usize>, Vec<usize>) = open.into_iter().partition(|&n| {
+            let kind = self.push_kind(n);
+            let new = !kinds.contains(&kind);
+            if new {
+                kinds.push(kind);
+            }
+            new
+        });
+        open = first.into_iter().chain(rest).collect();
         open.truncate(self.model.beam);
         self.budget_hit = true;
         open
@@ -534,5 +572,50 @@ impl Search for PhisSearch<'_> {
             iterations: None,
             rollouts: None,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::TopologyParams;
+    use crate::scene::toy_scene;
+    use crate::uncertainty::Uncertainty;
+
+    #[test]
+    fn the_beam_takes_one_of_each_push_before_a_second_copy_of_any() {
+        let s = toy_scene([0.5, 0.3], &[[0.2, 0.32], [0.3, 0.2]]);
+        let settings = PlanSettings {
+            uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
+            particles: 2,
+            ..PlanSettings::default()
+        };
+        let mut search = PhisSearch::robust(&s, settings);
+        let c = s.config();
+        let an = Analysis::new(&s, &c, &TopologyParams::default());
+        let pushes = super::super::candidate_actions(&s, &c, &an, PrimitiveSet::Plus);
+        let other = pushes
+            .iter()
+            .position(|a| (a.primitive, &a.objects) != (pushes[0].primitive, &pushes[0].objects))
+            .expect("two kinds of push");
+        // Copies of the first push, all cheaper than the other kind of push.
+        let beam = search.model.beam;
+        let mut open = Vec::new();
+        for (i, a) in std::iter::repeat_n(&pushes[0], beam)
+            .chain([&pushes[other]])
+            .enumerate()
+        {
+            let mut child = search.nodes[0].clone();
+            child.parent = Some(0);
+            child.depth = 1;
+            child.cost = i as f64;
+            child.action = Some(a.clone());
+            open.push(search.nodes.len());
+            search.nodes.push(child);
+        }
+        let kept = search.beam(open.clone());
+        assert_eq!(kept.len(), beam);
+        assert!(kept.contains(&open[beam]), "{kept:?} of {open:?}");
+        assert_eq!(kept[0], open[0]);
     }
 }
