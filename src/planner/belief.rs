@@ -44,9 +44,9 @@ pub(crate) const MARGIN_SIGMAS: f64 = 3.0;
 /// 1 mm, that an exact search told of noise also tries, for pushes that
 /// have no room for [`MARGIN_SIGMAS`]: its fallback then comes as little
 /// close to a wall as the scene allows. The robust planners try them too,
-/// and their particles judge what each copy is worth. An in-shelf waypoint 1 mm off a
-/// wall, drawn with σ_a on each axis, crosses it on 42% of draws; 1 σ_a
-/// further off on 12%, 2 σ_a on 1.4% and 3 σ_a on 0.07%.
+/// and their particles judge what each copy is worth. An in-shelf waypoint
+/// 1 mm off a wall, drawn with σ_a on each axis, crosses it on 42% of
+/// draws; 1 σ_a further off on 12%, 2 σ_a on 1.4% and 3 σ_a on 0.07%.
 pub(crate) const FALLBACK_WALL_SIGMAS: [f64; 2] = [1.0, 2.0];
 
 /// How many standard deviations of the arm's position against a cylinder
