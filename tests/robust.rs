@@ -245,7 +245,6 @@ fn phis_plus_told_of_noise_still_solves_what_it_solves_blind() {
     assert!(lost.is_empty(), "told of the noise, phis+ lost {lost:?}");
 }
 
-#[cfg(feature = "cli")]
 #[test]
 fn robust_plans_work_in_the_exact_world_where_one_does() {
     // On random-096 the likeliest plan of rphis' 16 particles used to be
@@ -285,6 +284,7 @@ fn the_likeliest_plan_is_not_a_long_one_by_a_few_particles() {
     );
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn bad_robust_settings_exit_2() {
     let cases: &[(&[&str], &str)] = &[
