@@ -594,9 +594,6 @@ fn bench_sim_json_follows_the_design() {
             (f("substeps_per_s") * seconds - substeps).abs() < 1e-3 * substeps,
             "{d}"
         );
-        if b == "cpu" {
-            assert_eq!(substeps, executed, "rapier computes every step");
-        }
     }
     let bad = phpush(&["bench-sim", "--batch", "0"]);
     assert_eq!(bad.status.code(), Some(2));

@@ -6,6 +6,7 @@
 //! (rapier2d) on the CPU and the WGSL kernel on the GPU. Plans are judged by
 //! an [`Evaluator`]: [`Rapier3dSim`], the reference physics, or rapier2d.
 
+mod approach;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 mod path;
@@ -13,6 +14,7 @@ pub mod quasi_static;
 mod rapier;
 mod rapier3d;
 
+pub use approach::{APPROACH_MARGIN, Approach};
 #[cfg(feature = "gpu")]
 pub use gpu::GpuSim;
 pub use path::{PathSampler, polyline_length};
@@ -132,7 +134,8 @@ pub struct Outcome {
     /// top (3D evaluator only).
     pub fell: bool,
     /// Simulation steps taken. The quasi-static model counts the
-    /// contact-free substeps it skips (exactly) here too.
+    /// contact-free substeps it skips (exactly) here too, and rapier2d the
+    /// steps of the arm's approach it need not take ([`Approach`]).
     pub substeps: u64,
     /// Simulation steps computed: `substeps` less the skipped ones.
     pub executed_substeps: u64,

@@ -8,6 +8,7 @@ pub fn polyline_length(points: &[DVec2]) -> f64 {
 /// Walks a tip polyline in steps of at most `step`, jumping over segments that
 /// lie wholly outside the shelf (tip x ≤ `outside_x`), where the arm touches
 /// nothing.
+#[derive(Clone, Debug)]
 pub struct PathSampler<'a> {
     path: &'a [DVec2],
     step: f64,

@@ -4,7 +4,7 @@ use glam::{DVec2, Vec2};
 use rapier2d::prelude::*;
 use rayon::prelude::*;
 
-use super::{BackendInfo, Job, Outcome, PathSampler, PhysicsParams};
+use super::{Approach, BackendInfo, Job, Outcome, PathSampler, PhysicsParams};
 use crate::error::Result;
 use crate::scene::{Config, Scene};
 use crate::walls::{arm_length, outside_x};
@@ -49,22 +49,48 @@ impl RapierSim {
     /// One rollout, abandoned (`None`) once `deadline` passes: a push across
     /// a large scene can take longer than a whole time limit.
     pub fn rollout_until(&self, job: &Job, deadline: Option<Instant>) -> Option<Outcome> {
+        self.rollout_with(job, deadline, true)
+    }
+
+    /// [`RapierSim::rollout_until`], stepping the arm's contact-free
+    /// approach ([`Approach`]) too unless `skip_approach`.
+    fn rollout_with(
+        &self,
+        job: &Job,
+        deadline: Option<Instant>,
+        skip_approach: bool,
+    ) -> Option<Outcome> {
         let late = || deadline.is_some_and(|d| Instant::now() >= d);
         // Building a world of thousands of discs takes milliseconds: a
         // batch queued past the deadline must not start one.
         if late() {
             return None;
         }
-        let mut world = World::new(job, &self.params);
         let step = job.scene.arm.speed * self.params.dt;
-        let mut substeps = 0u64;
-        let sampler = PathSampler::new(job.path, step, outside_x(job.scene));
-        if let Some(p) = sampler.start() {
+        let mut tips = PathSampler::new(job.path, step, outside_x(job.scene));
+        // rapier puts a body that has not moved for its sleep time to sleep,
+        // so after a long approach every cylinder meets the arm asleep: a
+        // world that starts them asleep need not step that approach (two
+        // steps to spare).
+        let skipped = if skip_approach {
+            let asleep = RigidBodyActivation::default_time_until_sleep() as f64;
+            let sleep_steps = (asleep / self.params.dt).ceil() as usize + 2;
+            Approach::new(job, step).steps_to_skip(tips.clone(), sleep_steps)
+        } else {
+            0
+        };
+        let mut world = World::new(job, &self.params, skipped > 0);
+        let first = match skipped {
+            0 => tips.start(),
+            n => tips.by_ref().take(n).last(),
+        };
+        if let Some(p) = first {
             world.place_arm(p);
         }
+        let mut substeps = skipped as u64;
         let jam = self.params.jam_depth as f32;
         let mut jammed = false;
-        for tip in sampler {
+        for tip in tips {
             world.step(tip);
             substeps += 1;
             if late() {
@@ -89,6 +115,7 @@ impl RapierSim {
         }
         Some(Outcome {
             jammed,
+            executed_substeps: substeps - skipped as u64,
             ..Outcome::from_states(job, world.config(), substeps)
         })
     }
@@ -135,7 +162,7 @@ struct World {
 }
 
 impl World {
-    fn new(job: &Job, p: &PhysicsParams) -> Self {
+    fn new(job: &Job, p: &PhysicsParams, asleep: bool) -> Self {
         let s: &Scene = job.scene;
         let mut world = PhysicsWorld::new();
         world.gravity = Vector::ZERO;
@@ -150,7 +177,9 @@ impl World {
         let density = p.disc_mass as f32 / (std::f32::consts::PI * r * r);
         let mut discs = Vec::with_capacity(job.start.obstacles.len() + 1);
         for c in std::iter::once(&job.start.target).chain(&job.start.obstacles) {
-            let body = RigidBodyBuilder::dynamic().translation(v2(*c));
+            let body = RigidBodyBuilder::dynamic()
+                .translation(v2(*c))
+                .sleeping(asleep);
             let body = if p.disc_spin {
                 body
             } else {
@@ -267,5 +296,79 @@ fn add_walls(world: &mut PhysicsWorld, s: &Scene, p: &PhysicsParams) {
         let body = RigidBodyBuilder::fixed().translation(centre);
         let collider = ColliderBuilder::cuboid(half.x, half.y).friction(p.contact_friction as f32);
         world.insert(body, collider);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::{Analysis, TopologyParams};
+    use crate::planner::{PrimitiveSet, candidate_actions};
+    use crate::scene::{load_scene, scene_files, toy_scene};
+
+    /// The papallas scenes, and toy shelves with cylinders just inside the
+    /// open edge, which the arm reaches in fewer steps than the cylinders
+    /// take to fall asleep.
+    fn scenes() -> Vec<Scene> {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes/papallas");
+        let files = scene_files(&[dir]).expect("papallas scenes");
+        let mut all: Vec<Scene> = files
+            .iter()
+            .map(|f| load_scene(f).expect("a papallas scene"))
+            .collect();
+        for y in [0.2, 0.3, 0.4] {
+            all.push(toy_scene(
+                [0.45, 0.3],
+                &[[0.04, y], [0.1, y + 0.02], [0.2, 0.3], [0.3, 0.25]],
+            ));
+        }
+        all
+    }
+
+    /// Two levels of pushes on every scene of [`scenes`], each rolled out
+    /// with and without the approach skipped: the second level starts from
+    /// cylinders a push has packed together, as a search's deeper nodes do.
+    #[test]
+    fn skipping_the_contact_free_approach_changes_no_outcome() {
+        let sim = RapierSim::default();
+        let (mut pushes, mut skipped) = (0, 0);
+        for s in scenes() {
+            let file = &s.name;
+            let mut starts = vec![s.config()];
+            for depth in 0..2 {
+                let mut next = Vec::new();
+                for c in &starts {
+                    let an = Analysis::new(&s, c, &TopologyParams::default());
+                    for a in candidate_actions(&s, c, &an, PrimitiveSet::Plus) {
+                        let job = a.job(&s, c);
+                        let fast = sim.rollout_with(&job, None, true).expect("no deadline");
+                        let full = sim.rollout_with(&job, None, false).expect("no deadline");
+                        assert_eq!(fast.substeps, full.substeps);
+                        assert_eq!((fast.jammed, &fast.moved), (full.jammed, &full.moved));
+                        let apart = std::iter::once((fast.end.target, full.end.target))
+                            .chain(
+                                fast.end
+                                    .obstacles
+                                    .iter()
+                                    .copied()
+                                    .zip(full.end.obstacles.iter().copied()),
+                            )
+                            .map(|(a, b)| a.distance(b))
+                            .fold(0.0, f64::max);
+                        assert!(apart < 1e-5, "{file:?} depth {depth}: {apart} m apart");
+                        pushes += 1;
+                        skipped += full.executed_substeps - fast.executed_substeps;
+                        if depth == 0 && !full.jammed {
+                            next.push(full.end.clone());
+                        }
+                    }
+                }
+                starts = next;
+            }
+        }
+        assert!(
+            pushes > 100 && skipped > 0,
+            "{pushes} pushes, {skipped} skipped"
+        );
     }
 }
