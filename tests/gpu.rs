@@ -97,16 +97,7 @@ fn copy_tolerance(gpu: &GpuSim) -> f64 {
 
 /// How far apart two rollouts of the same job leave their furthest disc (m).
 fn end_difference(g: &phpush::sim::Outcome, w: &phpush::sim::Outcome) -> f64 {
-    std::iter::once((g.end.target, w.end.target))
-        .chain(
-            g.end
-                .obstacles
-                .iter()
-                .copied()
-                .zip(w.end.obstacles.iter().copied()),
-        )
-        .map(|(a, b)| a.distance(b))
-        .fold(0.0, f64::max)
+    g.end.furthest_from(&w.end)
 }
 
 /// The kernel with its default workgroups on [`common::suite_jobs`], run

@@ -48,13 +48,7 @@ fn its_plans_replay_on_rapier_to_the_states_its_tree_recorded() {
         let run = execute(&scene, &plan.actions, &sim, &ExecuteParams::default());
         assert!(run.success, "dense-{k:03}: {:?}", run.failure);
         for (i, (got, want)) in run.states.iter().zip(&states).enumerate() {
-            let worst = got
-                .obstacles
-                .iter()
-                .chain([&got.target])
-                .zip(want.obstacles.iter().chain([&want.target]))
-                .map(|(a, b)| a.distance(*b))
-                .fold(0.0, f64::max);
+            let worst = got.furthest_from(want);
             assert!(worst < 1e-9, "dense-{k:03} push {i}: {worst} m off");
         }
         checked += 1;

@@ -71,6 +71,21 @@ pub struct Config {
     pub target: DVec2,
 }
 
+impl Config {
+    /// The furthest any cylinder is from where it is in `other` (m).
+    pub fn furthest_from(&self, other: &Config) -> f64 {
+        std::iter::once((self.target, other.target))
+            .chain(
+                self.obstacles
+                    .iter()
+                    .copied()
+                    .zip(other.obstacles.iter().copied()),
+            )
+            .map(|(a, b)| a.distance(b))
+            .fold(0.0, f64::max)
+    }
+}
+
 impl Scene {
     /// The initial configuration of the scene.
     pub fn config(&self) -> Config {

@@ -345,16 +345,7 @@ mod tests {
                         let full = sim.rollout_with(&job, None, false).expect("no deadline");
                         assert_eq!(fast.substeps, full.substeps);
                         assert_eq!((fast.jammed, &fast.moved), (full.jammed, &full.moved));
-                        let apart = std::iter::once((fast.end.target, full.end.target))
-                            .chain(
-                                fast.end
-                                    .obstacles
-                                    .iter()
-                                    .copied()
-                                    .zip(full.end.obstacles.iter().copied()),
-                            )
-                            .map(|(a, b)| a.distance(b))
-                            .fold(0.0, f64::max);
+                        let apart = fast.end.furthest_from(&full.end);
                         assert!(apart < 1e-5, "{file:?} depth {depth}: {apart} m apart");
                         pushes += 1;
                         skipped += full.executed_substeps - fast.executed_substeps;
