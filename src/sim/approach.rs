@@ -44,12 +44,12 @@ impl<'a> Approach<'a> {
     /// cylinders overlap or one is into a wall (as after a push that packed
     /// them), since stepped, the physics would move those apart first.
     pub fn steps_to_skip(&self, tips: PathSampler, sleep_steps: usize) -> usize {
-        let steps = if self.relaxed() {
-            tips.take_while(|&t| self.clear(t)).count()
+        let steps = tips.take_while(|&t| self.clear(t)).count();
+        if steps >= sleep_steps && self.apart() {
+            steps
         } else {
             0
-        };
-        if steps >= sleep_steps { steps } else { 0 }
+        }
     }
 
     fn discs(&self) -> impl Iterator<Item = DVec2> + '_ {
@@ -57,14 +57,15 @@ impl<'a> Approach<'a> {
         std::iter::once(c.target).chain(c.obstacles.iter().copied())
     }
 
-    /// No cylinder overlaps another or a wall.
-    fn relaxed(&self) -> bool {
+    /// No cylinder overlaps another or a wall, by any amount: with the
+    /// scenes' and the noise model's 1 µm tolerance instead, the unit test's
+    /// pushes from packed cylinders end 1.7 mm apart.
+    fn apart(&self) -> bool {
         let s = self.job.scene;
         let r = s.object_radius;
         let inside = |c: DVec2| c.x <= s.shelf.depth - r && c.y >= r && c.y <= s.shelf.width - r;
-        let all: Vec<DVec2> = self.discs().collect();
-        all.iter()
+        self.discs()
             .enumerate()
-            .all(|(i, &a)| inside(a) && all[i + 1..].iter().all(|&b| a.distance(b) >= 2.0 * r))
+            .all(|(i, a)| inside(a) && self.discs().skip(i + 1).all(|b| a.distance(b) >= 2.0 * r))
     }
 }
