@@ -535,9 +535,14 @@ fn phis_on_the_gpu_keeps_its_time_limit() {
             max_nodes: usize::MAX,
             max_depth: 40,
         },
+        uncertainty: phpush::uncertainty::Uncertainty::new(0.005, 0.005).unwrap(),
+        particles: 2,
         ..PlanSettings::default()
     };
-    let phis = planner_by_name("phis+").unwrap();
+    // Robust PHIS, whose layers are the largest: phis+ now stops soon
+    // after its first plan (branch and bound), in about as long as a fresh
+    // simulator takes for its first layer, which no limit can cut.
+    let phis = planner_by_name("rphis").unwrap();
     let free = phis
         .plan(
             &scene,
@@ -560,7 +565,7 @@ fn phis_on_the_gpu_keeps_its_time_limit() {
     let limited = phis.plan(&scene, &gpu, &settings(limit)).unwrap();
     let took = t.elapsed();
     println!(
-        "phis+ on a dense shelf, {}: {:?} and {} nodes in a {:?} limit, {:?} and {} nodes without",
+        "rphis on a dense shelf, {}: {:?} and {} nodes in a {:?} limit, {:?} and {} nodes without",
         gpu.info().adapter,
         took,
         limited.nodes_expanded,

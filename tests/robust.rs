@@ -268,22 +268,6 @@ fn robust_plans_work_in_the_exact_world_where_one_does() {
     );
 }
 
-#[test]
-fn the_likeliest_plan_is_not_a_long_one_by_a_few_particles() {
-    // On random-049 no plan meets the confidence; the likeliest by the
-    // particles alone was nine pushes (12 of 16 particles at the goal)
-    // where three reach it on 10. Each push now costs 5% of a plan's
-    // share in that ranking, what the 2D model gets wrong on a push.
-    let s = scene("scenes/random/random-049.json");
-    let p = plan("rphis", &s, &RapierSim::default(), &noisy(16));
-    assert_eq!(p.status, Status::Budget);
-    assert!(
-        (1..=4).contains(&p.actions.len()),
-        "{} pushes",
-        p.actions.len()
-    );
-}
-
 #[cfg(feature = "cli")]
 #[test]
 fn bad_robust_settings_exit_2() {

@@ -13,17 +13,23 @@ use crate::reach::reach_path;
 use crate::scene::{Config, Scene};
 use crate::sim::{Job, Outcome, Simulator, polyline_length};
 use crate::uncertainty::{NoiseSeeds, Stream};
+use crate::walls::outside_x;
 
 /// PHIS (Algorithm 5): breadth-first over every radius of R_{ν,h}, each layer
 /// one simulator batch; the answer is the successful path with the least
-/// execution time.
+/// execution time. Once it has one, a push whose arm path plus the least
+/// path left to any goal (the straight line to the grasp point, and at
+/// least the reach from outside the shelf) costs as much is not simulated.
 ///
 /// Robust PHIS (`rphis`) searches the same tree over beliefs: every node
 /// holds K particles ([`PlanSettings::particles`]) drawn from
 /// [`PlanSettings::uncertainty`], each candidate push is simulated on every
 /// particle with its own actuation noise, and a node is a goal when the
 /// share of particles with an empty Π(X) and a clear reach reaches
-/// [`PlanSettings::confidence`]. Beside the particles it pushes the scene's
+/// [`PlanSettings::confidence`]. A candidate is first simulated on one
+/// particle, and if it broke no rule there on the rest, in up to four
+/// rounds, the cheapest first, so that a goal found in one
+/// round spares the later rounds the pushes it beats. Beside the particles it pushes the scene's
 /// own poses without noise, in the same batch, and a goal must work there
 /// too. It returns the cheapest such plan, and otherwise the most likely
 /// one (those that work without noise first, each push discounting its
@@ -82,6 +88,11 @@ struct Node {
     parent: Option<usize>,
     action: Option<Action>,
     depth: usize,
+    /// The number of the candidate push that made it (the root's is 0),
+    /// which seeds its pushes' actuation noise: unlike its place among
+    /// the nodes, it does not depend on which of its siblings were
+    /// simulated.
+    id: u64,
     /// [`Belief::progress`], kept so each child compares against it
     /// without recomputing its parent's region and reach.
     progress: [f64; 3],
@@ -95,6 +106,12 @@ struct Node {
 #[derive(Clone, Debug)]
 struct Pending {
     node: usize,
+    /// The candidates' count when it was made: the order the search made them in.
+    id: u64,
+    /// The arm path to its child (m).
+    cost: f64,
+    /// Where the arm is after it.
+    end: DVec2,
     action: Action,
     paths: Vec<Vec<DVec2>>,
     done: Vec<Outcome>,
@@ -110,6 +127,25 @@ impl Pending {
         }
     }
 }
+
+/// A candidate simulated on all its particles, before it becomes a node:
+/// the belief after it, and what the node's tests will ask of it.
+#[derive(Clone, Debug)]
+struct Finished {
+    pending: Pending,
+    belief: Belief,
+    progress: [f64; 3],
+    key: Vec<[i64; 2]>,
+    /// [`PhisSearch::goal_cost`].
+    goal: Option<f64>,
+}
+
+/// How many rounds a layer's screened candidates are simulated in, the
+/// cheapest first. A goal found in one round lets the later rounds skip
+/// the candidates it already beats ([`ReachFloor`]): on a robust search
+/// that finds a one-push plan, most of the root's rollouts. More rounds
+/// would make the simulator calls smaller for little more to skip.
+const ROUNDS: usize = 4;
 
 /// A goal node's share of particles at the goal and its total arm path.
 #[derive(Clone, Copy, Debug)]
@@ -138,8 +174,21 @@ pub struct PhisSearch<'a> {
     /// Candidates to simulate now.
     pending: Vec<Pending>,
     /// Candidates that passed the screen, to simulate on their other
-    /// particles next round.
+    /// particles in the next rounds.
     screened: Vec<Pending>,
+    /// How many screened candidates a round simulates.
+    round: usize,
+    /// Candidates simulated on every particle, which become the next
+    /// layer's nodes once the layer's last round is in.
+    finished: Vec<Finished>,
+    /// The cost of a goal among the finished candidates that will be the
+    /// best plan or be beaten by it (infinite until one is found).
+    bound: f64,
+    /// Whether a layer's rounds skip the candidates [`PhisSearch::bound`]
+    /// beats (off only to test that skipping them changes no plan).
+    skip_beaten: bool,
+    /// Candidates made so far.
+    made: u64,
     /// The cheapest node that meets the confidence.
     best: Option<Found>,
     /// The cheapest node that meets the confidence by the rule's Π(X) but
@@ -158,6 +207,7 @@ pub struct PhisSearch<'a> {
     /// 0.1 mm grid): different pushes often leave the same state, and a
     /// state reached again at no less cost has nothing new below it.
     reached: std::collections::HashMap<Vec<[i64; 2]>, f64>,
+    floor: ReachFloor,
 }
 
 /// The share of pushes on whose outcome the 2D model and the 3D world agree
@@ -175,6 +225,46 @@ type PushKind<'a> = (
     Option<&'a [usize]>,
     Option<Direction>,
 );
+
+/// The least arm path from a point to any goal below the root. The rest of
+/// the path ends at the grasp point, one radius short of the target, with
+/// the straight reach from outside the shelf (x = [`outside_x`]). A push
+/// that moves the target more than [`PlanSettings::max_target_shift`]
+/// from the scene's pose breaks a rule, and a particle that nothing moved
+/// keeps its drawn pose, so no nominal (a mean of particles) has its
+/// target further from the scene's. Once a search has a goal, a push whose
+/// path plus this floor already costs as much cannot lead to a better one:
+/// branch and bound, the same answer with fewer rollouts.
+#[derive(Clone, Copy, Debug)]
+struct ReachFloor {
+    /// The least length of the straight reach (m).
+    reach: f64,
+    /// The target's pose in the scene.
+    target: DVec2,
+    /// How far the grasp point can be from it (m).
+    slack: f64,
+}
+
+impl ReachFloor {
+    fn new(scene: &Scene, settings: &PlanSettings, root: &Belief) -> Self {
+        let target = scene.config().target;
+        let shift = settings.max_target_shift;
+        let drawn = root.alive.iter().map(|c| c.target);
+        let nearest_x = drawn.clone().map(|t| t.x).fold(target.x - shift, f64::min);
+        let furthest = drawn.map(|t| t.distance(target)).fold(shift, f64::max);
+        ReachFloor {
+            reach: (nearest_x - scene.object_radius - outside_x(scene)).max(0.0),
+            target,
+            slack: furthest + scene.object_radius,
+        }
+    }
+
+    /// From an arm at `at`: no shorter than the straight line to the grasp
+    /// point, nor than the reach.
+    fn from(&self, at: DVec2) -> f64 {
+        self.reach.max(at.distance(self.target) - self.slack)
+    }
+}
 
 /// A configuration on a grid of [`crate::sim::MOVE_TOL`].
 fn state_key(c: &Config) -> Vec<[i64; 2]> {
@@ -218,6 +308,7 @@ impl<'a> PhisSearch<'a> {
     ) -> Self {
         let seeds = particle_seeds(scene, &settings, name);
         let belief = Belief::root(scene, &model, &seeds);
+        let floor = ReachFloor::new(scene, &settings, &belief);
         let root = Node {
             progress: belief.progress(scene, model.clearance),
             belief,
@@ -226,6 +317,7 @@ impl<'a> PhisSearch<'a> {
             parent: None,
             action: None,
             depth: 0,
+            id: 0,
         };
         PhisSearch {
             scene,
@@ -238,6 +330,11 @@ impl<'a> PhisSearch<'a> {
             layer: vec![0],
             pending: Vec::new(),
             screened: Vec::new(),
+            round: 1,
+            finished: Vec::new(),
+            bound: f64::INFINITY,
+            skip_beaten: true,
+            made: 0,
             best: None,
             fallback: None,
             likely: None,
@@ -247,11 +344,118 @@ impl<'a> PhisSearch<'a> {
             rejected: super::Rejections::new(),
             done_at: None,
             reached: std::collections::HashMap::from([(state_key(&scene.config()), 0.0)]),
+            floor,
         }
     }
 
     fn beaten(&self, cost: f64) -> bool {
         self.best.is_some_and(|b| cost >= b.cost)
+    }
+
+    /// No goal reached over an arm path of `path` so far, ending at `at`,
+    /// can beat the best: it still has [`ReachFloor`] to go. A micrometre
+    /// is left to rounding, so a near tie is still simulated.
+    fn hopeless(&self, path: f64, at: DVec2) -> bool {
+        self.beaten(path + self.floor.from(at) - 1e-6)
+    }
+
+    /// Moves the next round of screened candidates to `pending`, the
+    /// cheapest first, leaving out those a goal already found beats;
+    /// returns the number of jobs.
+    fn next_round(&mut self) -> usize {
+        let mut left = std::mem::take(&mut self.screened);
+        if self.skip_beaten {
+            let bound = self.best.map_or(self.bound, |b| b.cost.min(self.bound));
+            left.retain(|p| p.cost + self.floor.from(p.end) <= bound + 1e-6);
+        }
+        left.sort_by(|a, b| a.cost.total_cmp(&b.cost).then(a.id.cmp(&b.id)));
+        self.screened = left.split_off(self.round.min(left.len()));
+        self.pending = left;
+        self.pending.iter().map(|p| p.wanted().len()).sum()
+    }
+
+    /// The cost of a candidate's child as a goal, if it is one the layer's
+    /// tests will take ([`PhisSearch::settle`]) and find: it meets the
+    /// confidence with the model's clearance and wall margin, and works in
+    /// the exact world. The best plan will cost no more.
+    fn goal_cost(&self, p: &Pending, belief: &Belief, progress: [f64; 3]) -> Option<f64> {
+        let parent = &self.nodes[p.node];
+        let taken = self.promising(belief)
+            && (self.set != PrimitiveSet::Plus || progress < parent.progress);
+        if !taken || !belief.exact_at_goal(self.scene) {
+            return None;
+        }
+        let ancestors = std::iter::successors(Some(p.node), |&n| self.nodes[n].parent)
+            .filter_map(|n| self.nodes[n].action.as_ref());
+        let wall = self
+            .model
+            .wall_clearance(self.scene, std::iter::once(&p.action).chain(ancestors));
+        let share = belief.goal_share(self.scene, self.model.clearance);
+        if share < self.model.confidence || wall < self.model.wall - 1e-6 {
+            return None;
+        }
+        let reach = reach_path(self.scene, &belief.nominal);
+        Some(p.cost + p.end.distance(reach[0]) + polyline_length(&reach))
+    }
+
+    /// Makes the finished candidates of a layer its nodes, in the order
+    /// they were made, whichever round simulated them. A state reached
+    /// again at no less cost has nothing new below it, but a goal is kept:
+    /// nothing is searched below it, and its particles, not its mean, say
+    /// what it is worth (and [`PhisSearch::bound`] counted on it).
+    fn settle(&mut self) {
+        let mut finished = std::mem::take(&mut self.finished);
+        finished.sort_by_key(|f| f.pending.id);
+        for f in finished {
+            let Finished {
+                pending: p,
+                belief,
+                progress,
+                key,
+                goal,
+            } = f;
+            let parent = &self.nodes[p.node];
+            if !self.promising(&belief) {
+                *self.rejected.entry("too likely to fail").or_default() += 1;
+                continue;
+            }
+            // The plus set's many sweeps move clusters about without
+            // clearing them; a child that leaves no fewer blockers than its
+            // parent is not searched below (the paper set keeps the paper's
+            // full tree).
+            if self.set == PrimitiveSet::Plus && progress >= parent.progress {
+                *self.rejected.entry("no fewer blockers").or_default() += 1;
+                continue;
+            }
+            let seen = match self.reached.entry(key) {
+                std::collections::hash_map::Entry::Occupied(mut e) => {
+                    let seen = *e.get() <= p.cost;
+                    if !seen {
+                        e.insert(p.cost);
+                    }
+                    seen
+                }
+                std::collections::hash_map::Entry::Vacant(e) => {
+                    e.insert(p.cost);
+                    false
+                }
+            };
+            if seen && goal.is_none() {
+                continue;
+            }
+            let node = Node {
+                progress,
+                belief,
+                cost: p.cost,
+                at: p.end,
+                parent: Some(p.node),
+                depth: parent.depth + 1,
+                action: Some(p.action),
+                id: p.id,
+            };
+            self.layer.push(self.nodes.len());
+            self.nodes.push(node);
+        }
     }
 
     /// A belief can still give a better plan than the ones found: one that
@@ -401,19 +605,24 @@ impl Search for PhisSearch<'_> {
     /// the number of children to simulate, 0 when the search is over.
     fn expand(&mut self) -> usize {
         if self.clock.expired() {
+            self.settle();
             self.budget_hit |= !self.layer.is_empty() || !self.screened.is_empty();
             self.layer.clear();
             self.screened.clear();
         }
-        if !self.screened.is_empty() {
-            self.pending = std::mem::take(&mut self.screened);
-            return self.pending.iter().map(|p| p.wanted().len()).sum();
+        let jobs = self.next_round();
+        if jobs > 0 {
+            return jobs;
         }
+        self.settle();
         let budget = self.settings.budget;
         let layer = std::mem::take(&mut self.layer);
         let open: Vec<usize> = layer
             .into_iter()
-            .filter(|&n| !(self.beaten(self.nodes[n].cost) || self.goal_test(n)))
+            .filter(|&n| {
+                let node = &self.nodes[n];
+                !(self.hopeless(node.cost, node.at) || self.goal_test(n))
+            })
             .collect();
         let open: Vec<usize> = open
             .into_iter()
@@ -432,16 +641,21 @@ impl Search for PhisSearch<'_> {
             let (cost, at) = (node.cost, node.at);
             // Each node draws its pushes' actuation noise from its own seed,
             // so the draws do not depend on how layers are batched.
-            let mut rng = self.seeds.rng(Stream::Particles, 1 + n as u64);
+            let mut rng = self.seeds.rng(Stream::Particles, 1 + node.id);
             let nominal = &node.belief.nominal;
             for a in self
                 .model
                 .candidates_at(node.depth, self.scene, nominal, &an, self.set)
             {
-                if !self.beaten(cost + a.path_length(at)) {
+                let (child, end) = (cost + a.path_length(at), a.end(at));
+                if !self.hopeless(child, end) {
                     let paths = node.belief.paths(&a, &self.model.noise, &mut rng);
+                    self.made += 1;
                     self.pending.push(Pending {
                         node: n,
+                        id: self.made,
+                        cost: child,
+                        end,
                         action: a,
                         paths,
                         done: Vec::new(),
@@ -475,6 +689,7 @@ impl Search for PhisSearch<'_> {
     /// `None` (or a missing outcome) is a job the time limit cut off.
     fn absorb(&mut self, outcomes: Vec<Option<Outcome>>) {
         let pending = std::mem::take(&mut self.pending);
+        let screening = pending.iter().any(|p| p.done.is_empty());
         let wanted: usize = pending.iter().map(|p| p.wanted().len()).sum();
         if outcomes.len() < wanted || outcomes.iter().any(Option::is_none) {
             self.budget_hit = true;
@@ -496,8 +711,7 @@ impl Search for PhisSearch<'_> {
                 }
                 continue;
             }
-            let (n, a) = (p.node, p.action);
-            let parent = &self.nodes[n];
+            let parent = &self.nodes[p.node];
             let Some(belief) =
                 parent
                     .belief
@@ -505,42 +719,22 @@ impl Search for PhisSearch<'_> {
             else {
                 continue;
             };
-            if !self.promising(&belief) {
-                *self.rejected.entry("too likely to fail").or_default() += 1;
-                continue;
+            let progress = belief.progress(self.scene, self.model.clearance);
+            let goal = self.goal_cost(&p, &belief, progress);
+            if let Some(cost) = goal {
+                self.bound = self.bound.min(cost);
             }
-            // The plus set's many sweeps move clusters about without
-            // clearing them; a child that leaves no fewer blockers than its
-            // parent is not searched below (the paper set keeps the paper's
-            // full tree).
-            let reached = belief.progress(self.scene, self.model.clearance);
-            if self.set == PrimitiveSet::Plus && reached >= parent.progress {
-                *self.rejected.entry("no fewer blockers").or_default() += 1;
-                continue;
-            }
-            let cost = parent.cost + a.path_length(parent.at);
-            match self.reached.entry(state_key(&belief.nominal)) {
-                std::collections::hash_map::Entry::Occupied(mut e) => {
-                    if *e.get() <= cost {
-                        continue;
-                    }
-                    e.insert(cost);
-                }
-                std::collections::hash_map::Entry::Vacant(e) => {
-                    e.insert(cost);
-                }
-            }
-            let node = Node {
-                progress: reached,
+            self.finished.push(Finished {
+                key: state_key(&belief.nominal),
+                progress,
                 belief,
-                cost,
-                at: a.end(parent.at),
-                parent: Some(n),
-                depth: parent.depth + 1,
-                action: Some(a),
-            };
-            self.layer.push(self.nodes.len());
-            self.nodes.push(node);
+                pending: p,
+                goal,
+            });
+        }
+        if screening {
+            let rounds = if self.skip_beaten { ROUNDS } else { 1 };
+            self.round = self.screened.len().div_ceil(rounds).max(1);
         }
     }
 
@@ -579,16 +773,24 @@ impl Search for PhisSearch<'_> {
 mod tests {
     use super::*;
     use crate::analysis::TopologyParams;
+    use crate::reach::is_goal_with;
     use crate::scene::toy_scene;
     use crate::uncertainty::Uncertainty;
+
+    /// 5 mm of pose and actuation noise, the robust planners' defaults otherwise.
+    fn noisy() -> PlanSettings {
+        PlanSettings {
+            uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
+            ..PlanSettings::default()
+        }
+    }
 
     #[test]
     fn the_beam_takes_one_of_each_push_before_a_second_copy_of_any() {
         let s = toy_scene([0.5, 0.3], &[[0.2, 0.32], [0.3, 0.2]]);
         let settings = PlanSettings {
-            uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
             particles: 2,
-            ..PlanSettings::default()
+            ..noisy()
         };
         let mut search = PhisSearch::robust(&s, settings);
         let c = s.config();
@@ -617,5 +819,85 @@ mod tests {
         assert_eq!(kept.len(), beam);
         assert!(kept.contains(&open[beam]), "{kept:?} of {open:?}");
         assert_eq!(kept[0], open[0]);
+    }
+
+    /// Among plans short of the confidence, a long plan must be clearly
+    /// likelier than a short one: nine pushes with 12 of 16 particles at
+    /// the goal lose to three with 10 (0.75 × 0.95⁹ = 0.47 against
+    /// 0.625 × 0.95³ = 0.54), as on random-049, where rphis' particles
+    /// once rated a nine-push plan so and its trials reached the goal less
+    /// often than a three-push one's.
+    #[test]
+    fn the_likeliest_plan_is_not_a_long_one_by_a_few_particles() {
+        let s = toy_scene([0.5, 0.3], &[[0.25, 0.3]]);
+        let settings = noisy();
+        let mut search = PhisSearch::robust(&s, settings);
+        let blocked = s.config();
+        let mut clear = blocked.clone();
+        clear.obstacles[0] = DVec2::new(0.25, 0.08);
+        let clearance = search.model.clearance;
+        assert!(is_goal_with(&s, &clear, clearance) && !is_goal_with(&s, &blocked, 0.0));
+        for (depth, at_goal) in [(9, 12), (3, 10)] {
+            let mut node = search.nodes[0].clone();
+            node.depth = depth;
+            node.parent = Some(0);
+            let particle = |i| if i < at_goal { &clear } else { &blocked };
+            node.belief.alive = (0..16).map(|i| particle(i).clone()).collect();
+            node.belief.drawn = 16;
+            node.belief.nominal = clear.clone();
+            node.belief.exact = super::super::belief::Exact::Alive(clear.clone());
+            search.nodes.push(node);
+            assert!(!search.goal_test(search.nodes.len() - 1), "depth {depth}");
+        }
+        assert_eq!(search.likely.map(|l| l.depth), Some(3));
+    }
+
+    /// A robust search run to its end, with the candidates a goal already
+    /// beats skipped or not: its plan and the rollouts it asked for.
+    fn robust_plan(scene: &Scene, skip_beaten: bool) -> (Plan, usize) {
+        let settings = noisy();
+        let sim = crate::sim::RapierSim::default();
+        let mut search = PhisSearch::robust(scene, settings);
+        search.skip_beaten = skip_beaten;
+        let mut rollouts = 0;
+        while search.expand() > 0 {
+            let jobs = search.jobs();
+            rollouts += jobs.len();
+            let outcomes = sim
+                .run_within(&jobs, search.clock.deadline())
+                .expect("a batch");
+            search.absorb(outcomes);
+        }
+        (Box::new(search).finish(), rollouts)
+    }
+
+    /// Three papallas scenes, four random ones whose robust plans are one
+    /// push (where most rollouts are skipped) and one whose plan is two,
+    /// so that goals found in a round cut a second layer's rounds too.
+    #[test]
+    fn skipping_the_candidates_a_goal_beats_changes_no_plan() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+        let papallas = ["s2", "s7", "s10"].map(|s| root.join(format!("papallas/{s}.json")));
+        let random = ["070", "092", "062", "097", "079"]
+            .map(|s| root.join(format!("random/random-{s}.json")));
+        let files = papallas.into_iter().chain(random);
+        let (mut all, mut skipped) = (0, 0);
+        for f in files {
+            let scene = crate::scene::load_scene(&f).expect("a bundled scene");
+            let (full, n_full) = robust_plan(&scene, false);
+            let (fast, n_fast) = robust_plan(&scene, true);
+            let name = &scene.name;
+            assert_eq!(fast.status, full.status, "{name}");
+            assert_eq!(fast.actions, full.actions, "{name}");
+            assert_eq!(fast.probability, full.probability, "{name}");
+            assert_eq!(fast.nodes_expanded, full.nodes_expanded, "{name}");
+            assert!(
+                n_fast <= n_full,
+                "{name}: {n_fast} rollouts against {n_full}"
+            );
+            all += n_full;
+            skipped += n_full - n_fast;
+        }
+        assert!(skipped * 10 > all, "{skipped} of {all} rollouts skipped");
     }
 }
