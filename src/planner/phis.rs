@@ -385,17 +385,20 @@ impl<'a> PhisSearch<'a> {
         if !taken || !belief.exact_at_goal(self.scene) {
             return None;
         }
-        let ancestors = std::iter::successors(Some(p.node), |&n| self.nodes[n].parent)
-            .filter_map(|n| self.nodes[n].action.as_ref());
-        let wall = self
-            .model
-            .wall_clearance(self.scene, std::iter::once(&p.action).chain(ancestors));
+        let path = std::iter::once(&p.action).chain(self.actions_to(p.node));
+        let wall = self.model.wall_clearance(self.scene, path);
         let share = belief.goal_share(self.scene, self.model.clearance);
         if share < self.model.confidence || wall < self.model.wall - 1e-6 {
             return None;
         }
-        let reach = reach_path(self.scene, &belief.nominal);
-        Some(p.cost + p.end.distance(reach[0]) + polyline_length(&reach))
+        Some(self.with_reach(p.cost, p.end, &belief.nominal))
+    }
+
+    /// The arm path of a plan that has come `path` to `at` and reaches
+    /// into `config` from there.
+    fn with_reach(&self, path: f64, at: DVec2, config: &Config) -> f64 {
+        let reach = reach_path(self.scene, config);
+        path + at.distance(reach[0]) + polyline_length(&reach)
     }
 
     /// Makes the finished candidates of a layer its nodes, in the order
@@ -493,8 +496,7 @@ impl<'a> PhisSearch<'a> {
         } else {
             rule
         };
-        let reach = reach_path(self.scene, &node.belief.nominal);
-        let cost = node.cost + node.at.distance(reach[0]) + polyline_length(&reach);
+        let cost = self.with_reach(node.cost, node.at, &node.belief.nominal);
         let found = |share| Found {
             share,
             cost,
@@ -533,11 +535,15 @@ impl<'a> PhisSearch<'a> {
         false
     }
 
+    /// The pushes on the way to node `n`, the last first.
+    fn actions_to(&self, n: usize) -> impl Iterator<Item = &Action> {
+        std::iter::successors(Some(n), |&k| self.nodes[k].parent)
+            .filter_map(|k| self.nodes[k].action.as_ref())
+    }
+
     /// [`Model::wall_clearance`] of the pushes on the way to node `n`.
     fn wall_clearance(&self, n: usize) -> f64 {
-        let path = std::iter::successors(Some(n), |&k| self.nodes[k].parent)
-            .filter_map(|k| self.nodes[k].action.as_ref());
-        self.model.wall_clearance(self.scene, path)
+        self.model.wall_clearance(self.scene, self.actions_to(n))
     }
 
     /// A node below which no plan is wanted: past the fallback's depth, a
@@ -747,14 +753,9 @@ impl Search for PhisSearch<'_> {
             (None, false) => Status::Infeasible,
         };
         let answer = solved.or(self.likely);
-        let mut actions = Vec::new();
-        let mut cur = answer.map(|f| f.node);
-        while let Some(n) = cur {
-            if let Some(a) = &self.nodes[n].action {
-                actions.push(a.clone());
-            }
-            cur = self.nodes[n].parent;
-        }
+        let mut actions: Vec<Action> = answer
+            .map(|f| self.actions_to(f.node).cloned().collect())
+            .unwrap_or_default();
         actions.reverse();
         Plan {
             status,
