@@ -388,10 +388,18 @@ impl<'a> PhisSearch<'a> {
         let path = std::iter::once(&p.action).chain(self.actions_to(p.node));
         let wall = self.model.wall_clearance(self.scene, path);
         let share = belief.goal_share(self.scene, self.model.clearance);
-        if share < self.model.confidence || wall < self.model.wall - 1e-6 {
-            return None;
-        }
-        Some(self.with_reach(p.cost, p.end, &belief.nominal))
+        self.confident(share, wall)
+            .then(|| self.with_reach(p.cost, p.end, &belief.nominal))
+    }
+
+    /// A plan that works in the exact world is a goal (not the fallback)
+    /// when this share of particles is at the goal with the clearance and
+    /// its pushes keep this far off the walls: the one rule of
+    /// [`PhisSearch::goal_test`] and [`PhisSearch::goal_cost`], so that the
+    /// rounds' bound counts on exactly the goals the layer's tests find.
+    fn confident(&self, share: f64, wall: f64) -> bool {
+        // Within a micrometre: the margin copies are built to it exactly.
+        share >= self.model.confidence && wall >= self.model.wall - 1e-6
     }
 
     /// The arm path of a plan that has come `path` to `at` and reaches
@@ -505,9 +513,8 @@ impl<'a> PhisSearch<'a> {
             exact,
         };
         let confidence = self.model.confidence;
-        // Within a micrometre: the margin copies are built to it exactly.
         let wall = self.wall_clearance(n);
-        if exact && share >= confidence && wall >= self.model.wall - 1e-6 {
+        if exact && self.confident(share, wall) {
             if !self.beaten(cost) {
                 self.best = Some(found(share));
             }
