@@ -89,9 +89,12 @@ fn scene(name: &str) -> Scene {
 
 #[test]
 fn a_layer_simulates_each_surviving_candidate_on_every_particle() {
-    let s = scene("scenes/random/random-007.json");
+    // A scene whose robust plan is one push, so that no shortcut's
+    // replays follow the search's batches.
+    let s = scene("scenes/random/random-002.json");
     let sim = Counting::<RapierSim>::default();
     let p = plan("rphis", &s, &sim, &noisy(16));
+    assert_eq!(p.actions.len(), 1);
     let batches = sim.batches.lock().unwrap().clone();
     // Screens (one job per candidate) alternate with the survivors' other
     // 15 particles each, and the exact world's push while no push has

@@ -96,6 +96,15 @@ impl Model {
         }
     }
 
+    /// A plan that works in the exact world is a goal, not a fallback,
+    /// when this share of particles is at the goal with the clearance and
+    /// its pushes keep this far off the walls: the one rule of every PHIS
+    /// goal test. Within a micrometre: the margin copies are built to it
+    /// exactly.
+    pub fn confident(&self, share: f64, wall: f64) -> bool {
+        share >= self.confidence && wall >= self.wall - 1e-6
+    }
+
     /// The least wall clearance (m) of the arm at any in-shelf waypoint of
     /// `actions`, capped at [`Model::wall`]: plans that keep the margin
     /// rank alike, and those that cannot rank by how close they come. 0
@@ -298,6 +307,22 @@ impl Belief {
         Belief {
             alive,
             drawn: model.particles,
+            nominal,
+            exact,
+        }
+    }
+
+    /// The particles `alive` of the `drawn` at the root, and the exact
+    /// world; the nominal is their mean, or `none_alive` without any.
+    pub fn from_worlds(alive: Vec<Config>, drawn: usize, exact: Exact, none_alive: Config) -> Self {
+        let nominal = if alive.is_empty() {
+            none_alive
+        } else {
+            mean(&alive)
+        };
+        Belief {
+            alive,
+            drawn,
             nominal,
             exact,
         }

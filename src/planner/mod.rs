@@ -14,6 +14,7 @@ mod phim;
 mod phis;
 mod primitives;
 mod rphia;
+mod shortcut;
 mod transition;
 
 pub use action::{Action, Primitive};

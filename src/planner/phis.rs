@@ -2,6 +2,7 @@ use glam::DVec2;
 
 use super::belief::{Belief, Model, particle_seeds};
 use super::greedy::home;
+use super::shortcut::{Rating, Shortcut};
 use super::{
     Action, Clock, Plan, PlanSettings, Planner, Primitive, PrimitiveSet, Search, Status,
     Transition, judge,
@@ -33,7 +34,10 @@ use crate::walls::outside_x;
 /// own poses without noise, in the same batch, and a goal must work there
 /// too. It returns the cheapest such plan, and otherwise the most likely
 /// one (those that work without noise first, each push discounting its
-/// share by 5%), with its probability.
+/// share by 5%), with its probability. Under noise a plan of two pushes or
+/// more is then shortcut (`src/planner/shortcut.rs`): replayed on fresh
+/// particles with each push left out in turn, it loses the pushes it does
+/// not need by that ranking.
 #[derive(Clone, Debug)]
 pub struct Phis {
     set: PrimitiveSet,
@@ -147,15 +151,11 @@ struct Finished {
 /// would make the simulator calls smaller for little more to skip.
 const ROUNDS: usize = 4;
 
-/// A goal node's share of particles at the goal and its total arm path.
+/// A node the goal test recorded, and how its plan rates.
 #[derive(Clone, Copy, Debug)]
 struct Found {
-    share: f64,
-    cost: f64,
     node: usize,
-    depth: usize,
-    /// The plan works in the exact world ([`Belief::exact_at_goal`]).
-    exact: bool,
+    rating: Rating,
 }
 
 /// One PHIS search as a state machine, so a bench can put the layers of many
@@ -208,6 +208,11 @@ pub struct PhisSearch<'a> {
     /// state reached again at no less cost has nothing new below it.
     reached: std::collections::HashMap<Vec<[i64; 2]>, f64>,
     floor: ReachFloor,
+    /// The answer's shortcutting, once the search is over (a robust search
+    /// under noise with a plan of two pushes or more).
+    shortcut: Option<Shortcut<'a>>,
+    /// Whether a robust search shortcuts its answer (off only to test it).
+    shorten: bool,
 }
 
 /// The share of pushes on whose outcome the 2D model and the 3D world agree
@@ -345,11 +350,13 @@ impl<'a> PhisSearch<'a> {
             done_at: None,
             reached: std::collections::HashMap::from([(state_key(&scene.config()), 0.0)]),
             floor,
+            shortcut: None,
+            shorten: true,
         }
     }
 
     fn beaten(&self, cost: f64) -> bool {
-        self.best.is_some_and(|b| cost >= b.cost)
+        self.best.is_some_and(|b| cost >= b.rating.cost)
     }
 
     /// No goal reached over an arm path of `path` so far, ending at `at`,
@@ -365,7 +372,9 @@ impl<'a> PhisSearch<'a> {
     fn next_round(&mut self) -> usize {
         let mut left = std::mem::take(&mut self.screened);
         if self.skip_beaten {
-            let bound = self.best.map_or(self.bound, |b| b.cost.min(self.bound));
+            let bound = self
+                .best
+                .map_or(self.bound, |b| b.rating.cost.min(self.bound));
             left.retain(|p| p.cost + self.floor.from(p.end) <= bound + 1e-6);
         }
         left.sort_by(|a, b| a.cost.total_cmp(&b.cost).then(a.id.cmp(&b.id)));
@@ -388,18 +397,9 @@ impl<'a> PhisSearch<'a> {
         let path = std::iter::once(&p.action).chain(self.actions_to(p.node));
         let wall = self.model.wall_clearance(self.scene, path);
         let share = belief.goal_share(self.scene, self.model.clearance);
-        self.confident(share, wall)
+        self.model
+            .confident(share, wall)
             .then(|| self.with_reach(p.cost, p.end, &belief.nominal))
-    }
-
-    /// A plan that works in the exact world is a goal (not the fallback)
-    /// when this share of particles is at the goal with the clearance and
-    /// its pushes keep this far off the walls: the one rule of
-    /// [`PhisSearch::goal_test`] and [`PhisSearch::goal_cost`], so that the
-    /// rounds' bound counts on exactly the goals the layer's tests find.
-    fn confident(&self, share: f64, wall: f64) -> bool {
-        // Within a micrometre: the margin copies are built to it exactly.
-        share >= self.model.confidence && wall >= self.model.wall - 1e-6
     }
 
     /// The arm path of a plan that has come `path` to `at` and reaches
@@ -476,7 +476,9 @@ impl<'a> PhisSearch<'a> {
         let alive_share = belief.alive_share();
         match (self.best, self.likely) {
             (Some(_), _) => alive_share >= self.model.confidence && belief.exact_alive(),
-            (None, Some(l)) => (belief.exact_alive(), alive_share) > (l.exact, l.share),
+            (None, Some(l)) => {
+                (belief.exact_alive(), alive_share) > (l.rating.exact, l.rating.share)
+            }
             (None, None) => true,
         }
     }
@@ -493,53 +495,31 @@ impl<'a> PhisSearch<'a> {
     /// first.
     fn goal_test(&mut self, n: usize) -> bool {
         let node = &self.nodes[n];
-        let exact = node.belief.exact_at_goal(self.scene);
-        let clearance = self.model.clearance;
-        let rule = node.belief.goal_share(self.scene, 0.0);
-        if rule <= 0.0 {
+        let cost = self.with_reach(node.cost, node.at, &node.belief.nominal);
+        let wall = self.wall_clearance(n);
+        let rating = Rating::of(
+            self.scene,
+            &self.model,
+            &node.belief,
+            wall,
+            cost,
+            node.depth,
+        );
+        if rating.share <= 0.0 {
             return false;
         }
-        let share = if clearance > 0.0 {
-            node.belief.goal_share(self.scene, clearance)
-        } else {
-            rule
+        // A goal: the cheapest. The fallback: the one that comes least
+        // close to a wall, then the cheapest. Short of the confidence: the
+        // likeliest (`Rating::beats`).
+        let slot = match rating.tier {
+            2 => &mut self.best,
+            1 => &mut self.fallback,
+            _ => &mut self.likely,
         };
-        let cost = self.with_reach(node.cost, node.at, &node.belief.nominal);
-        let found = |share| Found {
-            share,
-            cost,
-            node: n,
-            depth: node.depth,
-            exact,
-        };
-        let confidence = self.model.confidence;
-        let wall = self.wall_clearance(n);
-        if exact && self.confident(share, wall) {
-            if !self.beaten(cost) {
-                self.best = Some(found(share));
-            }
-            return true;
+        if slot.is_none_or(|f| rating.beats(&f.rating, PUSH_TRUST)) {
+            *slot = Some(Found { node: n, rating });
         }
-        if exact && rule >= confidence {
-            // The fallback that comes least close to a wall, then the
-            // cheapest: without a wall margin, the cheapest.
-            let better = self.fallback.is_none_or(|f| {
-                let f_wall = self.wall_clearance(f.node);
-                wall > f_wall + 1e-6 || (wall > f_wall - 1e-6 && cost < f.cost)
-            });
-            if better {
-                self.fallback = Some(found(rule));
-            }
-            return true;
-        }
-        let trust = |share: f64, depth: usize| share * PUSH_TRUST.powi(depth as i32);
-        let better = self.likely.is_none_or(|l| {
-            (exact, trust(rule, node.depth), -cost) > (l.exact, trust(l.share, l.depth), -l.cost)
-        });
-        if better {
-            self.likely = Some(found(rule));
-        }
-        false
+        rating.tier > 0
     }
 
     /// The pushes on the way to node `n`, the last first.
@@ -556,7 +536,7 @@ impl<'a> PhisSearch<'a> {
     /// A node below which no plan is wanted: past the fallback's depth, a
     /// plan with the clearance would cost more than one extra push.
     fn too_deep(&self, depth: usize) -> bool {
-        self.best.is_none() && self.fallback.is_some_and(|f| depth > f.depth)
+        self.best.is_none() && self.fallback.is_some_and(|f| depth > f.rating.pushes)
     }
 
     /// What node `n`'s last push does, whatever its margins: its parent,
@@ -613,10 +593,57 @@ impl<'a> PhisSearch<'a> {
     }
 }
 
+impl<'a> PhisSearch<'a> {
+    /// The pushes to `answer`, in order.
+    fn answer_actions(&self, answer: Option<Found>) -> Vec<Action> {
+        let mut actions: Vec<Action> = answer
+            .map(|f| self.actions_to(f.node).cloned().collect())
+            .unwrap_or_default();
+        actions.reverse();
+        actions
+    }
+
+    /// At the end of a robust search under noise, starts shortcutting its
+    /// answer if that has two pushes or more; returns the first jobs, 0
+    /// when there is nothing to shortcut (the search is over).
+    fn start_shortcut(&mut self) -> usize {
+        let answer = self.best.or(self.fallback).or(self.likely);
+        let actions = self.answer_actions(answer);
+        let noisy = !self.model.noise.is_exact();
+        if self.robust && noisy && self.shorten && actions.len() >= 2 && !self.clock.expired() {
+            let mut sc = Shortcut::new(
+                self.scene,
+                self.settings,
+                self.model,
+                PUSH_TRUST,
+                &self.seeds,
+                actions,
+            );
+            let jobs = sc.expand();
+            self.shortcut = Some(sc);
+            if jobs > 0 {
+                return jobs;
+            }
+        }
+        self.done_at.get_or_insert_with(|| self.clock.elapsed());
+        0
+    }
+}
+
 impl Search for PhisSearch<'_> {
     /// Goal-tests the current layer and expands what is left of it; returns
     /// the number of children to simulate, 0 when the search is over.
     fn expand(&mut self) -> usize {
+        if let Some(sc) = &mut self.shortcut {
+            if self.clock.expired() {
+                sc.stop();
+            }
+            let jobs = sc.expand();
+            if jobs == 0 {
+                self.done_at.get_or_insert_with(|| self.clock.elapsed());
+            }
+            return jobs;
+        }
         if self.clock.expired() {
             self.settle();
             self.budget_hit |= !self.layer.is_empty() || !self.screened.is_empty();
@@ -676,8 +703,8 @@ impl Search for PhisSearch<'_> {
                 }
             }
         }
-        if self.pending.is_empty() && self.done_at.is_none() {
-            self.done_at = Some(self.clock.elapsed());
+        if self.pending.is_empty() {
+            return self.start_shortcut();
         }
         self.pending.iter().map(|p| p.wanted().len()).sum()
     }
@@ -685,6 +712,9 @@ impl Search for PhisSearch<'_> {
     /// The simulator jobs of the children [`PhisSearch::expand`] found; they
     /// borrow their parents' configurations.
     fn jobs(&self) -> Vec<Job<'_>> {
+        if let Some(sc) = &self.shortcut {
+            return sc.jobs();
+        }
         self.pending
             .iter()
             .flat_map(|p| {
@@ -701,6 +731,10 @@ impl Search for PhisSearch<'_> {
     /// Takes the outcomes of the last [`PhisSearch::jobs`], in job order;
     /// `None` (or a missing outcome) is a job the time limit cut off.
     fn absorb(&mut self, outcomes: Vec<Option<Outcome>>) {
+        if let Some(sc) = &mut self.shortcut {
+            sc.absorb(outcomes);
+            return;
+        }
         let pending = std::mem::take(&mut self.pending);
         let screening = pending.iter().any(|p| p.done.is_empty());
         let wanted: usize = pending.iter().map(|p| p.wanted().len()).sum();
@@ -760,17 +794,23 @@ impl Search for PhisSearch<'_> {
             (None, false) => Status::Infeasible,
         };
         let answer = solved.or(self.likely);
-        let mut actions: Vec<Action> = answer
-            .map(|f| self.actions_to(f.node).cloned().collect())
-            .unwrap_or_default();
-        actions.reverse();
+        let mut actions = self.answer_actions(answer);
+        let mut probability = answer.map_or(0.0, |f| f.rating.share);
+        let mut status = status;
+        if let Some((shorter, rating)) = self.shortcut.as_ref().and_then(|s| s.result()) {
+            actions = shorter;
+            probability = rating.share;
+            if rating.tier > 0 {
+                status = Status::Solved;
+            }
+        }
         Plan {
             status,
             actions,
             nodes_expanded: self.expanded,
             planning_time: self.done_at.unwrap_or_else(|| self.clock.elapsed()),
             rejected: self.rejected,
-            probability: self.robust.then(|| answer.map_or(0.0, |f| f.share)),
+            probability: self.robust.then_some(probability),
             iterations: None,
             rollouts: None,
         }
@@ -857,16 +897,22 @@ mod tests {
             search.nodes.push(node);
             assert!(!search.goal_test(search.nodes.len() - 1), "depth {depth}");
         }
-        assert_eq!(search.likely.map(|l| l.depth), Some(3));
+        assert_eq!(search.likely.map(|l| l.rating.pushes), Some(3));
     }
 
     /// A robust search run to its end, with the candidates a goal already
     /// beats skipped or not: its plan and the rollouts it asked for.
     fn robust_plan(scene: &Scene, skip_beaten: bool) -> (Plan, usize) {
+        robust_plan_with(scene, skip_beaten, true)
+    }
+
+    /// [`robust_plan`], with the answer shortcut or not.
+    fn robust_plan_with(scene: &Scene, skip_beaten: bool, shorten: bool) -> (Plan, usize) {
         let settings = noisy();
         let sim = crate::sim::RapierSim::default();
         let mut search = PhisSearch::robust(scene, settings);
         search.skip_beaten = skip_beaten;
+        search.shorten = shorten;
         let mut rollouts = 0;
         while search.expand() > 0 {
             let jobs = search.jobs();
@@ -907,5 +953,20 @@ mod tests {
             skipped += n_full - n_fast;
         }
         assert!(skipped * 10 > all, "{skipped} of {all} rollouts skipped");
+    }
+
+    /// On random-057 the search's answer is two pushes, and the second does
+    /// the work of both: the shortcut keeps it alone.
+    #[test]
+    fn the_robust_plan_loses_a_push_the_other_makes_needless() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("scenes");
+        let f = root.join("random/random-057.json");
+        let scene = crate::scene::load_scene(&f).expect("a bundled scene");
+        let (long, _) = robust_plan_with(&scene, true, false);
+        let (short, _) = robust_plan_with(&scene, true, true);
+        assert_eq!(long.actions.len(), 2, "the search's answer");
+        assert_eq!(short.actions.len(), 1, "the shortcut plan");
+        assert!(long.actions.contains(&short.actions[0]));
+        assert_eq!(short.nodes_expanded, long.nodes_expanded);
     }
 }

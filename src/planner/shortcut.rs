@@ -1,0 +1,413 @@
+//! Shortcutting a robust search's plan: leaving out the pushes that the
+//! plan's other pushes make needless, judged on fresh particles.
+
+use glam::DVec2;
+
+use super::belief::{Belief, Exact, Model};
+use super::{Action, PlanSettings, Transition, judge};
+use crate::reach::reach_path;
+use crate::scene::{Config, Scene};
+use crate::sim::{Job, Outcome, polyline_length};
+use crate::uncertainty::{NoiseSeeds, Stream};
+
+/// Where a robust search's plan is rated without each of its pushes in
+/// turn: the Particles stream, far past the index of any search node.
+const SHORTCUT_DRAWS: u64 = 1 << 48;
+
+/// How many times the search's particles a plan and its variants are
+/// replayed on. The search's answer is the best of many plans on its
+/// particles, so they overrate it (on random-090, 15 of 16 particles for a
+/// plan that fresh draws put at 11 of 16): fresh draws rate it afresh, and
+/// more of them tell apart plans a particle or two apart.
+const SHORTCUT_PARTICLES: usize = 4;
+
+/// How a plan rates on a belief, in the order a PHIS search ranks its
+/// answers: a goal that meets the confidence, then the fallback that meets
+/// it by the rule only, then the likeliest plan, each tier by its own key.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Rating {
+    /// 2: a goal; 1: the fallback; 0: short of the confidence.
+    pub tier: u8,
+    /// The plan works in the exact world.
+    pub exact: bool,
+    /// Share of the particles at the goal with the model's clearance (a
+    /// goal) or by the rule (the others).
+    pub share: f64,
+    /// [`Model::wall_clearance`] of its pushes.
+    pub wall: f64,
+    /// Its arm path, reach included (m).
+    pub cost: f64,
+    /// Its pushes.
+    pub pushes: usize,
+}
+
+impl Rating {
+    /// Rates `actions`, whose pushes left `belief`.
+    pub fn new(scene: &Scene, model: &Model, actions: &[Action], belief: &Belief) -> Self {
+        let wall = model.wall_clearance(scene, actions);
+        let cost = plan_cost(scene, actions, &belief.nominal);
+        Self::of(scene, model, belief, wall, cost, actions.len())
+    }
+
+    /// Rates a plan of `pushes` pushes that left `belief`, with arm path
+    /// `cost` and wall clearance `wall`.
+    pub fn of(
+        scene: &Scene,
+        model: &Model,
+        belief: &Belief,
+        wall: f64,
+        cost: f64,
+        pushes: usize,
+    ) -> Self {
+        let exact = belief.exact_at_goal(scene);
+        let rule = belief.goal_share(scene, 0.0);
+        let clear = if model.clearance > 0.0 {
+            belief.goal_share(scene, model.clearance)
+        } else {
+            rule
+        };
+        let (tier, share) = if exact && model.confident(clear, wall) {
+            (2, clear)
+        } else if exact && rule >= model.confidence {
+            (1, rule)
+        } else {
+            (0, rule)
+        };
+        Rating {
+            tier,
+            exact,
+            share,
+            wall,
+            cost,
+            pushes,
+        }
+    }
+
+    /// Ranks above `o` as a PHIS search ranks its answers: by tier; a goal
+    /// or a fallback by the wall clearance it keeps, then the cheaper;
+    /// short of the confidence those that work in the exact world first,
+    /// then the share discounted by `trust` a push, then the cheaper.
+    pub fn beats(&self, o: &Rating, trust: f64) -> bool {
+        if self.tier != o.tier {
+            return self.tier > o.tier;
+        }
+        if self.tier > 0 {
+            let w = self.wall - o.wall;
+            return w > 1e-6 || (w > -1e-6 && self.cost < o.cost);
+        }
+        let t = |r: &Rating| r.share * trust.powi(r.pushes as i32);
+        (self.exact, t(self), -self.cost) > (o.exact, t(o), -o.cost)
+    }
+}
+
+/// A plan's arm path from the arm's home, reach into `end` included (m).
+fn plan_cost(scene: &Scene, actions: &[Action], end: &Config) -> f64 {
+    let mut at = super::home_of(scene);
+    let mut cost = 0.0;
+    for a in actions {
+        cost += a.path_length(at);
+        at = a.end(at);
+    }
+    let reach = reach_path(scene, end);
+    cost + at.distance(reach[0]) + polyline_length(&reach)
+}
+
+/// One subsequence of the plan being replayed: which of its pushes, and
+/// each world before its first push and after each push done (the
+/// particles, then the exact world); `None` for a world where a push broke
+/// a rule.
+#[derive(Clone, Debug)]
+struct Replay {
+    keep: Vec<usize>,
+    history: Vec<Vec<Option<Config>>>,
+}
+
+impl Replay {
+    /// Pushes done.
+    fn step(&self) -> usize {
+        self.history.len() - 1
+    }
+
+    fn worlds(&self) -> &[Option<Config>] {
+        self.history.last().map_or(&[], Vec::as_slice)
+    }
+
+    /// Pushes left, or none when no world is left to push.
+    fn unfinished(&self) -> bool {
+        self.step() < self.keep.len() && self.worlds().iter().any(Option::is_some)
+    }
+}
+
+/// Shortcutting a robust search's plan, as a state machine like the search
+/// (expand, jobs, absorb): a plan found by growing a tree can carry a push
+/// that a later one makes needless. The plan is replayed on fresh
+/// particles, then again with each push left out in turn, every push on
+/// each particle with one actuation draw whichever subsequence it is in,
+/// so the plans differ only by the pushes they make (and a variant starts
+/// from the plan's worlds before the push it leaves out). The best variant
+/// that [`Rating::beats`] the plan replaces it, and its own variants are
+/// tried next, until none beats it.
+pub(crate) struct Shortcut<'a> {
+    scene: &'a Scene,
+    settings: PlanSettings,
+    model: Model,
+    trust: f64,
+    plan: Vec<Action>,
+    /// Each push's path on each world: `paths[push][world]`.
+    paths: Vec<Vec<Vec<DVec2>>>,
+    root: Belief,
+    /// The best subsequence so far, replayed, and its rating.
+    best: Option<(Replay, Rating)>,
+    replays: Vec<Replay>,
+    /// A replay the time limit cut off: the best so far stands.
+    cut: bool,
+}
+
+impl<'a> Shortcut<'a> {
+    /// Starts replaying `plan` on [`SHORTCUT_PARTICLES`] times the model's
+    /// particles, drawn afresh.
+    pub fn new(
+        scene: &'a Scene,
+        settings: PlanSettings,
+        model: Model,
+        trust: f64,
+        seeds: &NoiseSeeds,
+        plan: Vec<Action>,
+    ) -> Self {
+        let mut rng = seeds.rng(Stream::Particles, SHORTCUT_DRAWS);
+        let nominal = scene.config();
+        let particles = (model.particles * SHORTCUT_PARTICLES).max(1);
+        let drawn = (0..particles)
+            .map(|_| model.noise.sample_config(scene, &nominal, &mut rng))
+            .collect();
+        let root = Belief::from_worlds(drawn, particles, Exact::Alive(nominal.clone()), nominal);
+        let paths = plan
+            .iter()
+            .map(|a| root.paths(a, &model.noise, &mut rng))
+            .collect();
+        // The particles, then the scene's own poses (not the particles'
+        // mean, the root's nominal).
+        let start = root.alive.iter().cloned().map(Some);
+        let exact = std::iter::once(Some(scene.config()));
+        let whole = Replay {
+            keep: (0..plan.len()).collect(),
+            history: vec![start.chain(exact).collect()],
+        };
+        Shortcut {
+            scene,
+            settings,
+            model,
+            trust,
+            plan,
+            paths,
+            root,
+            best: None,
+            replays: vec![whole],
+            cut: false,
+        }
+    }
+
+    /// `r`'s plan with one push left out, each in turn, each from `r`'s
+    /// worlds before that push.
+    fn variants(r: &Replay) -> Vec<Replay> {
+        if r.keep.len() < 2 {
+            return Vec::new();
+        }
+        (0..r.keep.len())
+            .map(|skip| Replay {
+                keep: [&r.keep[..skip], &r.keep[skip + 1..]].concat(),
+                history: r.history[..=skip].to_vec(),
+            })
+            .collect()
+    }
+
+    /// Drops the replays in flight: the time limit is up, the best so far
+    /// stands.
+    pub fn stop(&mut self) {
+        self.cut = true;
+    }
+
+    /// Jobs of the replays' next pushes; 0 when the shortcutting is over.
+    pub fn expand(&mut self) -> usize {
+        if self.cut {
+            self.replays.clear();
+        }
+        if !self.replays.iter().any(Replay::unfinished) {
+            self.choose();
+        }
+        self.replays
+            .iter()
+            .filter(|r| r.unfinished())
+            .map(|r| r.worlds().iter().flatten().count())
+            .sum()
+    }
+
+    /// Rates the finished replays: the first is the plan itself; the best
+    /// variant that beats it takes its place, and its own variants are
+    /// replayed next.
+    fn choose(&mut self) {
+        let mut improved = false;
+        for r in std::mem::take(&mut self.replays) {
+            let rating = self.rate(&r);
+            let first = self.best.is_none();
+            if first
+                || self
+                    .best
+                    .as_ref()
+                    .is_some_and(|(_, b)| rating.beats(b, self.trust))
+            {
+                improved = true;
+                self.best = Some((r, rating));
+            }
+        }
+        if improved {
+            self.replays = self
+                .best
+                .as_ref()
+                .map(|(r, _)| Self::variants(r))
+                .unwrap_or_default();
+        }
+    }
+
+    fn rate(&self, r: &Replay) -> Rating {
+        let k = self.root.alive.len();
+        let worlds = r.worlds();
+        let alive: Vec<Config> = worlds[..k].iter().flatten().cloned().collect();
+        let exact = match (&self.root.exact, worlds.get(k)) {
+            (Exact::Alive(_), Some(Some(c))) => Exact::Alive(c.clone()),
+            (Exact::Alive(_), _) => Exact::Failed,
+            (e, _) => e.clone(),
+        };
+        let belief = Belief::from_worlds(alive, self.root.drawn, exact, self.root.nominal.clone());
+        let actions: Vec<Action> = r.keep.iter().map(|&i| self.plan[i].clone()).collect();
+        Rating::new(self.scene, &self.model, &actions, &belief)
+    }
+
+    /// The next push of every unfinished replay, on each of its worlds
+    /// still alive.
+    pub fn jobs(&self) -> Vec<Job<'_>> {
+        let mut jobs = Vec::new();
+        for r in self.replays.iter().filter(|r| r.unfinished()) {
+            let push = r.keep[r.step()];
+            let heading = self.plan[push].heading;
+            for (w, world) in r.worlds().iter().enumerate() {
+                if let Some(start) = world {
+                    jobs.push(Job {
+                        scene: self.scene,
+                        start,
+                        path: &self.paths[push][w],
+                        heading,
+                    });
+                }
+            }
+        }
+        jobs
+    }
+
+    /// The outcomes of the last [`Shortcut::jobs`], in job order; a
+    /// missing one (the time limit) stops the shortcutting.
+    pub fn absorb(&mut self, outcomes: Vec<Option<Outcome>>) {
+        let mut outcomes = outcomes.into_iter();
+        for r in self.replays.iter_mut().filter(|r| r.unfinished()) {
+            let mut next = r.worlds().to_vec();
+            for world in next.iter_mut().filter(|w| w.is_some()) {
+                let Some(out) = outcomes.next().flatten() else {
+                    self.cut = true;
+                    return;
+                };
+                match judge(self.scene, &self.settings, &out) {
+                    Transition::Moved(c) => *world = Some(c),
+                    Transition::Unchanged => {}
+                    Transition::Failed(_) => *world = None,
+                }
+            }
+            r.history.push(next);
+        }
+    }
+
+    /// The shorter plan kept, and its rating; `None` when no variant beat
+    /// the plan, or before the plan itself was rated.
+    pub fn result(&self) -> Option<(Vec<Action>, Rating)> {
+        let (r, rating) = self.best.as_ref()?;
+        (r.keep.len() < self.plan.len()).then(|| {
+            let actions = r.keep.iter().map(|&i| self.plan[i].clone()).collect();
+            (actions, *rating)
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::{Analysis, TopologyParams};
+    use crate::planner::{PrimitiveSet, candidate_actions};
+    use crate::scene::toy_scene;
+    use crate::sim::{RapierSim, Simulator};
+    use crate::uncertainty::Uncertainty;
+
+    fn rating(tier: u8, exact: bool, share: f64, wall: f64, cost: f64, pushes: usize) -> Rating {
+        Rating {
+            tier,
+            exact,
+            share,
+            wall,
+            cost,
+            pushes,
+        }
+    }
+
+    #[test]
+    fn ratings_rank_as_the_search_ranks_its_answers() {
+        let trust = 0.95;
+        let goal = rating(2, true, 0.9, 0.02, 3.0, 2);
+        let fallback = rating(1, true, 1.0, 0.02, 1.0, 1);
+        assert!(goal.beats(&fallback, trust) && !fallback.beats(&goal, trust));
+        // A goal or a fallback: the wall clearance, then the cheaper.
+        let closer = rating(2, true, 1.0, 0.01, 1.0, 1);
+        assert!(goal.beats(&closer, trust));
+        let cheaper = rating(2, true, 0.9, 0.02, 2.0, 1);
+        assert!(cheaper.beats(&goal, trust) && !goal.beats(&cheaper, trust));
+        // Short of the confidence: the exact world first, then the share
+        // discounted a push (0.75 × 0.95⁹ = 0.47 < 0.625 × 0.95³ = 0.54).
+        let long = rating(0, true, 0.75, 0.0, 5.0, 9);
+        let short = rating(0, true, 0.625, 0.0, 6.0, 3);
+        assert!(short.beats(&long, trust) && !long.beats(&short, trust));
+        let fails_there = rating(0, false, 0.875, 0.0, 1.0, 1);
+        assert!(short.beats(&fails_there, trust));
+        assert!(!short.beats(&short, trust), "a tie is not an improvement");
+    }
+
+    /// Runs a shortcut to its end on rapier2d.
+    fn shortcut(scene: &Scene, plan: Vec<Action>) -> Option<(Vec<Action>, Rating)> {
+        let settings = PlanSettings {
+            uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
+            particles: 4,
+            ..PlanSettings::default()
+        };
+        let model = Model::robust(&settings);
+        let seeds = NoiseSeeds::new(0, &scene.name, "rphis");
+        let mut s = Shortcut::new(scene, settings, model, 0.95, &seeds, plan);
+        // 16 fresh particles, then the scene's own poses (not their mean).
+        let start = s.replays[0].worlds();
+        assert_eq!(start.len(), 4 * SHORTCUT_PARTICLES + 1);
+        assert_eq!(start.last(), Some(&Some(scene.config())));
+        let sim = RapierSim::default();
+        while s.expand() > 0 {
+            let outcomes = sim.run(&s.jobs()).expect("a batch");
+            s.absorb(outcomes.into_iter().map(Some).collect());
+        }
+        s.result()
+    }
+
+    #[test]
+    fn a_push_made_twice_is_left_out_and_a_lone_push_is_kept() {
+        let s = toy_scene([0.5, 0.3], &[[0.25, 0.3]]);
+        let c = s.config();
+        let an = Analysis::new(&s, &c, &TopologyParams::default());
+        let push = candidate_actions(&s, &c, &an, PrimitiveSet::Plus).remove(0);
+        let (kept, rating) = shortcut(&s, vec![push.clone(), push.clone()]).expect("shorter");
+        assert_eq!(kept, vec![push.clone()]);
+        assert_eq!(rating.pushes, 1);
+        assert!(shortcut(&s, vec![push]).is_none());
+    }
+}
