@@ -213,6 +213,8 @@ pub struct PhisSearch<'a> {
     shortcut: Option<Shortcut<'a>>,
     /// Whether a robust search shortcuts its answer (off only to test it).
     shorten: bool,
+    /// Rollouts the search simulated: the shortcut takes no more.
+    rollouts: usize,
 }
 
 /// The share of pushes on whose outcome the 2D model and the 3D world agree
@@ -221,7 +223,7 @@ pub struct PhisSearch<'a> {
 /// Π(X)): among plans short of the confidence, a plan's particles count
 /// for this much less with every push, so a long plan must be clearly
 /// likelier than a short one in the model to be taken.
-const PUSH_TRUST: f64 = 0.95;
+pub(crate) const PUSH_TRUST: f64 = 0.95;
 
 /// [`PhisSearch::push_kind`]'s key.
 type PushKind<'a> = (
@@ -352,6 +354,7 @@ impl<'a> PhisSearch<'a> {
             floor,
             shortcut: None,
             shorten: true,
+            rollouts: 0,
         }
     }
 
@@ -618,6 +621,7 @@ impl<'a> PhisSearch<'a> {
                 PUSH_TRUST,
                 &self.seeds,
                 actions,
+                self.rollouts,
             );
             let jobs = sc.expand();
             self.shortcut = Some(sc);
@@ -735,6 +739,7 @@ impl Search for PhisSearch<'_> {
             sc.absorb(outcomes);
             return;
         }
+        self.rollouts += outcomes.len();
         let pending = std::mem::take(&mut self.pending);
         let screening = pending.iter().any(|p| p.done.is_empty());
         let wanted: usize = pending.iter().map(|p| p.wanted().len()).sum();

@@ -1,4 +1,5 @@
 use super::belief::{Belief, Model, particle_seeds};
+use super::shortcut::{Shortcut, shortcut_on};
 use super::{
     Clock, Plan, PlanSettings, Planner, PrimitiveSet, Rejections, Status, Transition, judge, note,
 };
@@ -20,8 +21,9 @@ use crate::uncertainty::Stream;
 /// one that keeps the most, never one that breaks a rule in the scene's own
 /// poses pushed without noise (simulated beside the particles) over one
 /// that does not. It stops when the share of particles at the goal reaches
-/// the confidence and the plan works in those poses. With one exact
-/// particle this is PHIA+.
+/// the confidence and the plan works in those poses. Under noise a plan of
+/// two pushes or more is then shortcut as `rphis`' are
+/// (`src/planner/shortcut.rs`). With one exact particle this is PHIA+.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct Rphia;
 
@@ -38,6 +40,7 @@ impl Planner for Rphia {
         let mut actions = Vec::new();
         let mut rejected = Rejections::new();
         let mut nodes = 0;
+        let mut rollouts = 0;
         // Pushes and belief that first met the confidence by the rule's
         // Π(X) but not with the clearance: one more push is tried.
         let mut fallback: Option<(usize, Belief)> = None;
@@ -75,6 +78,7 @@ impl Planner for Rphia {
                 .zip(&paths)
                 .flat_map(|(a, p)| belief.jobs(scene, a, p).take(1))
                 .collect();
+            rollouts += first.len();
             let Some(screen) = super::run_by(sim, &first, &clock)? else {
                 break Status::Budget;
             };
@@ -92,6 +96,7 @@ impl Planner for Rphia {
                 .filter(|(_, k)| **k)
                 .flat_map(|((a, p), _)| belief.jobs(scene, a, p).skip(1))
                 .collect();
+            rollouts += rest.len();
             let Some(rest) = super::run_by(sim, &rest, &clock)? else {
                 break Status::Budget;
             };
@@ -133,16 +138,36 @@ impl Planner for Rphia {
                 None => break Status::Infeasible,
             }
         };
-        let (status, belief) = match fallback {
+        let (mut status, belief) = match fallback {
             Some((k, b)) => {
                 actions.truncate(k);
                 (Status::Solved, b)
             }
             None => (status, belief),
         };
+        let mut probability = belief.goal_share(scene, 0.0);
+        if !model.noise.is_exact() && actions.len() >= 2 {
+            let trust = super::phis::PUSH_TRUST;
+            let s = Shortcut::new(
+                scene,
+                *settings,
+                model,
+                trust,
+                &seeds,
+                actions.clone(),
+                rollouts,
+            );
+            if let Some((shorter, rating)) = shortcut_on(sim, &clock, s)? {
+                actions = shorter;
+                probability = rating.share;
+                if rating.tier > 0 {
+                    status = Status::Solved;
+                }
+            }
+        }
         Ok(Plan {
             status,
-            probability: Some(belief.goal_share(scene, 0.0)),
+            probability: Some(probability),
             iterations: None,
             rollouts: None,
             actions,

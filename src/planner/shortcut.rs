@@ -4,10 +4,11 @@
 use glam::DVec2;
 
 use super::belief::{Belief, Exact, Model};
-use super::{Action, PlanSettings, Transition, judge};
+use super::{Action, Clock, PlanSettings, Transition, judge};
+use crate::error::Result;
 use crate::reach::reach_path;
 use crate::scene::{Config, Scene};
-use crate::sim::{Job, Outcome, polyline_length};
+use crate::sim::{Job, Outcome, Simulator, polyline_length};
 use crate::uncertainty::{NoiseSeeds, Stream};
 
 /// Where a robust search's plan is rated without each of its pushes in
@@ -146,7 +147,8 @@ impl Replay {
 /// so the plans differ only by the pushes they make (and a variant starts
 /// from the plan's worlds before the push it leaves out). The best variant
 /// that [`Rating::beats`] the plan replaces it, and its own variants are
-/// tried next, until none beats it.
+/// tried next, until none beats it, or until the next round would take
+/// more rollouts than are left of its budget.
 pub(crate) struct Shortcut<'a> {
     scene: &'a Scene,
     settings: PlanSettings,
@@ -161,11 +163,13 @@ pub(crate) struct Shortcut<'a> {
     replays: Vec<Replay>,
     /// A replay the time limit cut off: the best so far stands.
     cut: bool,
+    /// Rollouts left: a round that could take more is not started.
+    budget: usize,
 }
 
 impl<'a> Shortcut<'a> {
     /// Starts replaying `plan` on [`SHORTCUT_PARTICLES`] times the model's
-    /// particles, drawn afresh.
+    /// particles, drawn afresh, in at most `budget` rollouts.
     pub fn new(
         scene: &'a Scene,
         settings: PlanSettings,
@@ -173,6 +177,7 @@ impl<'a> Shortcut<'a> {
         trust: f64,
         seeds: &NoiseSeeds,
         plan: Vec<Action>,
+        budget: usize,
     ) -> Self {
         let mut rng = seeds.rng(Stream::Particles, SHORTCUT_DRAWS);
         let nominal = scene.config();
@@ -193,7 +198,7 @@ impl<'a> Shortcut<'a> {
             keep: (0..plan.len()).collect(),
             history: vec![start.chain(exact).collect()],
         };
-        Shortcut {
+        let mut s = Shortcut {
             scene,
             settings,
             model,
@@ -202,8 +207,23 @@ impl<'a> Shortcut<'a> {
             paths,
             root,
             best: None,
-            replays: vec![whole],
+            replays: Vec::new(),
             cut: false,
+            budget,
+        };
+        s.start(vec![whole]);
+        s
+    }
+
+    /// Replays `round` next if its rollouts fit in the budget (as many as
+    /// if no world were lost on the way).
+    fn start(&mut self, round: Vec<Replay>) {
+        let most: usize = round
+            .iter()
+            .map(|r| (r.keep.len() - r.step()) * r.worlds().iter().flatten().count())
+            .sum();
+        if most <= self.budget {
+            self.replays = round;
         }
     }
 
@@ -260,12 +280,9 @@ impl<'a> Shortcut<'a> {
                 self.best = Some((r, rating));
             }
         }
-        if improved {
-            self.replays = self
-                .best
-                .as_ref()
-                .map(|(r, _)| Self::variants(r))
-                .unwrap_or_default();
+        if let Some((r, _)) = self.best.as_ref().filter(|_| improved) {
+            let round = Self::variants(r);
+            self.start(round);
         }
     }
 
@@ -315,6 +332,7 @@ impl<'a> Shortcut<'a> {
                     self.cut = true;
                     return;
                 };
+                self.budget = self.budget.saturating_sub(1);
                 match judge(self.scene, &self.settings, &out) {
                     Transition::Moved(c) => *world = Some(c),
                     Transition::Unchanged => {}
@@ -333,6 +351,26 @@ impl<'a> Shortcut<'a> {
             let actions = r.keep.iter().map(|&i| self.plan[i].clone()).collect();
             (actions, *rating)
         })
+    }
+}
+
+/// Shortcuts `plan` to its end on `sim` (a planner that is no state
+/// machine: `rphia`): the shorter plan and its rating, if a variant beats
+/// it before `clock` runs out.
+pub(crate) fn shortcut_on(
+    sim: &dyn Simulator,
+    clock: &Clock,
+    mut shortcut: Shortcut<'_>,
+) -> Result<Option<(Vec<Action>, Rating)>> {
+    loop {
+        if clock.expired() {
+            shortcut.stop();
+        }
+        if shortcut.expand() == 0 {
+            return Ok(shortcut.result());
+        }
+        let outcomes = sim.run_within(&shortcut.jobs(), clock.deadline())?;
+        shortcut.absorb(outcomes);
     }
 }
 
@@ -379,6 +417,15 @@ mod tests {
 
     /// Runs a shortcut to its end on rapier2d.
     fn shortcut(scene: &Scene, plan: Vec<Action>) -> Option<(Vec<Action>, Rating)> {
+        shortcut_within(scene, plan, usize::MAX)
+    }
+
+    /// [`shortcut`] in at most `budget` rollouts.
+    fn shortcut_within(
+        scene: &Scene,
+        plan: Vec<Action>,
+        budget: usize,
+    ) -> Option<(Vec<Action>, Rating)> {
         let settings = PlanSettings {
             uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
             particles: 4,
@@ -386,11 +433,13 @@ mod tests {
         };
         let model = Model::robust(&settings);
         let seeds = NoiseSeeds::new(0, &scene.name, "rphis");
-        let mut s = Shortcut::new(scene, settings, model, 0.95, &seeds, plan);
+        let mut s = Shortcut::new(scene, settings, model, 0.95, &seeds, plan, budget);
         // 16 fresh particles, then the scene's own poses (not their mean).
-        let start = s.replays[0].worlds();
-        assert_eq!(start.len(), 4 * SHORTCUT_PARTICLES + 1);
-        assert_eq!(start.last(), Some(&Some(scene.config())));
+        if let Some(first) = s.replays.first() {
+            let start = first.worlds();
+            assert_eq!(start.len(), 4 * SHORTCUT_PARTICLES + 1);
+            assert_eq!(start.last(), Some(&Some(scene.config())));
+        }
         let sim = RapierSim::default();
         while s.expand() > 0 {
             let outcomes = sim.run(&s.jobs()).expect("a batch");
@@ -408,6 +457,11 @@ mod tests {
         let (kept, rating) = shortcut(&s, vec![push.clone(), push.clone()]).expect("shorter");
         assert_eq!(kept, vec![push.clone()]);
         assert_eq!(rating.pushes, 1);
-        assert!(shortcut(&s, vec![push]).is_none());
+        assert!(shortcut(&s, vec![push.clone()]).is_none());
+        // The plan's own replay takes 2 × 17 rollouts, its variants 17 more:
+        // a budget short of all of them leaves the plan as it is.
+        let twice = vec![push.clone(), push];
+        assert!(shortcut_within(&s, twice.clone(), 2 * 17).is_none());
+        assert!(shortcut_within(&s, twice, 3 * 17).is_some());
     }
 }
