@@ -960,7 +960,7 @@ mod tests {
         assert!(skipped * 10 > all, "{skipped} of {all} rollouts skipped");
     }
 
-    /// On random-057 the search's answer is two pushes, and the second does
+    /// On random-057 the search's answer is two pushes, and one of them does
     /// the work of both: the shortcut keeps it alone.
     #[test]
     fn the_robust_plan_loses_a_push_the_other_makes_needless() {
