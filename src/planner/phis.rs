@@ -2,7 +2,7 @@ use glam::DVec2;
 
 use super::belief::{Belief, Model, particle_seeds};
 use super::greedy::home;
-use super::shortcut::{Rating, Shortcut};
+use super::shortcut::{self, Rating, Shortcut};
 use super::{
     Action, Clock, Plan, PlanSettings, Planner, Primitive, PrimitiveSet, Search, Status,
     Transition, judge,
@@ -611,9 +611,12 @@ impl<'a> PhisSearch<'a> {
     /// when there is nothing to shortcut (the search is over).
     fn start_shortcut(&mut self) -> usize {
         let answer = self.best.or(self.fallback).or(self.likely);
-        let actions = self.answer_actions(answer);
-        let noisy = !self.model.noise.is_exact();
-        if self.robust && noisy && self.shorten && actions.len() >= 2 && !self.clock.expired() {
+        let actions = if self.robust && self.shorten && !self.clock.expired() {
+            self.answer_actions(answer)
+        } else {
+            Vec::new()
+        };
+        if shortcut::wanted(&self.model, &actions) {
             let mut sc = Shortcut::new(
                 self.scene,
                 self.settings,
@@ -799,26 +802,19 @@ impl Search for PhisSearch<'_> {
             (None, false) => Status::Infeasible,
         };
         let answer = solved.or(self.likely);
-        let mut actions = self.answer_actions(answer);
-        let mut probability = answer.map_or(0.0, |f| f.rating.share);
-        let mut status = status;
-        if let Some((shorter, rating)) = self.shortcut.as_ref().and_then(|s| s.result()) {
-            actions = shorter;
-            probability = rating.share;
-            if rating.tier > 0 {
-                status = Status::Solved;
-            }
-        }
-        Plan {
+        let shorter = self.shortcut.as_ref().and_then(Shortcut::result);
+        let mut plan = Plan {
             status,
-            actions,
+            actions: self.answer_actions(answer),
             nodes_expanded: self.expanded,
             planning_time: self.done_at.unwrap_or_else(|| self.clock.elapsed()),
             rejected: self.rejected,
-            probability: self.robust.then_some(probability),
+            probability: self.robust.then(|| answer.map_or(0.0, |f| f.rating.share)),
             iterations: None,
             rollouts: None,
-        }
+        };
+        shortcut::adopt(&mut plan, shorter);
+        plan
     }
 }
 

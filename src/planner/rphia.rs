@@ -1,5 +1,5 @@
 use super::belief::{Belief, Model, particle_seeds};
-use super::shortcut::{Shortcut, shortcut_on};
+use super::shortcut::{self, Shortcut, shortcut_on};
 use super::{
     Clock, Plan, PlanSettings, Planner, PrimitiveSet, Rejections, Status, Transition, judge, note,
 };
@@ -138,15 +138,14 @@ impl Planner for Rphia {
                 None => break Status::Infeasible,
             }
         };
-        let (mut status, belief) = match fallback {
+        let (status, belief) = match fallback {
             Some((k, b)) => {
                 actions.truncate(k);
                 (Status::Solved, b)
             }
             None => (status, belief),
         };
-        let mut probability = belief.goal_share(scene, 0.0);
-        if !model.noise.is_exact() && actions.len() >= 2 {
+        let shorter = if shortcut::wanted(&model, &actions) {
             let trust = super::phis::PUSH_TRUST;
             let s = Shortcut::new(
                 scene,
@@ -157,24 +156,22 @@ impl Planner for Rphia {
                 actions.clone(),
                 rollouts,
             );
-            if let Some((shorter, rating)) = shortcut_on(sim, &clock, s)? {
-                actions = shorter;
-                probability = rating.share;
-                if rating.tier > 0 {
-                    status = Status::Solved;
-                }
-            }
-        }
-        Ok(Plan {
+            shortcut_on(sim, &clock, s)?
+        } else {
+            None
+        };
+        let mut plan = Plan {
             status,
-            probability: Some(probability),
+            probability: Some(belief.goal_share(scene, 0.0)),
             iterations: None,
             rollouts: None,
             actions,
             nodes_expanded: nodes,
             planning_time: clock.elapsed(),
             rejected,
-        })
+        };
+        shortcut::adopt(&mut plan, shorter);
+        Ok(plan)
     }
 }
 

@@ -4,7 +4,7 @@
 use glam::DVec2;
 
 use super::belief::{Belief, Exact, Model};
-use super::{Action, Clock, PlanSettings, Transition, judge};
+use super::{Action, Clock, Plan, PlanSettings, Status, Transition, judge};
 use crate::error::Result;
 use crate::reach::reach_path;
 use crate::scene::{Config, Scene};
@@ -44,8 +44,8 @@ pub(crate) struct Rating {
 
 impl Rating {
     /// Rates `actions`, whose pushes left `belief`.
-    pub fn new(scene: &Scene, model: &Model, actions: &[Action], belief: &Belief) -> Self {
-        let wall = model.wall_clearance(scene, actions);
+    pub fn new(scene: &Scene, model: &Model, actions: &[&Action], belief: &Belief) -> Self {
+        let wall = model.wall_clearance(scene, actions.iter().copied());
         let cost = plan_cost(scene, actions, &belief.nominal);
         Self::of(scene, model, belief, wall, cost, actions.len())
     }
@@ -102,7 +102,7 @@ impl Rating {
 }
 
 /// A plan's arm path from the arm's home, reach into `end` included (m).
-fn plan_cost(scene: &Scene, actions: &[Action], end: &Config) -> f64 {
+fn plan_cost(scene: &Scene, actions: &[&Action], end: &Config) -> f64 {
     let mut at = super::home_of(scene);
     let mut cost = 0.0;
     for a in actions {
@@ -290,13 +290,13 @@ impl<'a> Shortcut<'a> {
         let k = self.root.alive.len();
         let worlds = r.worlds();
         let alive: Vec<Config> = worlds[..k].iter().flatten().cloned().collect();
-        let exact = match (&self.root.exact, worlds.get(k)) {
-            (Exact::Alive(_), Some(Some(c))) => Exact::Alive(c.clone()),
-            (Exact::Alive(_), _) => Exact::Failed,
-            (e, _) => e.clone(),
+        // The scene's own poses are always replayed (`Shortcut::new`).
+        let exact = match worlds.get(k) {
+            Some(Some(c)) => Exact::Alive(c.clone()),
+            _ => Exact::Failed,
         };
         let belief = Belief::from_worlds(alive, self.root.drawn, exact, self.root.nominal.clone());
-        let actions: Vec<Action> = r.keep.iter().map(|&i| self.plan[i].clone()).collect();
+        let actions: Vec<&Action> = r.keep.iter().map(|&i| &self.plan[i]).collect();
         Rating::new(self.scene, &self.model, &actions, &belief)
     }
 
@@ -351,6 +351,25 @@ impl<'a> Shortcut<'a> {
             let actions = r.keep.iter().map(|&i| self.plan[i].clone()).collect();
             (actions, *rating)
         })
+    }
+}
+
+/// Whether a robust planner's `plan` is shortcut: under noise (without
+/// it the planners are the exact `+` ones), with two pushes or more.
+pub(crate) fn wanted(model: &Model, plan: &[Action]) -> bool {
+    !model.noise.is_exact() && plan.len() >= 2
+}
+
+/// Puts a shortcut's shorter plan, if any, in place of `plan`'s pushes,
+/// with its share; one that meets the confidence, if only by the rule, is
+/// solved.
+pub(crate) fn adopt(plan: &mut Plan, shorter: Option<(Vec<Action>, Rating)>) {
+    if let Some((actions, rating)) = shorter {
+        plan.actions = actions;
+        plan.probability = Some(rating.share);
+        if rating.tier > 0 {
+            plan.status = Status::Solved;
+        }
     }
 }
 
