@@ -21,7 +21,11 @@ use crate::uncertainty::Stream;
 /// one that keeps the most, never one that breaks a rule in the scene's own
 /// poses pushed without noise (simulated beside the particles) over one
 /// that does not. It stops when the share of particles at the goal reaches
-/// the confidence and the plan works in those poses. Under noise a plan of
+/// the confidence and the plan works in those poses. Under noise, when the
+/// nominal has nothing left in Π(X) but the share falls short, the
+/// obstacles within [`PlanSettings::clearance`] of Π(X)'s band are pushed
+/// as its blockers, one push at a time while each raises the share at the
+/// goal with the clearance ([`Analysis::clearing`]). Under noise a plan of
 /// two pushes or more is then shortcut as `rphis`' are
 /// (`src/planner/shortcut.rs`). With one exact particle this is PHIA+.
 #[derive(Clone, Copy, Debug, Default)]
@@ -61,7 +65,17 @@ impl Planner for Rphia {
                 break Status::Budget;
             }
             nodes += 1;
-            let an = Analysis::new(scene, &belief.nominal, &settings.topology);
+            // Under noise, a nominal with nothing left in Π(X) while too
+            // few particles are at the goal: push what lies within the
+            // clearance of it, and keep the push only if more particles
+            // reach the goal with the clearance. (Without noise the one
+            // particle is the nominal, and this stays PHIA+.)
+            let mut an = Analysis::new(scene, &belief.nominal, &settings.topology);
+            let clearing = an.blockers.is_empty() && !model.noise.is_exact();
+            if clearing {
+                an =
+                    Analysis::clearing(scene, &belief.nominal, &settings.topology, model.clearance);
+            }
             if an.blockers.is_empty() {
                 break Status::Infeasible;
             }
@@ -130,6 +144,12 @@ impl Planner for Rphia {
                 })
                 // The first best in candidate order, as PHIA+ takes it.
                 .reduce(|x, y| if better(&y, &x) { y } else { x });
+            let gain = |b: &Belief| {
+                b.exact_at_goal(scene)
+                    && b.goal_share(scene, model.clearance)
+                        > belief.goal_share(scene, model.clearance)
+            };
+            let next = next.filter(|n| !clearing || gain(&n.1));
             match next {
                 Some((a, b, _, _)) => {
                     actions.push(a);
@@ -188,5 +208,43 @@ fn better<A>(y: &(A, Belief, bool, [f64; 2]), x: &(A, Belief, bool, [f64; 2])) -
         (false, true) => false,
         (true, true) => y.3 < x.3,
         (false, false) => y.1.alive_share() > x.1.alive_share(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::reach::{is_goal, is_goal_with};
+    use crate::scene::toy_scene;
+    use crate::sim::RapierSim;
+    use crate::uncertainty::Uncertainty;
+
+    #[test]
+    fn a_nominal_clear_by_the_rule_alone_has_what_lies_within_the_clearance_pushed() {
+        // The cylinder's centre 5 mm past Π(X)'s edge (w = 0.07 m), inside
+        // the 1 cm clearance: clear by the rule, but 5 mm of pose noise puts
+        // it back in Π(X) on some particles.
+        let s = toy_scene([0.5, 0.3], &[[0.3, 0.375]]);
+        let c = s.config();
+        assert!(is_goal(&s, &c) && !is_goal_with(&s, &c, 0.01));
+        let sim = RapierSim::default();
+        let noisy = PlanSettings {
+            uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
+            ..PlanSettings::default()
+        };
+        let plan = Rphia.plan(&s, &sim, &noisy).unwrap();
+        assert_eq!(plan.actions.len(), 1, "{:?}", plan.status);
+        assert_eq!(plan.actions[0].objects, vec![0]);
+        let root = Belief::root(
+            &s,
+            &Model::robust(&noisy),
+            &particle_seeds(&s, &noisy, "rphia"),
+        );
+        // The plan's probability is its share at the rule's goal.
+        assert!(plan.probability.unwrap() > root.goal_share(&s, 0.0));
+        // Without noise the one particle is the nominal, and rphia is
+        // PHIA+, which has nothing in Π(X) to push.
+        let exact = Rphia.plan(&s, &sim, &PlanSettings::default()).unwrap();
+        assert!(exact.actions.is_empty());
     }
 }
