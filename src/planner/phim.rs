@@ -33,7 +33,8 @@ use crate::uncertainty::{NoiseSeeds, Stream};
 /// variants with one push left out ([`PhimParams::shorten`]), are then
 /// replayed on [`PlanSettings::particles`] worlds each, the nominal one
 /// first, and the likeliest that works in the nominal world is returned (the
-/// fewest pushes within one particle of it), with its probability. A
+/// fewest pushes within [`PhimParams::fewer_pushes_within`] particles of
+/// it), with its probability. A
 /// plan's share there is of the particles that reach the goal by every rule
 /// but the walls, times the chance that its arm keeps off the walls under
 /// the actuation noise ([`crate::walls::wall_survival`]), which is known
@@ -96,6 +97,11 @@ pub struct PhimParams {
     /// tree on the same simulator batches): where the tree finds no plan
     /// as likely as that one, PHIM returns it.
     pub seed_with_phis: bool,
+    /// How many particles' worth of share (of [`PlanSettings::particles`])
+    /// a plan with fewer pushes may fall short of the likeliest validated
+    /// plan and still be chosen over it: a plan that needs more pushes must
+    /// be clearly more robust to be worth them.
+    pub fewer_pushes_within: f64,
 }
 
 impl Default for PhimParams {
@@ -114,6 +120,7 @@ impl Default for PhimParams {
             model_noise: 0.005,
             model_error: 0.005,
             seed_with_phis: true,
+            fewer_pushes_within: 2.0,
         }
     }
 }
@@ -1152,10 +1159,11 @@ impl<'a> PhimSearch<'a> {
     }
 
     /// The validated plan: of those that reach the goal in the nominal world
-    /// (particle 0), and within one particle of the largest share at the
-    /// goal with Π(X) clear by the clearance (times the plan's wall
-    /// survival), the fewest pushes, then the clearance, then the shortest
-    /// arm path.
+    /// (particle 0), and within [`PhimParams::fewer_pushes_within`]
+    /// particles of the largest share at the goal with Π(X) clear by the
+    /// clearance (times the plan's wall survival), the fewest pushes; of
+    /// those, within one particle of the likeliest of as many pushes, the
+    /// clearance, then the shortest arm path.
     fn choose(&mut self, checks: Vec<Check>) {
         let (mut share, nominal, shortened) = self.tally(&checks);
         // A plan that fails in the nominal world is kept only when every
@@ -1176,18 +1184,37 @@ impl<'a> PhimSearch<'a> {
             ok as f64 / s.particles as f64 * survival[&p]
         };
         let top = share.keys().map(|&p| rate(p)).fold(0.0, f64::max);
-        // Within one particle of the likeliest, the fewest pushes, then the
-        // shortest arm path: a longer plan must be clearly more robust.
-        let tolerance = 1.0 / self.settings.particles.max(1) as f64 + 1e-9;
+        let particle = 1.0 / self.settings.particles.max(1) as f64;
+        let pushes = |p: usize| self.found[p].actions.len();
+        // The fewest pushes among the plans within `fewer_pushes_within`
+        // particles of the likeliest: a longer plan must be clearly more
+        // robust to be worth its pushes.
+        let within = self.params.fewer_pushes_within * particle + 1e-9;
+        let fewest = share
+            .keys()
+            .filter(|&&p| rate(p) >= top - within)
+            .map(|&p| pushes(p))
+            .min();
+        let of_fewest = |p: &usize| Some(pushes(*p)) == fewest;
+        // Of those plans of that many pushes, the ones within one particle
+        // of the likeliest of them (two of the likeliest of all would let
+        // in a cheaper but less likely plan of as many pushes), the clear
+        // by the clearance first, then the shortest arm path.
+        let top_of_fewest = share
+            .keys()
+            .filter(|p| of_fewest(p))
+            .map(|&p| rate(p))
+            .fold(0.0, f64::max);
         let mut plans: Vec<usize> = share
             .keys()
             .copied()
-            .filter(|&p| rate(p) >= top - tolerance)
+            .filter(|&p| rate(p) >= top - within)
+            .filter(|p| of_fewest(p) && rate(*p) >= top_of_fewest - particle - 1e-9)
             .collect();
         plans.sort_by(|&a, &b| {
             let (fa, fb) = (&self.found[a], &self.found[b]);
-            (fa.actions.len(), !fa.clear)
-                .cmp(&(fb.actions.len(), !fb.clear))
+            (!fa.clear)
+                .cmp(&!fb.clear)
                 .then(fa.cost.total_cmp(&fb.cost))
                 .then(a.cmp(&b))
         });
@@ -1479,6 +1506,44 @@ mod tests {
             choose(0.0),
             (Some(1), Some(1.0)),
             "by the rule both are, and one push is fewer"
+        );
+    }
+
+    #[test]
+    fn fewer_pushes_win_within_two_particles_and_as_many_within_one() {
+        let s = scene();
+        // Plans by pushes, particles at the goal (of 16) and arm path; the
+        // chosen plan's pushes and share.
+        let choose = |plans: &[(usize, usize, f64)]| {
+            let mut search = PhimSearch::new(&s, PlanSettings::default(), false);
+            let mut checks = Vec::new();
+            for &(pushes, at_goal, cost) in plans {
+                let mut c = replayed(&mut search, pushes, 0.02);
+                // The nominal world (the first check) stays at the goal.
+                for c in c.iter_mut().skip(at_goal) {
+                    c.state.obstacles[0].y = 0.3;
+                }
+                search.found.last_mut().unwrap().cost = cost;
+                checks.extend(c);
+            }
+            search.choose(checks);
+            let p = search.chosen.unwrap();
+            (search.found[p].actions.len(), search.probability.unwrap())
+        };
+        assert_eq!(choose(&[(2, 16, 2.0), (1, 14, 1.0)]), (1, 14.0 / 16.0));
+        assert_eq!(choose(&[(2, 16, 2.0), (1, 13, 1.0)]), (2, 1.0));
+        // Of as many pushes, the shorter arm path within one particle of
+        // the likeliest of them, and not within two.
+        assert_eq!(choose(&[(1, 16, 2.0), (1, 15, 1.0)]), (1, 15.0 / 16.0));
+        assert_eq!(choose(&[(1, 16, 2.0), (1, 14, 1.0)]), (1, 1.0));
+        assert_eq!(
+            choose(&[(2, 16, 3.0), (1, 16, 2.0), (1, 14, 1.0)]),
+            (1, 1.0)
+        );
+        // Never more than two particles short of the likeliest of all.
+        assert_eq!(
+            choose(&[(2, 16, 3.0), (1, 14, 2.0), (1, 13, 1.0)]),
+            (1, 14.0 / 16.0)
         );
     }
 
