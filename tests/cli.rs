@@ -461,6 +461,27 @@ fn wall_time_figures(out: &Output) -> Vec<f64> {
 }
 
 #[test]
+fn bench_logs_its_progress_where_stderr_is_not_a_terminal() {
+    // A log file or CI gets no bar: the run says how far it is in lines,
+    // the last when every pair is done.
+    let out = tmp("progress.jsonl");
+    let _ = std::fs::remove_file(&out);
+    let run = phpush(&[
+        "bench",
+        "scenes/papallas",
+        "--planners",
+        "phia+",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(run.status.success());
+    let err = String::from_utf8_lossy(&run.stderr);
+    assert!(err.contains("10 of 10 pairs done in"), "{err}");
+}
+
+#[test]
 fn bench_says_where_its_wall_time_went() {
     let out = tmp("stages.jsonl");
     let o = out.to_str().unwrap();

@@ -1,8 +1,10 @@
+use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
-use std::time::Instant;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
 
-use indicatif::{ProgressBar, ProgressStyle};
+use indicatif::{HumanDuration, ProgressBar, ProgressStyle};
 
 use phpush::backend::select;
 use phpush::bench::{
@@ -187,10 +189,17 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// The run's progress on stderr: a bar, and the last pair finished.
+/// How often a run whose stderr is not a terminal (a log file, CI) says
+/// how far it is, where no bar is drawn.
+const PLAIN_EVERY: Duration = Duration::from_secs(30);
+
+/// The run's progress on stderr: a bar, and the last pair finished; where
+/// stderr is not a terminal, a line every [`PLAIN_EVERY`] and one at the end.
 struct Bar<'a> {
     bar: ProgressBar,
     out: &'a std::path::Path,
+    /// When the last plain line was written; `None` on a terminal.
+    plain: Option<Mutex<Instant>>,
 }
 
 impl<'a> Bar<'a> {
@@ -200,7 +209,29 @@ impl<'a> Bar<'a> {
             ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed_precise} eta {eta} {msg}")
                 .unwrap_or_else(|_| ProgressStyle::default_bar()),
         );
-        Bar { bar, out }
+        let plain = (!std::io::stderr().is_terminal()).then(|| Mutex::new(Instant::now()));
+        Bar { bar, out, plain }
+    }
+
+    /// The plain line, when one is due.
+    fn plain_line(&self) {
+        let Some(last) = &self.plain else { return };
+        let (done, all) = (self.bar.position(), self.bar.length().unwrap_or(0));
+        let Ok(mut last) = last.lock() else { return };
+        if done < all && last.elapsed() < PLAIN_EVERY {
+            return;
+        }
+        *last = Instant::now();
+        let left = if done < all {
+            format!(", about {} left", HumanDuration(self.bar.eta()))
+        } else {
+            String::new()
+        };
+        say!(
+            "bench",
+            "{done} of {all} pairs done in {}{left}",
+            HumanDuration(self.bar.elapsed())
+        );
     }
 }
 
@@ -225,5 +256,6 @@ impl Progress for Bar<'_> {
             .map_or_else(|| r.scene.clone(), |s| s.to_string_lossy().into_owned());
         self.bar.set_message(format!("{name} {}", r.planner));
         self.bar.inc(1);
+        self.plain_line();
     }
 }
