@@ -520,6 +520,12 @@ fn bench_says_where_its_wall_time_went() {
         "{}",
         String::from_utf8_lossy(&gpu.stderr)
     );
+    // A log (stderr is a pipe here) says when each lock-step wave starts.
+    let err = String::from_utf8_lossy(&gpu.stderr);
+    assert!(
+        err.contains("lock-step wave 1/1: 10 PHIS searches on the GPU"),
+        "{err}"
+    );
     // … then lock-step batches, rollouts and simulator seconds.
     let f = wall_time_figures(&gpu);
     assert_eq!(f.len(), 8, "{f:?}");

@@ -247,6 +247,11 @@ impl Progress for Bar<'_> {
     }
 
     fn message(&self, msg: &str) {
+        // A lock-step wave finishes no pair until its searches are done,
+        // so a log says when one starts.
+        if self.plain.is_some() {
+            say!("bench", "{msg}");
+        }
         self.bar.set_message(msg.to_string());
     }
 
