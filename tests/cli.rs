@@ -777,3 +777,36 @@ fn disc_spin_is_recorded_only_when_asked_for_and_changes_the_fingerprint() {
     assert_eq!(spun["settings"]["disc_spin"], true);
     assert_ne!(fixed["fingerprint"], spun["fingerprint"]);
 }
+
+#[test]
+fn eval_dt_is_recorded_checked_and_changes_the_fingerprint() {
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "solve",
+            "scenes/fig1/fig1.json",
+            "--backend",
+            "cpu",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        phpush(&args)
+    };
+    let settings = |o: &std::process::Output| -> serde_json::Value {
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()["run"].clone()
+    };
+    let (default, fine) = (settings(&run(&[])), settings(&run(&["--eval-dt", "0.002"])));
+    assert_eq!(
+        default["settings"]["eval_dt_s"],
+        phpush::sim::PhysicsParams::default().eval_dt
+    );
+    assert_eq!(fine["settings"]["eval_dt_s"], 0.002);
+    assert_ne!(default["fingerprint"], fine["fingerprint"]);
+    for bad in ["0", "-0.01", "1", "nan"] {
+        let flag = format!("--eval-dt={bad}");
+        let o = run(&[&flag]);
+        assert_eq!(o.status.code(), Some(2), "--eval-dt {bad}");
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(err.contains("--eval-dt must be between"), "{bad}: {err}");
+    }
+}

@@ -151,7 +151,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let _ = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build_global();
-    let backend = select(a.opts.backend, a.opts.physics())?;
+    let backend = select(a.opts.backend, a.opts.physics()?)?;
     let loaded = started.elapsed();
     say!(
         "bench",

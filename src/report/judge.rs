@@ -83,6 +83,7 @@ impl RunSettings {
             trials: self.trials.trials,
             batch: s.phim.batch,
             disc_spin: self.physics.disc_spin,
+            eval_dt_s: Some(self.physics.eval_dt),
         }
     }
 }

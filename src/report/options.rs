@@ -81,6 +81,10 @@ pub struct RunOptions {
     /// discs that cannot spin agree with the 3D evaluator more often.
     #[cfg_attr(feature = "cli", arg(long))]
     pub disc_spin: bool,
+    /// The 3D evaluator's time step (s), to check that a verdict has
+    /// converged in the step (docs/physics.md, "The step").
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = PhysicsParams::default().eval_dt))]
+    pub eval_dt: f64,
 }
 
 impl RunOptions {
@@ -137,18 +141,25 @@ impl RunOptions {
             ..PlanSettings::default()
         };
         Ok(RunSettings {
-            physics: self.physics(),
+            physics: self.physics()?,
             ..RunSettings::new(plan, trials, self.closed_loop, self.evaluator)
         })
     }
 
-    /// The 2D physics these options ask for: the defaults, with
-    /// `disc_spin`.
-    pub fn physics(&self) -> PhysicsParams {
-        PhysicsParams {
-            disc_spin: self.disc_spin,
-            ..PhysicsParams::default()
+    /// The physics these options ask for: the defaults, with `disc_spin`
+    /// and `eval_dt`.
+    pub fn physics(&self) -> Result<PhysicsParams> {
+        if !(self.eval_dt.is_finite() && (MIN_EVAL_DT..=MAX_EVAL_DT).contains(&self.eval_dt)) {
+            return Err(Error::Input(format!(
+                "--eval-dt must be between {MIN_EVAL_DT} and {MAX_EVAL_DT} s, got {}",
+                self.eval_dt
+            )));
         }
+        Ok(PhysicsParams {
+            disc_spin: self.disc_spin,
+            eval_dt: self.eval_dt,
+            ..PhysicsParams::default()
+        })
     }
 
     fn trial_settings(&self, max_target_shift: f64) -> Result<TrialSettings> {
@@ -191,6 +202,7 @@ impl Default for RunOptions {
             evaluator: EvaluatorChoice::ThreeD,
             batch: 0,
             disc_spin: false,
+            eval_dt: PhysicsParams::default().eval_dt,
         }
     }
 }
@@ -216,5 +228,9 @@ const MAX_TIME_LIMIT: f64 = 3.15e7;
 const MAX_TRIALS: usize = 100_000;
 /// Most PHIM leaves per iteration: each costs a batch of candidates.
 const MAX_BATCH: usize = 4096;
+/// Shortest `--eval-dt` (s): a 20 s push is then 100,000 steps.
+const MIN_EVAL_DT: f64 = 2e-4;
+/// Longest `--eval-dt` (s): the arm advances 3.3 mm a step at 0.1 m/s.
+const MAX_EVAL_DT: f64 = 1.0 / 30.0;
 /// Most particles per belief: each multiplies every search layer's batch.
 const MAX_PARTICLES: usize = 4096;

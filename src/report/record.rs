@@ -180,6 +180,10 @@ pub struct RunFields {
     /// rapier2d's discs could spin; absent when they could not.
     #[serde(default, skip_serializing_if = "is_false")]
     pub disc_spin: bool,
+    /// The 3D evaluator's time step (s); absent in lines from before it was
+    /// recorded, whose reference read the arm's force over one step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub eval_dt_s: Option<f64>,
 }
 
 fn is_zero(v: &usize) -> bool {

@@ -7,6 +7,7 @@
 //! an [`Evaluator`]: [`Rapier3dSim`], the reference physics, or rapier2d.
 
 mod approach;
+mod arm_force;
 #[cfg(feature = "gpu")]
 pub mod gpu;
 mod path;
@@ -15,6 +16,7 @@ mod rapier;
 mod rapier3d;
 
 pub use approach::{APPROACH_MARGIN, Approach};
+pub use arm_force::ArmForce;
 #[cfg(feature = "gpu")]
 pub use gpu::GpuSim;
 pub use path::{PathSampler, polyline_length};
@@ -45,8 +47,17 @@ pub struct PhysicsParams {
     pub contact_friction: f64,
     /// Gravity (m/s²); with `floor_friction` it sets the sliding deceleration μg.
     pub gravity: f64,
-    /// Rapier time step (s).
+    /// rapier2d's time step (s).
     pub dt: f64,
+    /// The 3D evaluator's time step (s): the reference's own, chosen where
+    /// its verdicts have converged in the step (docs/physics.md, "The
+    /// step").
+    pub eval_dt: f64,
+    /// How long the 3D evaluator's arm averages its contact force over
+    /// before it compares it with `arm.max_force` (s): the filter of a
+    /// compliant arm's force reading, so the stall does not depend on
+    /// `eval_dt`.
+    pub force_window: f64,
     /// Longest the discs may coast after the arm stops (s).
     pub settle_time: f64,
     /// Longest arm advance per GPU substep (m).
@@ -81,6 +92,8 @@ impl Default for PhysicsParams {
             contact_friction: 0.3,
             gravity: 9.81,
             dt: 1.0 / 60.0,
+            eval_dt: 1.0 / 240.0,
+            force_window: 0.04,
             settle_time: 0.5,
             max_step: 0.002,
             iterations: 2,

@@ -5,8 +5,10 @@
 //! pushed past it falls), the S, N and back walls as boxes, and the arm as a
 //! horizontal kinematic capsule at `arm.push_height` that follows the tip
 //! waypoints at `arm.speed`. The arm is force-limited, as a compliant robot
-//! is: when its contact force passes `arm.max_force` it stalls, backs off
-//! 1 cm, retracts out of the shelf, and the push is judged from there.
+//! is: when its contact force, averaged over `PhysicsParams::force_window`
+//! ([`ArmForce`]), passes `arm.max_force` it stalls, backs off 1 cm,
+//! retracts out of the shelf, and the push is judged from there. Its step is
+//! `PhysicsParams::eval_dt`, not the 2D backends' `dt`.
 //!
 //! The world is y-up: shelf (x, y) at height z is world (x, z, y), so
 //! rapier's cylinders, whose axis is y, stand upright.
@@ -15,7 +17,7 @@ use glam::{DVec2, Vec3};
 use rapier3d::prelude::*;
 use rayon::prelude::*;
 
-use super::{BackendInfo, Job, Outcome, PathSampler, PhysicsParams};
+use super::{ArmForce, BackendInfo, Job, Outcome, PathSampler, PhysicsParams};
 use crate::error::Result;
 use crate::scene::{Config, Scene};
 use crate::walls::{arm_length, outside_x};
@@ -45,25 +47,27 @@ impl Rapier3dSim {
     /// One push in a fresh world.
     pub fn rollout(&self, job: &Job) -> Outcome {
         let mut world = World3::new(job, &self.params);
-        let step = job.scene.arm.speed * self.params.dt;
-        let max_force = job.scene.arm.max_force as f32;
+        let dt = self.params.eval_dt;
+        let step = job.scene.arm.speed * dt;
+        let max_force = job.scene.arm.max_force;
+        let mut force = ArmForce::new(self.params.force_window, dt);
         let mut substeps = 0u64;
         let sampler = PathSampler::new(job.path, step, outside_x(job.scene));
         let mut tip = sampler.start().unwrap_or(DVec2::ZERO);
         world.place_arm(tip);
         let mut stalled = false;
         for next in sampler {
-            let force = world.step(next);
+            let felt = force.push(world.step(next));
             substeps += 1;
             let moved = next - tip;
             tip = next;
-            if force > max_force {
+            if felt > max_force {
                 stalled = true;
                 substeps += world.back_off_and_retract(job, tip, moved, step);
                 break;
             }
         }
-        let settle = (self.params.settle_time / self.params.dt).ceil() as u64;
+        let settle = (self.params.settle_time / dt).ceil() as u64;
         let rest_tip = world.arm_tip();
         for _ in 0..settle {
             if world.at_rest() {
@@ -104,7 +108,6 @@ struct World3 {
     arm_collider: ColliderHandle,
     push_height: f32,
     heading: DVec2,
-    dt: f32,
 }
 
 fn w3(p: DVec2, z: f32) -> Vec3 {
@@ -116,8 +119,15 @@ impl World3 {
         let s: &Scene = job.scene;
         let mut world = PhysicsWorld::new();
         world.gravity = Vec3::new(0.0, -p.gravity as f32, 0.0);
-        world.integration_parameters.dt = p.dt as f32;
+        world.integration_parameters.dt = p.eval_dt as f32;
         world.integration_parameters.length_unit = 0.1;
+        // One Coulomb constraint per contact point, not rapier's default
+        // of one per manifold plus a "twist" constraint that stops the
+        // bodies turning about the contact normal: that twist pins a
+        // cylinder carried at the arm's tip and locks its spin on the
+        // floor, and it alone made group pushes part from other engines
+        // (docs/physics.md, "Friction").
+        world.integration_parameters.friction_model = FrictionModel::Coulomb;
         add_shelf(&mut world, s, p);
         let (r, h) = (s.object_radius as f32, s.object_height as f32);
         let density = p.disc_mass as f32 / (std::f32::consts::PI * r * r * h);
@@ -144,7 +154,6 @@ impl World3 {
             arm_collider,
             push_height,
             heading: job.heading,
-            dt: p.dt as f32,
         }
     }
 
@@ -162,8 +171,9 @@ impl World3 {
         })
     }
 
-    /// Moves the arm's tip to `tip` in one step; the arm's contact force (N).
-    fn step(&mut self, tip: DVec2) -> f32 {
+    /// Moves the arm's tip to `tip` in one step; the arm's contact impulse
+    /// over the step (N·s).
+    fn step(&mut self, tip: DVec2) -> f64 {
         let at = w3(tip, self.push_height);
         if let Some(b) = self.world.bodies.get_mut(self.arm) {
             b.set_next_kinematic_translation(at);
@@ -174,7 +184,7 @@ impl World3 {
             .contact_pairs_with(self.arm_collider)
             .map(|pair| pair.total_impulse_magnitude())
             .sum();
-        impulse / self.dt
+        impulse as f64
     }
 
     /// The stall: 1 cm back along the last motion, then out of the shelf
