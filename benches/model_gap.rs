@@ -94,7 +94,9 @@ fn params_2d() -> PhysicsParams {
     if let Some(v) = var("GAP_FLOOR_FRICTION") {
         p.floor_friction = v;
     }
-    p.disc_spin = std::env::var("GAP_DISC_SPIN").is_ok_and(|v| v == "1");
+    if let Ok(v) = std::env::var("GAP_DISC_SPIN") {
+        p.disc_spin = v == "1";
+    }
     p
 }
 
