@@ -10,7 +10,7 @@ use crate::region::{PathRegion, Tilt, path_region};
 use crate::scene::{Config, Scene};
 use crate::topology::{candidate_radii, h0_deaths, persistent_radii};
 
-/// Tunables of the topology, with the DESIGN defaults.
+/// Tunables of the topology, with the defaults of docs/design.md.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TopologyParams {
     /// Persistence margin ν (m).

@@ -1,4 +1,4 @@
-//! Choosing the simulator backend, as DESIGN.md fixes it, and falling back to
+//! Choosing the simulator backend, as docs/design.md fixes it, and falling back to
 //! the CPU when the GPU fails mid-run.
 
 #[cfg(feature = "gpu")]

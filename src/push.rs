@@ -108,7 +108,7 @@ pub fn cluster_push(
     })
 }
 
-/// The DESIGN sweep: sideways to the lane outside the shelf, insert, sweep
+/// The sweep of docs/design.md: sideways to the lane outside the shelf, insert, sweep
 /// across until the trailing edge clears Π(X) by r, retract.
 pub fn sweep(scene: &Scene, region: &PathRegion, rect: &Rect, dir: Direction) -> Vec<DVec2> {
     let reach = paper_reach(scene, region, rect);

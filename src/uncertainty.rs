@@ -1,4 +1,4 @@
-//! The uncertainty model (DESIGN.md, "Uncertainty"), shared by execution
+//! The uncertainty model (docs/design.md, "Uncertainty"), shared by execution
 //! trials, closed-loop observation and the robust planners' particles.
 //!
 //! The planner sees the nominal poses; the world is nominal + pose noise, and

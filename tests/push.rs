@@ -1,4 +1,4 @@
-//! Algorithm 3: the direction rule, the DESIGN waypoints, and on every scene of
+//! Algorithm 3: the direction rule, the waypoints of docs/design.md, and on every scene of
 //! the suite that no sweep puts the arm capsule into a wall (checked with parry2d).
 use crate::common;
 

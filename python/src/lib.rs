@@ -457,7 +457,7 @@ fn solve(
     let run = opts.run_settings().map_err(py_err)?;
     let planner = planner_by_name(planner).map_err(py_err)?;
     let inner = py.detach(|| {
-        let backend = select(opts.backend, opts.physics().map_err(py_err)?)?;
+        let backend = select(opts.backend, opts.physics()?)?;
         let ctx = Context {
             sim: backend.sim.as_ref(),
             info: &backend.info,
@@ -548,7 +548,7 @@ fn run_bench<'py>(
     }
     let done = py.detach(|| {
         let entries = discover(&paths)?;
-        let backend = select(opts.backend, opts.physics().map_err(py_err)?)?;
+        let backend = select(opts.backend, opts.physics()?)?;
         core::bench::run(&entries, &backend, &out, &settings, &core::bench::Quiet)
     });
     let done = done.map_err(py_err)?;

@@ -1,5 +1,5 @@
 //! Executing plans on an evaluator (the 3D reference physics, or rapier2d)
-//! and judging the episode as DESIGN.md defines it: once on the nominal
+//! and judging the episode as docs/design.md defines it: once on the nominal
 //! world, in seeded trials under [`Uncertainty`], and closed-loop, replanning
 //! from a noisy observation after every push.
 

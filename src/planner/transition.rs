@@ -14,7 +14,7 @@ pub enum Transition {
     Moved(Config),
 }
 
-/// Judges an outcome against the execution rules DESIGN.md sets for episodes.
+/// Judges an outcome against the execution rules docs/design.md sets for episodes.
 pub fn judge(scene: &Scene, settings: &PlanSettings, out: &Outcome) -> Transition {
     if let Some(why) = out.failure() {
         return Transition::Failed(why);

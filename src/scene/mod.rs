@@ -1,6 +1,6 @@
 //! Shelf scenes: the data model, the JSON file format and its validation.
 //!
-//! The frame is the shelf frame of DESIGN.md: x is depth (0 at the open edge),
+//! The frame is the shelf frame of docs/design.md: x is depth (0 at the open edge),
 //! y is width (S wall at 0, N wall at `shelf.width`), all in metres.
 
 mod arm;
@@ -47,7 +47,7 @@ pub struct Scene {
     /// Centres of the movable obstacles. Their positions in this list are
     /// the obstacle indices used everywhere else.
     pub obstacles: Vec<[f64; 2]>,
-    /// Robot parameters; missing fields take the DESIGN defaults.
+    /// Robot parameters; missing fields take the defaults of docs/design.md.
     #[serde(default, skip_serializing_if = "Arm::is_default")]
     pub arm: Arm,
     /// Seed of the generator that made this scene, if any.

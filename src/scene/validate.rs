@@ -12,7 +12,7 @@ pub const MAX_OBSTACLES: usize = 10_000;
 
 type Check = std::result::Result<(), String>;
 
-/// Checks everything DESIGN.md requires of a scene; the message names the culprit.
+/// Checks everything docs/design.md requires of a scene; the message names the culprit.
 pub(super) fn validate(s: &Scene) -> Check {
     if s.units != "m" {
         return Err(format!(

@@ -72,11 +72,12 @@ pub struct PhysicsParams {
     /// relaxes) from a jam (which does not).
     pub jam_iterations: u32,
     /// Whether rapier2d's discs may spin about their axes, slowed by the
-    /// floor's friction torque (`spin_friction`·μ_f·m·g·r). Off by default:
-    /// judged against the 3D evaluator, whose cylinders are free to turn,
-    /// discs that cannot spin agree with it more often (BENCHMARKS.md,
-    /// "Discs that spin"). The kernel's discs carry no orientation either
-    /// way; both backends let a disc slide along the arm's tip by their
+    /// floor's friction torque (`spin_friction`·μ_f·m·g·r). Off by default,
+    /// a choice made against an earlier reference whose friction locked its
+    /// cylinders' spin; `cargo bench --bench model_gap` measures both
+    /// against today's (BENCHMARKS.md, "The 2D models against the 3D
+    /// evaluator"). The kernel's discs carry no orientation either way;
+    /// both backends let a disc slide along the arm's tip by their
     /// tangential contact friction.
     pub disc_spin: bool,
     /// The floor's friction torque on a spinning disc over μ_f·m·g·r: 2/3

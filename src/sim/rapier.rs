@@ -19,14 +19,13 @@ const REST_SPEED: f32 = 1e-4;
 /// whose contact depth passes `jam_depth` has jammed and stops there.
 ///
 /// Discs do not spin unless [`PhysicsParams::disc_spin`] says so. A
-/// cylinder pushed at mid-height cannot roll along the arm: the contact's
-/// friction torque, at most μ_c·N·r, stays below the floor's,
+/// cylinder pushed alone at mid-height cannot roll along the arm: the
+/// contact's friction torque, at most μ_c·N·r, stays below the floor's,
 /// (2/3)·μ_f·m·g·r, with N about μ_f·m·g; so it sticks to the tip inside the
 /// friction cone and slides off it outside, which a disc that cannot spin
-/// does too. Spinning rapier2d discs drag cylinders round the tip that the
-/// 3D evaluator carries straight: 2D and 3D verdicts agree on 94.5% of the
-/// suite's plans with them, against 97.2% without (BENCHMARKS.md, "Discs
-/// that spin").
+/// does too. In a group, cylinders also roll on each other; how close each
+/// choice ends to the 3D evaluator is measured by `cargo bench --bench
+/// model_gap` (BENCHMARKS.md, "The 2D models against the 3D evaluator").
 #[derive(Clone, Debug, Default)]
 pub struct RapierSim {
     /// Physical constants.
