@@ -756,21 +756,28 @@ fn a_bench_runs_on_every_thread_and_at_least_one_per_job() {
     assert_eq!(adapter("1", "3"), "rapier2d on 3 threads");
 }
 
+/// `phpush solve` of fig1 on rapier2d with `--json` and `extra`.
+fn solve_fig1(extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "solve",
+        "scenes/fig1/fig1.json",
+        "--backend",
+        "cpu",
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    phpush(&args)
+}
+
+/// The `run` record of a solve that must have succeeded.
+fn run_record(o: &std::process::Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()["run"].clone()
+}
+
 #[test]
 fn disc_spin_is_recorded_only_when_asked_for_and_changes_the_fingerprint() {
-    let run = |extra: &[&str]| -> serde_json::Value {
-        let mut args = vec![
-            "solve",
-            "scenes/fig1/fig1.json",
-            "--backend",
-            "cpu",
-            "--json",
-        ];
-        args.extend_from_slice(extra);
-        let o = phpush(&args);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()["run"].clone()
-    };
+    let run = |extra: &[&str]| run_record(&solve_fig1(extra));
     let (fixed, spun) = (run(&[]), run(&["--disc-spin"]));
     // Old results files carry no such field, and still resume.
     assert!(fixed["settings"].get("disc_spin").is_none());
@@ -780,22 +787,10 @@ fn disc_spin_is_recorded_only_when_asked_for_and_changes_the_fingerprint() {
 
 #[test]
 fn eval_dt_is_recorded_checked_and_changes_the_fingerprint() {
-    let run = |extra: &[&str]| {
-        let mut args = vec![
-            "solve",
-            "scenes/fig1/fig1.json",
-            "--backend",
-            "cpu",
-            "--json",
-        ];
-        args.extend_from_slice(extra);
-        phpush(&args)
-    };
-    let settings = |o: &std::process::Output| -> serde_json::Value {
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()["run"].clone()
-    };
-    let (default, fine) = (settings(&run(&[])), settings(&run(&["--eval-dt", "0.002"])));
+    let (default, fine) = (
+        run_record(&solve_fig1(&[])),
+        run_record(&solve_fig1(&["--eval-dt", "0.002"])),
+    );
     assert_eq!(
         default["settings"]["eval_dt_s"],
         phpush::sim::PhysicsParams::default().eval_dt
@@ -804,7 +799,7 @@ fn eval_dt_is_recorded_checked_and_changes_the_fingerprint() {
     assert_ne!(default["fingerprint"], fine["fingerprint"]);
     for bad in ["0", "-0.01", "1", "nan"] {
         let flag = format!("--eval-dt={bad}");
-        let o = run(&[&flag]);
+        let o = solve_fig1(&[&flag]);
         assert_eq!(o.status.code(), Some(2), "--eval-dt {bad}");
         let err = String::from_utf8_lossy(&o.stderr);
         assert!(err.contains("--eval-dt must be between"), "{bad}: {err}");

@@ -4,8 +4,18 @@ use crate::common;
 
 use common::scene;
 use glam::DVec2;
-use phpush::scene::Scene;
+use phpush::scene::{Config, Scene};
 use phpush::sim::{Job, PhysicsParams, Rapier3dSim};
+
+/// A job whose arm points along +x.
+fn x_job<'a>(s: &'a Scene, start: &'a Config, path: &'a [DVec2]) -> Job<'a> {
+    Job {
+        scene: s,
+        start,
+        path,
+        heading: DVec2::X,
+    }
+}
 
 /// A straight push along +x at the disc's y, from outside the shelf to `to_x`.
 fn push_x(s: &Scene, y: f64, to_x: f64) -> phpush::sim::Outcome {
@@ -15,12 +25,7 @@ fn push_x(s: &Scene, y: f64, to_x: f64) -> phpush::sim::Outcome {
         DVec2::new(to_x, y),
         DVec2::new(-0.05, y),
     ];
-    let job = Job {
-        scene: s,
-        start: &start,
-        path: &path,
-        heading: DVec2::X,
-    };
+    let job = x_job(s, &start, &path);
     Rapier3dSim::default().rollout(&job)
 }
 
@@ -51,12 +56,7 @@ fn a_cylinder_pushed_near_its_top_with_high_friction_topples() {
         DVec2::new(0.35, 0.3),
         DVec2::new(-0.05, 0.3),
     ];
-    let job = Job {
-        scene: &s,
-        start: &start,
-        path: &path,
-        heading: DVec2::X,
-    };
+    let job = x_job(&s, &start, &path);
     let out = Rapier3dSim::new(params).rollout(&job);
     println!("{out:?}");
     assert!(out.toppled, "it toppled");
@@ -70,12 +70,7 @@ fn a_cylinder_past_the_open_edge_falls() {
     let mut start = s.config();
     start.obstacles[0] = DVec2::new(-0.01, 0.3);
     let path = vec![DVec2::new(-0.05, 0.1), DVec2::new(-0.05, 0.12)];
-    let job = Job {
-        scene: &s,
-        start: &start,
-        path: &path,
-        heading: DVec2::X,
-    };
+    let job = x_job(&s, &start, &path);
     let out = Rapier3dSim::default().rollout(&job);
     assert!(out.fell, "it fell: {out:?}");
     assert_eq!(out.failure(), Some("a cylinder fell off the shelf"));
@@ -123,12 +118,7 @@ fn the_stall_does_not_depend_on_the_step() {
         DVec2::new(0.6 - 0.041, 0.4),
         DVec2::new(-0.05, 0.4),
     ];
-    let pinned = Job {
-        scene: &s,
-        start: &start,
-        path: &path,
-        heading: DVec2::X,
-    };
+    let pinned = x_job(&s, &start, &path);
     // Five cylinders in a row, pushed along it over open floor: about 5 N
     // of sliding friction, no stall at any step.
     let row = scene(
@@ -143,12 +133,7 @@ fn the_stall_does_not_depend_on_the_step() {
     );
     let row_start = row.config();
     let row_path = vec![DVec2::new(-0.05, 0.3), DVec2::new(0.15, 0.3)];
-    let pushed = Job {
-        scene: &row,
-        start: &row_start,
-        path: &row_path,
-        heading: DVec2::X,
-    };
+    let pushed = x_job(&row, &row_start, &row_path);
     for dt in STEPS {
         let sim = at_step(dt);
         assert!(sim.rollout(&pinned).stalled, "pinned, 1/{:.0} s", 1.0 / dt);
@@ -175,12 +160,7 @@ fn a_cylinder_beyond_the_rounded_tip_slides_off_it() {
         DVec2::new(0.3, 0.1),
         DVec2::new(-0.05, 0.1),
     ];
-    let job = Job {
-        scene: &s,
-        start: &start,
-        path: &path,
-        heading: DVec2::X,
-    };
+    let job = x_job(&s, &start, &path);
     for dt in STEPS {
         let out = at_step(dt).rollout(&job);
         let end = out.end.obstacles[0];

@@ -55,8 +55,8 @@ pub(crate) const FALLBACK_WALL_SIGMAS: [f64; 2] = [1.0, 2.0];
 /// paper's lane passes 5 mm beside the group; with 5 mm of noise on each,
 /// that gap is gone on about a fifth of draws, and a cylinder clipped on
 /// the way in can be carried along the lane rather than swept out of Π(X)
-/// (our reading; the measured effect is in BENCHMARKS.md, "PHIM on the
-/// dense tier", where 1.5 also did better than 3).
+/// (our reading; the measured effect is in BENCHMARKS.md as of 99fadd0,
+/// "PHIM on the dense tier", where 1.5 also did better than 3).
 pub(crate) const LANE_SIGMAS: f64 = 1.5;
 
 impl Model {

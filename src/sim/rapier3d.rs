@@ -123,10 +123,10 @@ impl World3 {
         world.integration_parameters.length_unit = 0.1;
         // One Coulomb constraint per contact point, not rapier's default
         // of one per manifold plus a "twist" constraint that stops the
-        // bodies turning about the contact normal: that twist pins a
-        // cylinder carried at the arm's tip and locks its spin on the
-        // floor, and it alone made group pushes part from other engines
-        // (docs/physics.md, "Friction").
+        // bodies turning about the contact normal: on the floor that locks
+        // a cylinder's spin, so in a group it cannot roll on its
+        // neighbours or off the arm's tip, and that alone made group pushes
+        // part from other engines (docs/physics.md, "Friction").
         world.integration_parameters.friction_model = FrictionModel::Coulomb;
         add_shelf(&mut world, s, p);
         let (r, h) = (s.object_radius as f32, s.object_height as f32);

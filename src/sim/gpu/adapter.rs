@@ -24,8 +24,8 @@ fn adapters() -> Vec<wgpu::Adapter> {
 
 /// Invocations per workgroup. A GPU wants a whole warp. llvmpipe runs a
 /// workgroup as 8-wide SIMD vectors and switches between them at every
-/// barrier, so one vector suits it best (BENCHMARKS.md, "Simulator
-/// throughput": 8 against 16 and 32). Fewer would leave lanes idle and put
+/// barrier, so one vector suits it best (BENCHMARKS.md as of 99fadd0,
+/// "Simulator throughput": 8 against 16 and 32). Fewer would leave lanes idle and put
 /// more discs on each invocation, spending llvmpipe's loop budget sooner
 /// ([`super::LLVMPIPE_LOOP_LIMIT`]).
 pub fn workgroup_size(t: wgpu::DeviceType) -> u32 {
