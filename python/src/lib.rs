@@ -457,7 +457,7 @@ fn solve(
     let run = opts.run_settings().map_err(py_err)?;
     let planner = planner_by_name(planner).map_err(py_err)?;
     let inner = py.detach(|| {
-        let backend = select(opts.backend, opts.physics()?)?;
+        let backend = select(opts.backend, run.physics)?;
         let ctx = Context {
             sim: backend.sim.as_ref(),
             info: &backend.info,

@@ -25,7 +25,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let settings = a.opts.run_settings()?;
     let planner = planner_by_name(&a.planner)?;
     let scene = load_scene(&a.scene)?;
-    let backend = select(a.opts.backend, a.opts.physics()?)?;
+    let backend = select(a.opts.backend, settings.physics)?;
     say!(
         "solve",
         "backend: {} ({}); {}",

@@ -77,8 +77,9 @@ pub struct RunOptions {
     #[cfg_attr(feature = "cli", arg(long, default_value_t = 0))]
     pub batch: usize,
     /// Let rapier2d's discs spin, slowed by the floor's friction torque
-    /// (planning on the CPU backend and the 2D verdict). Off by default:
-    /// discs that cannot spin agree with the 3D evaluator more often.
+    /// (planning on the CPU backend and the 2D verdict). Off by default, a
+    /// choice made against an earlier 3D reference; `cargo bench --bench
+    /// model_gap` measures both against today's.
     #[cfg_attr(feature = "cli", arg(long))]
     pub disc_spin: bool,
     /// The 3D evaluator's time step (s), to check that a verdict has
@@ -151,7 +152,8 @@ impl RunOptions {
     pub fn physics(&self) -> Result<PhysicsParams> {
         if !(self.eval_dt.is_finite() && (MIN_EVAL_DT..=MAX_EVAL_DT).contains(&self.eval_dt)) {
             return Err(Error::Input(format!(
-                "--eval-dt must be between {MIN_EVAL_DT} and {MAX_EVAL_DT} s, got {}",
+                "--eval-dt must be between {MIN_EVAL_DT} s and 1/{:.0} s, got {}",
+                1.0 / MAX_EVAL_DT,
                 self.eval_dt
             )));
         }
