@@ -3,7 +3,7 @@
 # phis+, phia+ and rphis on papallas and on held-out random and dense scenes
 # (or the plans of a results file you give), replayed without noise in both,
 # judged by phpush's rules, verdict agreement and end-state gaps per folder.
-#   bash benches/crosscheck.sh                     # about 5 min on 2 cores
+#   bash benches/crosscheck.sh                     # about 4 min on 2 cores, built
 #   CROSSCHECK_RESULTS=results.jsonl bash benches/crosscheck.sh
 #   PHPUSH_BIN=.dev/phpush bash benches/crosscheck.sh
 # The first run makes a virtual environment with MuJoCo in
