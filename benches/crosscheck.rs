@@ -49,8 +49,8 @@ struct Recorded<'a> {
 }
 
 impl Evaluator for Recorded<'_> {
-    fn name(&self) -> &'static str {
-        "3d"
+    fn kind(&self) -> phpush::sim::EvaluatorChoice {
+        phpush::sim::EvaluatorChoice::ThreeD
     }
 
     fn replay(&self, job: &Job) -> Outcome {
@@ -165,8 +165,8 @@ fn main() {
             t.theirs_only += usize::from(!ours.success && other.success);
             t.deviations.push(deviation(ours, other));
             let why = match (ours.success, other.success) {
-                (true, false) => other.failure.as_deref().map(|f| format!("{name}: {f}")),
-                (false, true) => ours.failure.as_deref().map(|f| format!("ours: {f}")),
+                (true, false) => other.failure.map(|f| format!("{name}: {f}")),
+                (false, true) => ours.failure.map(|f| format!("ours: {f}")),
                 _ => None,
             };
             if let Some(why) = why {

@@ -18,6 +18,7 @@ use rayon::prelude::*;
 use phpush::execute::{ExecuteParams, Execution, execute};
 use phpush::planner::{Action, PlanSettings, planner_by_name};
 use phpush::region::path_region;
+use phpush::rules::Failure;
 use phpush::scene::{Config, Scene, load_scene, scene_files};
 use phpush::sim::{Evaluator, Job, Rapier3dSim, RapierSim};
 use phpush::uncertainty::{NoiseSeeds, Stream, Uncertainty};
@@ -165,9 +166,9 @@ fn cause(scene: &Scene, actions: &[Action], params: &ExecuteParams, e: &Executio
         }
         before = e.states[k].clone();
     }
-    match e.failure.as_deref() {
-        Some("the arm touched a wall") => Cause::Wall,
-        Some("the path region is not empty") => {
+    match e.failure {
+        Some(Failure::ArmHitWall) => Cause::Wall,
+        Some(Failure::RegionNotEmpty) => {
             // `before` is now the final state.
             let aimed = path_region(scene, &before)
                 .obstacles
@@ -217,7 +218,7 @@ fn cause_row(folder: &str, planner: &str, pairs: &[Pair]) -> String {
 /// For an episode that ended with an obstacle in Π(X): how far inside the
 /// band the deepest one lies (mm).
 fn depth_in_region(scene: &Scene, e: &Execution) -> Option<f64> {
-    if e.failure.as_deref() != Some("the path region is not empty") {
+    if e.failure != Some(Failure::RegionNotEmpty) {
         return None;
     }
     let end = e.states.last()?;

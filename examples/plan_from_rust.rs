@@ -35,7 +35,7 @@ fn main() -> Result<(), phpush::Error> {
     );
     println!(
         "executed in 3D: {} ({:.1} s of arm time)",
-        run.failure.as_deref().unwrap_or("success"),
+        run.failure.map_or("success", |f| f.as_str()),
         run.execution_time
     );
     Ok(())

@@ -34,7 +34,7 @@ pub struct Backend {
 impl Backend {
     /// True when the simulator is the WGSL kernel.
     pub fn is_gpu(&self) -> bool {
-        self.info.name == "gpu"
+        self.info.kind == crate::sim::BackendKind::Gpu
     }
 }
 

@@ -53,6 +53,7 @@ pub mod region;
 #[cfg(feature = "render")]
 pub mod render;
 pub mod report;
+pub mod rules;
 pub mod scene;
 pub mod sim;
 pub mod topology;

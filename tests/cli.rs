@@ -188,7 +188,9 @@ fn solve_and_bench_help_name_every_planner() {
         let text = String::from_utf8_lossy(&out.stdout);
         // The list is built from the planner table, so a new planner
         // cannot be left out of the help as phim once was.
-        let names = phpush::planner::PLANNER_NAMES.join(", ");
+        let names = phpush::planner::planner_names()
+            .collect::<Vec<_>>()
+            .join(", ");
         assert!(
             text.contains(&names),
             "{cmd} --help lacks '{names}': {text}"

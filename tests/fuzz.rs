@@ -137,7 +137,7 @@ proptest! {
     /// on rapier, returns a finite plan with a status or a clear error.
     #[test]
     fn odd_valid_scenes_plan_and_execute_without_panics(v in odd_scene()) {
-        use phpush::planner::{Budget, PLANNER_NAMES, PlanSettings, planner_by_name};
+        use phpush::planner::{Budget, PlanSettings, planner_by_name, planner_names};
         let text = serde_json::to_vec(&v).unwrap();
         let s = match parse_scene(&text, Path::new("odd.json")) {
             Ok(s) => s,
@@ -154,7 +154,7 @@ proptest! {
         settings.phim.iterations = 8;
         settings.phim.patience = 2;
         let sim = phpush::sim::QuasiStaticSim::default();
-        for name in PLANNER_NAMES {
+        for name in planner_names() {
             let plan = planner_by_name(name).unwrap().plan(&s, &sim, &settings).unwrap();
             for a in &plan.actions {
                 prop_assert!(a.waypoints.iter().all(|p| p.is_finite()), "{name}");

@@ -256,7 +256,7 @@ fn backend_choice_follows_the_design() {
     let _serial = serial();
     use phpush::backend::{BackendChoice, select};
     let cpu = select(BackendChoice::Cpu, PhysicsParams::default()).unwrap();
-    assert_eq!(cpu.info.name, "cpu");
+    assert_eq!(cpu.info.kind.as_str(), "cpu");
     let auto = select(BackendChoice::Auto, PhysicsParams::default()).unwrap();
     assert!(!auto.info.reason.is_empty());
     let hardware = phpush::sim::gpu::list_adapters()
@@ -266,7 +266,7 @@ fn backend_choice_follows_the_design() {
         auto.is_gpu(),
         hardware,
         "auto chose {} because {}",
-        auto.info.name,
+        auto.info.kind,
         auto.info.reason
     );
     if gpu().is_some() {

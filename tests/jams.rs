@@ -83,7 +83,7 @@ fn capsule_overlap(s: &Scene, cfg: &phpush::scene::Config, tip: DVec2, heading: 
 #[test]
 fn no_successful_plan_ends_a_sweep_inside_a_cylinder() {
     use phpush::execute::{ExecuteParams, execute};
-    use phpush::planner::{PLANNER_NAMES, PlanSettings, planner_by_name};
+    use phpush::planner::{PLANNERS, PlanSettings, planner_by_name};
     use rayon::prelude::*;
     use std::sync::atomic::{AtomicUsize, Ordering};
     let scenes = common::shared_suite();
@@ -100,7 +100,7 @@ fn no_successful_plan_ends_a_sweep_inside_a_cylinder() {
     // and its full search under its 5 mm model noise costs minutes on the
     // suite (its plans under noise are judged in tests/phim.rs and
     // BENCHMARKS.md).
-    let checked = |i: usize, k: usize| match PLANNER_NAMES[i] {
+    let checked = |i: usize, k: usize| match PLANNERS[i].name {
         "rphia" | "rphis" => false,
         "phim" => k.is_multiple_of(16),
         _ => k % 3 == i % 3,
@@ -109,16 +109,16 @@ fn no_successful_plan_ends_a_sweep_inside_a_cylinder() {
         .iter()
         .enumerate()
         .flat_map(|(k, s)| {
-            (0..PLANNER_NAMES.len())
+            (0..PLANNERS.len())
                 .filter(move |&i| checked(i, k))
-                .map(move |i| (s, PLANNER_NAMES[i]))
+                .map(move |i| (s, PLANNERS[i].name))
         })
         .collect();
     let mut settings = PlanSettings::default();
     settings.phim.model_noise = 0.0;
     settings.phim.iterations = 8;
     settings.phim.patience = 2;
-    for (i, p) in PLANNER_NAMES.iter().enumerate() {
+    for (i, p) in PLANNERS.iter().map(|p| &p.name).enumerate() {
         if *p != "phim" {
             let at: Vec<usize> = (0..scenes.len()).filter(|&k| checked(i, k)).collect();
             common::suite_plans(p, &at);

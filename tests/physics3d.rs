@@ -4,6 +4,7 @@ use crate::common;
 
 use common::scene;
 use glam::DVec2;
+use phpush::rules::Failure;
 use phpush::scene::{Config, Scene};
 use phpush::sim::{Job, PhysicsParams, Rapier3dSim};
 
@@ -60,7 +61,10 @@ fn a_cylinder_pushed_near_its_top_with_high_friction_topples() {
     let out = Rapier3dSim::new(params).rollout(&job);
     println!("{out:?}");
     assert!(out.toppled, "it toppled");
-    assert_eq!(out.failure(), Some("a cylinder toppled"));
+    assert_eq!(
+        out.failure().map(Failure::as_str),
+        Some("a cylinder toppled")
+    );
 }
 
 #[test]
@@ -73,7 +77,10 @@ fn a_cylinder_past_the_open_edge_falls() {
     let job = x_job(&s, &start, &path);
     let out = Rapier3dSim::default().rollout(&job);
     assert!(out.fell, "it fell: {out:?}");
-    assert_eq!(out.failure(), Some("a cylinder fell off the shelf"));
+    assert_eq!(
+        out.failure().map(Failure::as_str),
+        Some("a cylinder fell off the shelf")
+    );
     // On the shelf, the same cylinder stands.
     let mut on_shelf = s.config();
     on_shelf.obstacles[0] = DVec2::new(0.04, 0.3);

@@ -6,7 +6,7 @@ use std::time::Duration;
 
 use common::{Counting, scene};
 use phpush::execute::{ExecuteParams, execute};
-use phpush::planner::{Budget, PlanSettings, Primitive, Status, planner_by_name};
+use phpush::planner::{Budget, PlanSettings, Primitive, Rejection, Status, planner_by_name};
 use phpush::scene::{Scene, load_scene};
 use phpush::sim::{BackendInfo, Job, Outcome, RapierSim, Simulator};
 
@@ -59,7 +59,11 @@ fn unchanged_children_are_failures() {
         let p = plan(name, &fig1(), &Frozen, &PlanSettings::default());
         assert_eq!(p.status, Status::Infeasible, "{name}");
         assert!(
-            p.rejected.get("nothing moved").copied().unwrap_or(0) > 0,
+            p.rejected
+                .get(&Rejection::NothingMoved)
+                .copied()
+                .unwrap_or(0)
+                > 0,
             "{name}"
         );
     }
@@ -198,7 +202,7 @@ fn execution_succeeds_on_a_solved_plan_and_noise_is_seeded() {
 #[test]
 fn empty_scene_is_solved_with_zero_pushes() {
     let s = scene([0.5, 0.3], &[]);
-    for name in phpush::planner::PLANNER_NAMES {
+    for name in phpush::planner::planner_names() {
         let p = plan(name, &s, &RapierSim::default(), &PlanSettings::default());
         assert_eq!(p.status, Status::Solved, "{name}");
         assert!(p.actions.is_empty());
@@ -218,7 +222,7 @@ fn lockstep_searches_plan_what_each_search_plans_alone_in_one_batch_per_layer() 
     for name in ["phis", "phis+", "phim"] {
         let searches = scenes
             .iter()
-            .map(|s| lockstep_search(name, s, settings, false).unwrap())
+            .map(|s| lockstep_search(name, s, settings, phpush::sim::BackendKind::Cpu).unwrap())
             .collect();
         let (together, stats) = lockstep(searches, &exact).unwrap();
         let mut deepest = 0;

@@ -11,6 +11,7 @@ use std::process::Command;
 
 use phpush::execute::{Loop, TrialSettings, Trials, run_trials};
 use phpush::planner::{Plan, PlanSettings, Status, planner_by_name};
+use phpush::rules::Failure;
 use phpush::scene::{Scene, load_scene};
 use phpush::sim::{RapierSim, Simulator};
 use phpush::uncertainty::{NoiseSeeds, Uncertainty};
@@ -190,12 +191,7 @@ fn without_room_for_the_full_margin_phis_plus_keeps_what_margin_it_can() {
         let (blind, b) = under_noise("phis+", &s, file, false);
         let (told, t) = under_noise("phis+", &s, file, true);
         let (wb, wt) = (wall_clearance(&s, &b), wall_clearance(&s, &t));
-        let touches = |r: &Trials| {
-            r.failures
-                .get("the arm touched a wall")
-                .copied()
-                .unwrap_or(0)
-        };
+        let touches = |r: &Trials| r.failures.get(&Failure::ArmHitWall).copied().unwrap_or(0);
         println!(
             "{file}: blind {:.2} at {wb:.4} m ({} touches), told {:.2} at {wt:.4} m ({} touches)",
             blind.success_rate(),

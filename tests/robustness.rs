@@ -12,7 +12,8 @@ use std::thread::sleep;
 use std::time::{Duration, Instant};
 
 use glam::DVec2;
-use phpush::planner::{Budget, PlanSettings, Status, planner_by_name};
+use phpush::planner::{Budget, PlanSettings, Rejection, Status, planner_by_name};
+use phpush::rules::Failure;
 use phpush::scene::{Config, load_scene};
 use phpush::sim::{BackendInfo, Job, Outcome, RapierSim, Simulator};
 use serde_json::Value;
@@ -244,7 +245,8 @@ fn exploding_states_fail_the_push_and_never_reach_the_planner() {
             .unwrap();
         assert_eq!(plan.status, Status::Infeasible, "{name}");
         assert!(
-            plan.rejected.contains_key("non-finite state"),
+            plan.rejected
+                .contains_key(&Rejection::Broke(Failure::NonFinite)),
             "{name}: {:?}",
             plan.rejected
         );

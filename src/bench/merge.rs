@@ -5,7 +5,7 @@ use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
-use crate::planner::PLANNER_NAMES;
+use crate::planner::planner_names;
 use crate::report::SolveReport;
 
 use super::keys::{condition, key};
@@ -21,7 +21,7 @@ pub struct Merged {
     pub duplicates: usize,
     /// Shards of the split that no file held, as `K/N`.
     pub missing_shards: Vec<String>,
-    /// The planners, [`PLANNER_NAMES`] first, then any others in the lines.
+    /// The planners, [`planner_names`] first, then any others in the lines.
     pub planners: Vec<String>,
 }
 
@@ -72,7 +72,7 @@ pub fn merge(inputs: &[PathBuf]) -> Result<Merged> {
     for l in &mut m.lines {
         l.shard = None;
     }
-    m.planners = PLANNER_NAMES.iter().map(|s| s.to_string()).collect();
+    m.planners = planner_names().map(str::to_string).collect();
     for l in &m.lines {
         if !m.planners.contains(&l.planner) {
             m.planners.push(l.planner.clone());

@@ -13,7 +13,7 @@ use rayon::prelude::*;
 use crate::backend::Backend;
 use crate::error::{Error, Result};
 use crate::planner::{
-    DEFAULT_PLANNERS, LockstepStats, Plan, is_lockstep, lockstep, lockstep_search, planner_by_name,
+    LockstepStats, Plan, default_planners, is_lockstep, lockstep, lockstep_search, planner_by_name,
 };
 use crate::report::{Context, RunSettings, SolveReport, judge};
 
@@ -49,7 +49,7 @@ pub struct BenchSettings {
 impl Default for BenchSettings {
     fn default() -> Self {
         BenchSettings {
-            planners: DEFAULT_PLANNERS.iter().map(|s| s.to_string()).collect(),
+            planners: default_planners().map(str::to_string).collect(),
             levels: vec![RunSettings::default()],
             resume: false,
             jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
@@ -159,7 +159,7 @@ pub fn run(
     };
     let _lock = ResultsLock::take(out)?;
     let mut lines = if settings.resume {
-        let expected = first.fields(&backend.info.name).record();
+        let expected = first.fields(backend.info.kind).record();
         resumable(out, scenes, &expected.fingerprint)?
     } else {
         keep_old_results(out)?;
@@ -288,7 +288,14 @@ impl Runner<'_> {
             let t = Instant::now();
             let searches = wave
                 .iter()
-                .filter_map(|&(i, p)| lockstep_search(p, &self.scenes[i].scene, level.plan, true))
+                .filter_map(|&(i, p)| {
+                    lockstep_search(
+                        p,
+                        &self.scenes[i].scene,
+                        level.plan,
+                        crate::sim::BackendKind::Gpu,
+                    )
+                })
                 .collect();
             let sim = self.backend.sim.as_ref();
             let (plans, stats) = self.pool.install(|| lockstep(searches, sim))?;

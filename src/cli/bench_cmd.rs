@@ -11,7 +11,7 @@ use phpush::bench::{
     BenchSettings, Progress, Shard, discover, summarise, table_markdown, write_report,
 };
 use phpush::error::Error;
-use phpush::planner::{DEFAULT_PLANNERS, PLANNER_NAMES, planner_by_name};
+use phpush::planner::{PLANNERS, default_planners, planner_by_name, planner_names};
 use phpush::report::{RunOptions, RunSettings, SolveReport};
 
 /// Runs every scene × planner, appending one JSONL line per finished pair,
@@ -24,10 +24,11 @@ pub struct Args {
     #[arg(
         long,
         value_delimiter = ',',
-        default_values_t = DEFAULT_PLANNERS.iter().map(|s| s.to_string()),
+        default_values_t = default_planners().map(str::to_string),
         help = format!(
-            "Comma-separated planners, of {}; rphia, rphis and phim plan many worlds at a time and run only when named",
-            PLANNER_NAMES.join(", ")
+            "Comma-separated planners, of {}; {} plan many worlds at a time and run only when named",
+            planner_names().collect::<Vec<_>>().join(", "),
+            PLANNERS.iter().filter(|p| !p.default).map(|p| p.name).collect::<Vec<_>>().join(", "),
         )
     )]
     planners: Vec<String>,
@@ -156,7 +157,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     say!(
         "bench",
         "backend: {} ({}); {}",
-        backend.info.name,
+        backend.info.kind,
         backend.info.adapter,
         backend.info.reason
     );

@@ -67,7 +67,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     say!(
         "bench-sim",
         "backend: {} ({}); {}",
-        backend.info.name,
+        backend.info.kind,
         backend.info.adapter,
         backend.info.reason
     );
@@ -85,7 +85,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     times.sort_by(f64::total_cmp);
     let seconds = times[times.len() / 2];
     let doc = json!({
-        "backend": backend.info.name,
+        "backend": backend.info.kind,
         "adapter": backend.info.adapter,
         "jobs": a.batch,
         "substeps": substeps,
@@ -108,7 +108,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     } else {
         println!(
             "{} ({}): {} jobs, {} substeps ({} computed) in {:.4} s: {:.0} rollouts/s, {:.3e} substeps/s ({:.3e} computed)",
-            backend.info.name,
+            backend.info.kind,
             backend.info.adapter,
             a.batch,
             substeps,

@@ -2,7 +2,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use phpush::backend::select;
-use phpush::planner::{PLANNER_NAMES, planner_by_name};
+use phpush::planner::{planner_by_name, planner_names};
 use phpush::report::{Context, RunOptions, solve};
 use phpush::scene::load_scene;
 
@@ -11,7 +11,7 @@ use phpush::scene::load_scene;
 pub struct Args {
     /// The scene file (format and frames: docs/scene-format.md).
     scene: PathBuf,
-    #[arg(long, default_value = "phis+", help = format!("The planner: {}", PLANNER_NAMES.join(", ")))]
+    #[arg(long, default_value = "phis+", help = format!("The planner: {}", planner_names().collect::<Vec<_>>().join(", ")))]
     planner: String,
     #[command(flatten)]
     opts: RunOptions,
@@ -29,7 +29,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     say!(
         "solve",
         "backend: {} ({}); {}",
-        backend.info.name,
+        backend.info.kind,
         backend.info.adapter,
         backend.info.reason
     );

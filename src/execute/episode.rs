@@ -6,6 +6,7 @@ use super::{ExecuteParams, Execution};
 use crate::planner::Action;
 use crate::reach::{reach_is_clear, reach_path};
 use crate::region::path_region;
+use crate::rules::Failure;
 use crate::scene::{Config, Scene};
 use crate::sim::{Evaluator, Job, Outcome, polyline_length};
 
@@ -24,7 +25,7 @@ pub(super) struct Run<'a> {
     states: Vec<Config>,
     outcomes: Vec<Outcome>,
     actions: Vec<Action>,
-    failure: Option<String>,
+    failure: Option<Failure>,
 }
 
 impl<'a> Run<'a> {
@@ -68,7 +69,7 @@ impl<'a> Run<'a> {
         self.truth = out.end.clone();
         self.states.push(self.truth.clone());
         self.actions.push(a.clone());
-        self.failure = out.failure().map(str::to_string);
+        self.failure = out.failure();
         self.outcomes.push(out);
         self.failure.is_none()
     }
@@ -85,11 +86,11 @@ impl<'a> Run<'a> {
         self.length += self.at.distance(reach[0]) + polyline_length(&reach);
         if self.failure.is_none() {
             self.failure = if !path_region(scene, cfg).obstacles.is_empty() {
-                Some("the path region is not empty".into())
+                Some(Failure::RegionNotEmpty)
             } else if !reach_is_clear(scene, cfg) {
-                Some("the straight reach collides".into())
+                Some(Failure::ReachCollides)
             } else if cfg.target.distance(self.start_target) > self.params.max_target_shift {
-                Some("the target moved too far".into())
+                Some(Failure::TargetMoved)
             } else {
                 None
             };
@@ -100,7 +101,7 @@ impl<'a> Run<'a> {
             outcomes: self.outcomes,
             actions: self.actions,
             replans,
-            evaluator: self.sim.name(),
+            evaluator: self.sim.kind(),
             execution_time: self.length / scene.arm.speed,
             failure: self.failure,
         }

@@ -11,8 +11,9 @@ pub use closed_loop::closed_loop;
 pub use trials::{Loop, Replanner, TrialSettings, Trials, run_trials};
 
 use crate::planner::{Action, PlanSettings};
+use crate::rules::Failure;
 use crate::scene::{Config, Scene};
-use crate::sim::{Evaluator, Outcome};
+use crate::sim::{Evaluator, EvaluatorChoice, Outcome};
 use crate::uncertainty::Uncertainty;
 use episode::Run;
 
@@ -51,11 +52,11 @@ pub struct Execution {
     /// Plans made after the first (closed loop only).
     pub replans: usize,
     /// Which evaluator judged it (`"2d"` or `"3d"`).
-    pub evaluator: &'static str,
+    pub evaluator: EvaluatorChoice,
     /// Arm path length / speed, including the final reach (s).
     pub execution_time: f64,
     /// Why the episode failed, if it did.
-    pub failure: Option<String>,
+    pub failure: Option<Failure>,
 }
 
 /// Replays `actions` on `sim` in a world drawn from `p.noise` with `p.seed`,

@@ -6,6 +6,7 @@ use serde::Serialize;
 use super::{ExecuteParams, Execution, closed_loop, execute};
 use crate::error::Result;
 use crate::planner::{Action, PlanSettings, Planner};
+use crate::rules::Failure;
 use crate::scene::Scene;
 use crate::sim::{Evaluator, Simulator};
 use crate::uncertainty::{NoiseSeeds, Stream, Uncertainty};
@@ -39,7 +40,7 @@ pub struct Trials {
     /// Executions that met every condition of success.
     pub successes: usize,
     /// Failed executions by reason.
-    pub failures: BTreeMap<String, usize>,
+    pub failures: BTreeMap<Failure, usize>,
     /// Pushes executed, summed over the trials.
     pub pushes: usize,
     /// Plans made after the first, summed over the trials (closed loop).
@@ -60,7 +61,7 @@ impl Trials {
         self.trials += 1;
         self.successes += e.success as usize;
         if let Some(why) = &e.failure {
-            *self.failures.entry(why.clone()).or_default() += 1;
+            *self.failures.entry(*why).or_default() += 1;
         }
         self.pushes += e.actions.len();
         self.replans += e.replans;

@@ -64,7 +64,7 @@ impl Planner for Grtc {
                         let c = super::note(&mut ep.rejected, judge(scene, settings, &out))?;
                         if path_region(scene, &c).contains(c.obstacles[blocker]) {
                             *ep.rejected
-                                .entry("the blocker stayed in the path region")
+                                .entry(super::Rejection::BlockerStayed)
                                 .or_default() += 1;
                             return None;
                         }

@@ -13,20 +13,28 @@ mod grtc;
 mod phim;
 mod phis;
 mod primitives;
+mod rejection;
 mod rphia;
 mod shortcut;
+mod spec;
 mod transition;
 
 pub use action::{Action, Primitive};
 pub(crate) use greedy::home as home_of;
 pub use greedy::{Greedy, GreedyRule};
 pub use grtc::Grtc;
-pub use phim::{EdgeStats, EndState, Phim, PhimParams, PhimSearch, puct, reward};
-pub use phis::{Phis, PhisSearch};
+pub use phim::{EdgeStats, EndState, PhimParams, PhimSearch, puct, reward};
+pub use phis::PhisSearch;
 pub use primitives::{
     Candidate, PrimitiveSet, candidate_actions, robust_candidates, root_candidates,
 };
+pub(crate) use rejection::note;
+pub use rejection::{Rejection, Rejections};
 pub use rphia::Rphia;
+pub use spec::{
+    Build, PLANNERS, PlannerSpec, SearchFn, default_planners, is_lockstep, lockstep_search,
+    planner_by_name, planner_names, planner_spec,
+};
 pub use transition::{Transition, judge};
 
 use std::time::{Duration, Instant};
@@ -35,7 +43,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::analysis::TopologyParams;
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::scene::Scene;
 use crate::sim::{Job, Outcome, Simulator};
 use crate::uncertainty::Uncertainty;
@@ -143,61 +151,12 @@ pub struct Plan {
     pub rollouts: Option<usize>,
 }
 
-/// Counts of rejected pushes by reason, for diagnosing failures.
-pub type Rejections = std::collections::BTreeMap<&'static str, usize>;
-
-/// Records why a transition was rejected; returns the new configuration if any.
-pub(crate) fn note(rejected: &mut Rejections, t: Transition) -> Option<crate::scene::Config> {
-    match t {
-        Transition::Moved(c) => Some(c),
-        Transition::Unchanged => {
-            *rejected.entry("nothing moved").or_default() += 1;
-            None
-        }
-        Transition::Failed(why) => {
-            *rejected.entry(why).or_default() += 1;
-            None
-        }
-    }
-}
-
 /// One planning algorithm.
 pub trait Planner: Send + Sync {
     /// The name used on the command line and in results.
     fn name(&self) -> &'static str;
     /// Plans a push sequence for `scene` from its initial configuration.
     fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan>;
-}
-
-/// The planners `bench` runs unless told: all but the robust ones, which
-/// plan K particles at a time and are asked for by name.
-pub const DEFAULT_PLANNERS: &[&str] = &["phia", "phis", "phia+", "phis+", "ooa", "grtc", "random"];
-
-/// Every planner name, in table order.
-pub const PLANNER_NAMES: &[&str] = &[
-    "phia", "phis", "phia+", "phis+", "rphia", "rphis", "phim", "ooa", "grtc", "random",
-];
-
-/// The planner called `name`.
-pub fn planner_by_name(name: &str) -> Result<Box<dyn Planner>> {
-    Ok(match name {
-        "phia" => Box::new(Greedy::new(GreedyRule::MinRadius, PrimitiveSet::Paper)),
-        "phia+" => Box::new(Greedy::new(GreedyRule::MinRadius, PrimitiveSet::Plus)),
-        "ooa" => Box::new(Greedy::new(GreedyRule::OneObject, PrimitiveSet::Paper)),
-        "random" => Box::new(Greedy::new(GreedyRule::Random, PrimitiveSet::Paper)),
-        "phis" => Box::new(Phis::new(PrimitiveSet::Paper)),
-        "phis+" => Box::new(Phis::new(PrimitiveSet::Plus)),
-        "rphia" => Box::new(Rphia),
-        "rphis" => Box::new(Phis::robust()),
-        "phim" => Box::new(Phim),
-        "grtc" => Box::new(Grtc::default()),
-        _ => {
-            return Err(Error::Input(format!(
-                "unknown planner '{name}' (known: {})",
-                PLANNER_NAMES.join(", ")
-            )));
-        }
-    })
 }
 
 /// A search as a state machine, so a bench can put the batches of many
@@ -214,39 +173,17 @@ pub trait Search: Send {
     fn absorb(&mut self, outcomes: Vec<Option<Outcome>>);
     /// The plan.
     fn finish(self: Box<Self>) -> Plan;
+    /// When its time limit runs out.
+    fn deadline(&self) -> Instant;
 }
 
-/// The search of a planner that runs in lock-step (`phis`, `phis+`,
-/// `rphis`, `phim`) by name; `None` for the others. `gpu` sizes PHIM's
-/// default batch.
-pub fn lockstep_search<'a>(
-    name: &str,
-    scene: &'a Scene,
-    settings: PlanSettings,
-    gpu: bool,
-) -> Option<Box<dyn Search + 'a>> {
-    if name == "phim" {
-        return Some(Box::new(PhimSearch::new(scene, settings, gpu)));
+/// Runs one search to its end on `sim`, each batch cut off at its deadline.
+pub fn drive_search(mut search: Box<dyn Search + '_>, sim: &dyn Simulator) -> Result<Plan> {
+    while search.expand() > 0 {
+        let outcomes = sim.run_within(&search.jobs(), search.deadline())?;
+        search.absorb(outcomes);
     }
-    Some(match phis_kind(name)? {
-        Some(set) => Box::new(PhisSearch::new(scene, settings, set)),
-        None => Box::new(PhisSearch::robust(scene, settings)),
-    })
-}
-
-/// `name` runs in lock-step ([`lockstep_search`]).
-pub fn is_lockstep(name: &str) -> bool {
-    name == "phim" || phis_kind(name).is_some()
-}
-
-/// A PHIS planner's primitive set, `None` inside for the robust one.
-fn phis_kind(name: &str) -> Option<Option<PrimitiveSet>> {
-    match name {
-        "phis" => Some(Some(PrimitiveSet::Paper)),
-        "phis+" => Some(Some(PrimitiveSet::Plus)),
-        "rphis" => Some(None),
-        _ => None,
-    }
+    Ok(search.finish())
 }
 
 /// What a lock-step run did: how many layers and rollouts, and how long the

@@ -6,53 +6,15 @@ use super::belief::{Model, particle_seeds};
 use super::greedy::home;
 use super::phis::PhisSearch;
 use super::{
-    Action, Clock, Plan, PlanSettings, Planner, PrimitiveSet, Rejections, Search, Status,
-    Transition, candidate_actions, judge, note,
+    Action, Clock, Plan, PlanSettings, PrimitiveSet, Rejections, Search, Status, Transition,
+    candidate_actions, judge, note,
 };
 use crate::analysis::Analysis;
-use crate::error::Result;
 use crate::reach::{is_goal_with, reach_blockers, reach_path};
 use crate::region::path_region_with;
 use crate::scene::{Config, Scene};
-use crate::sim::{Job, Outcome, Simulator, polyline_length};
+use crate::sim::{Job, Outcome, polyline_length};
 use crate::uncertainty::{NoiseSeeds, Stream};
-
-/// PHIM (after Vieira et al., arXiv 2210.01283): Monte-Carlo tree search
-/// over the pushes of the improved primitive set at every r in R_{ν,h},
-/// guided by the persistence diagram, on leaf-parallel simulator batches.
-///
-/// Each iteration selects [`PhimParams::batch`] leaves by PUCT with virtual
-/// loss, simulates every candidate push of each as one batch (the leaves'
-/// children), then rolls out from the best child of each by the greedy
-/// `phia+` rule ([`PhimParams::rollout_depth`] pushes, each step one
-/// batch), and backs the rollout's reward ([`reward`]) up the path. Under
-/// uncertainty the candidates also hold `rphis`'s sweeps with wider margins,
-/// and every rollout runs in its own particle (the child's push replayed
-/// from a noisy copy of its parent, with actuation noise), so a node's value
-/// estimates its chance of success; the best plans found, and their
-/// variants with one push left out ([`PhimParams::shorten`]), are then
-/// replayed on [`PlanSettings::particles`] worlds each, the nominal one
-/// first, and the likeliest that works in the nominal world is returned (the
-/// fewest pushes within [`PhimParams::fewer_pushes_within`] particles of
-/// it), with its probability. A
-/// plan's share there is of the particles that reach the goal by every rule
-/// but the walls, times the chance that its arm keeps off the walls under
-/// the actuation noise ([`crate::walls::wall_survival`]), which is known
-/// exactly and so is not left to the draws. When none
-/// works there, the likeliest is returned with status infeasible. The
-/// plan `phis+` makes, told of the same noise, is searched first on the
-/// same batches and replayed with them ([`PhimParams::seed_with_phis`]).
-///
-/// PHIM plans against at least [`PhimParams::model_noise`] even when no
-/// noise is given: its 2D model is not the world.
-///
-/// The prior of a push at radius r is the persistence of the clustering it
-/// pushes: the length of the radius interval over which CC(X, r) stays as
-/// it is (the gap from r to the next H0 death; the essential class, r past
-/// every death, gets the largest finite death), shared equally by the
-/// primitives at that radius. Well-separated clusters are tried first.
-#[derive(Clone, Debug, Default)]
-pub struct Phim;
 
 /// Tunables of PHIM, with their defaults.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -133,22 +95,6 @@ impl PhimParams {
             (0, true) => 64,
             (b, _) => b,
         }
-    }
-}
-
-impl Planner for Phim {
-    fn name(&self) -> &'static str {
-        "phim"
-    }
-
-    fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan> {
-        let gpu = sim.info().name == "gpu";
-        let mut search = PhimSearch::new(scene, *settings, gpu);
-        while search.expand() > 0 {
-            let outcomes = sim.run_within(&search.jobs(), search.clock.deadline())?;
-            search.absorb(outcomes);
-        }
-        Ok(Box::new(search).finish())
     }
 }
 
@@ -347,7 +293,42 @@ enum Phase {
     Done,
 }
 
-/// One PHIM search as a state machine ([`Search`]), so a bench can put the
+/// PHIM (after Vieira et al., arXiv 2210.01283): Monte-Carlo tree search
+/// over the pushes of the improved primitive set at every r in R_{ν,h},
+/// guided by the persistence diagram, on leaf-parallel simulator batches.
+///
+/// Each iteration selects [`PhimParams::batch`] leaves by PUCT with virtual
+/// loss, simulates every candidate push of each as one batch (the leaves'
+/// children), then rolls out from the best child of each by the greedy
+/// `phia+` rule ([`PhimParams::rollout_depth`] pushes, each step one
+/// batch), and backs the rollout's reward ([`reward`]) up the path. Under
+/// uncertainty the candidates also hold `rphis`'s sweeps with wider margins,
+/// and every rollout runs in its own particle (the child's push replayed
+/// from a noisy copy of its parent, with actuation noise), so a node's value
+/// estimates its chance of success; the best plans found, and their
+/// variants with one push left out ([`PhimParams::shorten`]), are then
+/// replayed on [`PlanSettings::particles`] worlds each, the nominal one
+/// first, and the likeliest that works in the nominal world is returned (the
+/// fewest pushes within [`PhimParams::fewer_pushes_within`] particles of
+/// it), with its probability. A
+/// plan's share there is of the particles that reach the goal by every rule
+/// but the walls, times the chance that its arm keeps off the walls under
+/// the actuation noise ([`crate::walls::wall_survival`]), which is known
+/// exactly and so is not left to the draws. When none
+/// works there, the likeliest is returned with status infeasible. The
+/// plan `phis+` makes, told of the same noise, is searched first on the
+/// same batches and replayed with them ([`PhimParams::seed_with_phis`]).
+///
+/// PHIM plans against at least [`PhimParams::model_noise`] even when no
+/// noise is given: its 2D model is not the world.
+///
+/// The prior of a push at radius r is the persistence of the clustering it
+/// pushes: the length of the radius interval over which CC(X, r) stays as
+/// it is (the gap from r to the next H0 death; the essential class, r past
+/// every death, gets the largest finite death), shared equally by the
+/// primitives at that radius. Well-separated clusters are tried first.
+///
+/// The search is a state machine ([`Search`]), so a bench can put the
 /// batches of many scenes into one simulator call.
 pub struct PhimSearch<'a> {
     scene: &'a Scene,
@@ -413,7 +394,7 @@ fn plan_cost(scene: &Scene, actions: &[Action]) -> f64 {
     cost
 }
 
-/// The PH prior of each action ([`Phim`]), normalised to sum to 1.
+/// The PH prior of each action ([`PhimSearch`]), normalised to sum to 1.
 fn priors(an: &Analysis, actions: &[Action]) -> Vec<f64> {
     let last = an.deaths.last().copied().unwrap_or(1.0);
     let gap = |r: Option<f64>| match r {
@@ -1307,6 +1288,10 @@ impl Search for PhimSearch<'_> {
             Phase::Validate(cs) => self.absorb_validation(cs, outcomes),
             other => self.phase = other,
         }
+    }
+
+    fn deadline(&self) -> std::time::Instant {
+        self.clock.deadline()
     }
 
     fn finish(self: Box<Self>) -> Plan {

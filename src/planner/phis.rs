@@ -4,83 +4,15 @@ use super::belief::{Belief, Model, particle_seeds};
 use super::greedy::home;
 use super::shortcut::{self, Rating, Shortcut};
 use super::{
-    Action, Clock, Plan, PlanSettings, Planner, Primitive, PrimitiveSet, Search, Status,
-    Transition, judge,
+    Action, Clock, Plan, PlanSettings, Primitive, PrimitiveSet, Search, Status, Transition, judge,
 };
 use crate::analysis::Analysis;
-use crate::error::Result;
 use crate::push::Direction;
 use crate::reach::reach_path;
 use crate::scene::{Config, Scene};
-use crate::sim::{Job, Outcome, Simulator, polyline_length};
+use crate::sim::{Job, Outcome, polyline_length};
 use crate::uncertainty::{NoiseSeeds, Stream};
 use crate::walls::outside_x;
-
-/// PHIS (Algorithm 5): breadth-first over every radius of R_{ν,h}, each layer
-/// one simulator batch; the answer is the successful path with the least
-/// execution time. Once it has one, a push whose arm path plus the least
-/// path left to any goal (the straight line to the grasp point, and at
-/// least the reach from outside the shelf) costs as much is not simulated.
-///
-/// Robust PHIS (`rphis`) searches the same tree over beliefs: every node
-/// holds K particles ([`PlanSettings::particles`]) drawn from
-/// [`PlanSettings::uncertainty`], each candidate push is simulated on every
-/// particle with its own actuation noise, and a node is a goal when the
-/// share of particles with an empty Π(X) and a clear reach reaches
-/// [`PlanSettings::confidence`]. A candidate is first simulated on one
-/// particle, and if it broke no rule there on the rest, in up to four
-/// rounds, the cheapest first, so that a goal found in one
-/// round spares the later rounds the pushes it beats. Beside the particles it pushes the scene's
-/// own poses without noise, in the same batch, and a goal must work there
-/// too. It returns the cheapest such plan, and otherwise the most likely
-/// one (those that work without noise first, each push discounting its
-/// share by 5%), with its probability. Under noise a plan of two pushes or
-/// more is then shortcut (`src/planner/shortcut.rs`): replayed on fresh
-/// particles with each push left out in turn, it loses the pushes it does
-/// not need by that ranking.
-#[derive(Clone, Debug)]
-pub struct Phis {
-    set: PrimitiveSet,
-    robust: bool,
-}
-
-impl Phis {
-    /// PHIS over `set`.
-    pub fn new(set: PrimitiveSet) -> Self {
-        Phis { set, robust: false }
-    }
-
-    /// Robust PHIS over the improved primitive set.
-    pub fn robust() -> Self {
-        Phis {
-            set: PrimitiveSet::Plus,
-            robust: true,
-        }
-    }
-}
-
-impl Planner for Phis {
-    fn name(&self) -> &'static str {
-        match (self.robust, self.set) {
-            (true, _) => "rphis",
-            (false, PrimitiveSet::Paper) => "phis",
-            (false, PrimitiveSet::Plus) => "phis+",
-        }
-    }
-
-    fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan> {
-        let mut search = if self.robust {
-            PhisSearch::robust(scene, *settings)
-        } else {
-            PhisSearch::new(scene, *settings, self.set)
-        };
-        while search.expand() > 0 {
-            let outcomes = sim.run_within(&search.jobs(), search.clock.deadline())?;
-            search.absorb(outcomes);
-        }
-        Ok(Box::new(search).finish())
-    }
-}
 
 #[derive(Clone, Debug)]
 struct Node {
@@ -158,10 +90,31 @@ struct Found {
     rating: Rating,
 }
 
-/// One PHIS search as a state machine, so a bench can put the layers of many
-/// scenes into one simulator batch: call [`PhisSearch::expand`], run its
-/// [`PhisSearch::jobs`], hand the outcomes to [`PhisSearch::absorb`], until
-/// `expand` finds no more work.
+/// PHIS (Algorithm 5): breadth-first over every radius of R_{ν,h}, each layer
+/// one simulator batch; the answer is the successful path with the least
+/// execution time. Once it has one, a push whose arm path plus the least
+/// path left to any goal (the straight line to the grasp point, and at
+/// least the reach from outside the shelf) costs as much is not simulated.
+///
+/// Robust PHIS (`rphis`) searches the same tree over beliefs: every node
+/// holds K particles ([`PlanSettings::particles`]) drawn from
+/// [`PlanSettings::uncertainty`], each candidate push is simulated on every
+/// particle with its own actuation noise, and a node is a goal when the
+/// share of particles with an empty Π(X) and a clear reach reaches
+/// [`PlanSettings::confidence`]. A candidate is first simulated on one
+/// particle, and if it broke no rule there on the rest, in up to four
+/// rounds, the cheapest first, so that a goal found in one
+/// round spares the later rounds the pushes it beats. Beside the particles it pushes the scene's
+/// own poses without noise, in the same batch, and a goal must work there
+/// too. It returns the cheapest such plan, and otherwise the most likely
+/// one (those that work without noise first, each push discounting its
+/// share by 5%), with its probability. Under noise a plan of two pushes or
+/// more is then shortcut (`src/planner/shortcut.rs`): replayed on fresh
+/// particles with each push left out in turn, it loses the pushes it does
+/// not need by that ranking.
+///
+/// The search is a state machine ([`Search`]), so a bench can put the
+/// layers of many scenes into one simulator batch.
 pub struct PhisSearch<'a> {
     scene: &'a Scene,
     settings: PlanSettings,
@@ -430,7 +383,10 @@ impl<'a> PhisSearch<'a> {
             } = f;
             let parent = &self.nodes[p.node];
             if !self.promising(&belief) {
-                *self.rejected.entry("too likely to fail").or_default() += 1;
+                *self
+                    .rejected
+                    .entry(super::Rejection::TooLikelyToFail)
+                    .or_default() += 1;
                 continue;
             }
             // The plus set's many sweeps move clusters about without
@@ -438,7 +394,10 @@ impl<'a> PhisSearch<'a> {
             // parent is not searched below (the paper set keeps the paper's
             // full tree).
             if self.set == PrimitiveSet::Plus && progress >= parent.progress {
-                *self.rejected.entry("no fewer blockers").or_default() += 1;
+                *self
+                    .rejected
+                    .entry(super::Rejection::NoFewerBlockers)
+                    .or_default() += 1;
                 continue;
             }
             let seen = match self.reached.entry(key) {
@@ -794,6 +753,10 @@ impl Search for PhisSearch<'_> {
     }
 
     /// The plan: the cheapest successful path found, else why there is none.
+    fn deadline(&self) -> std::time::Instant {
+        self.clock.deadline()
+    }
+
     fn finish(self: Box<Self>) -> Plan {
         let solved = self.best.or(self.fallback);
         let status = match (solved, self.budget_hit) {
@@ -911,6 +874,7 @@ mod tests {
     fn robust_plan_with(scene: &Scene, skip_beaten: bool, shorten: bool) -> (Plan, usize) {
         let settings = noisy();
         let sim = crate::sim::RapierSim::default();
+        let sim: &dyn crate::sim::Simulator = &sim;
         let mut search = PhisSearch::robust(scene, settings);
         search.skip_beaten = skip_beaten;
         search.shorten = shorten;

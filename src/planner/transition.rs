@@ -1,4 +1,5 @@
 use crate::planner::PlanSettings;
+use crate::rules::Failure;
 use crate::scene::{Config, Scene};
 use crate::sim::Outcome;
 
@@ -7,7 +8,7 @@ use crate::sim::Outcome;
 pub enum Transition {
     /// The push broke a rule (something left the shelf, the arm hit a wall or
     /// jammed a cylinder, the state went non-finite, or the target moved too far).
-    Failed(&'static str),
+    Failed(Failure),
     /// Nothing moved: a failure in the paper's sense.
     Unchanged,
     /// A new configuration.
@@ -21,7 +22,7 @@ pub fn judge(scene: &Scene, settings: &PlanSettings, out: &Outcome) -> Transitio
     }
     let shift = out.end.target.distance(scene.config().target);
     if shift > settings.max_target_shift {
-        return Transition::Failed("the target moved too far");
+        return Transition::Failed(Failure::TargetMoved);
     }
     if out.moved.is_empty() {
         return Transition::Unchanged;

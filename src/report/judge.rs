@@ -4,7 +4,7 @@ use crate::execute::{
 };
 use crate::planner::{Plan, PlanSettings, Planner};
 use crate::scene::Scene;
-use crate::sim::{BackendInfo, EvaluatorChoice, PhysicsParams, Simulator};
+use crate::sim::{BackendInfo, BackendKind, EvaluatorChoice, PhysicsParams, Simulator};
 use crate::uncertainty::NoiseSeeds;
 
 use super::record::{
@@ -65,12 +65,12 @@ impl RunSettings {
     }
 
     /// Every setting that changes a plan or a verdict, for a report's `run`.
-    pub fn fields(&self, backend: &str) -> RunFields {
+    pub fn fields(&self, backend: BackendKind) -> RunFields {
         let s = &self.plan;
         RunFields {
             version: env!("CARGO_PKG_VERSION").into(),
-            backend: backend.into(),
-            evaluator: self.evaluator.evaluator(self.physics).name().into(),
+            backend: backend.to_string(),
+            evaluator: self.evaluator.to_string(),
             time_limit_s: s.budget.time.as_secs_f64(),
             max_nodes: s.budget.max_nodes,
             max_depth: s.budget.max_depth,
@@ -149,7 +149,11 @@ pub fn judge(
             trials: t.trials,
             successes: t.successes,
             success_rate: t.success_rate(),
-            trial_failures: t.failures,
+            trial_failures: t
+                .failures
+                .iter()
+                .map(|(k, v)| (k.to_string(), *v))
+                .collect(),
             pushes_executed: t.pushes,
             replans: t.replans,
         })
@@ -158,9 +162,9 @@ pub fn judge(
     };
     let verdict = |e: &Execution| Verdict {
         success: e.success,
-        failure: e.failure.clone(),
+        failure: e.failure.map(|f| f.to_string()),
     };
-    let (three_d, two_d) = if exec.evaluator == "3d" {
+    let (three_d, two_d) = if exec.evaluator == EvaluatorChoice::ThreeD {
         (verdict(&exec), verdict(&other))
     } else {
         (verdict(&other), verdict(&exec))
@@ -170,7 +174,7 @@ pub fn judge(
         planner: planner.name().to_string(),
         status: plan.status,
         success: exec.success,
-        failure: exec.failure.clone(),
+        failure: exec.failure.map(|f| f.to_string()),
         actions: plan
             .actions
             .iter()
@@ -189,7 +193,7 @@ pub fn judge(
         backend: ctx.info.clone(),
         evaluator: exec.evaluator.to_string(),
         verdicts: Verdicts { three_d, two_d },
-        run: run.fields(&ctx.info.name).record(),
+        run: run.fields(ctx.info.kind).record(),
         scene_hash: scene.content_hash(),
         noise: run.noise(),
         closed_loop: run.closed_loop,

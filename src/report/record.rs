@@ -261,7 +261,7 @@ impl ActionReport {
             state_after: state.map(StateReport::new),
             jammed: out.is_some_and(|o| o.jammed),
             stalled: out.is_some_and(|o| o.stalled),
-            failure: out.and_then(Outcome::failure).map(str::to_string),
+            failure: out.and_then(Outcome::failure).map(|f| f.to_string()),
         }
     }
 

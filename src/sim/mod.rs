@@ -10,6 +10,7 @@ mod approach;
 mod arm_force;
 #[cfg(feature = "gpu")]
 pub mod gpu;
+mod kind;
 mod path;
 pub mod quasi_static;
 mod rapier;
@@ -19,6 +20,7 @@ pub use approach::{APPROACH_MARGIN, Approach};
 pub use arm_force::ArmForce;
 #[cfg(feature = "gpu")]
 pub use gpu::GpuSim;
+pub use kind::BackendKind;
 pub use path::{PathSampler, polyline_length};
 pub use quasi_static::QuasiStaticSim;
 pub use rapier::RapierSim;
@@ -30,6 +32,7 @@ use glam::DVec2;
 use serde::Serialize;
 
 use crate::error::Result;
+use crate::rules::Failure;
 use crate::scene::{Config, Scene};
 use crate::walls::arm_clearance;
 
@@ -209,19 +212,19 @@ impl Outcome {
     }
 
     /// The first rule the push broke, as planners and execution report it.
-    pub fn failure(&self) -> Option<&'static str> {
+    pub fn failure(&self) -> Option<Failure> {
         if self.non_finite {
-            Some("non-finite state")
+            Some(Failure::NonFinite)
         } else if self.fell {
-            Some("a cylinder fell off the shelf")
+            Some(Failure::Fell)
         } else if self.left_shelf {
-            Some("an object left the shelf")
+            Some(Failure::LeftShelf)
         } else if self.arm_hit_wall {
-            Some("the arm touched a wall")
+            Some(Failure::ArmHitWall)
         } else if self.jammed {
-            Some("the arm jammed a cylinder")
+            Some(Failure::Jammed)
         } else if self.toppled {
-            Some("a cylinder toppled")
+            Some(Failure::Toppled)
         } else {
             None
         }
@@ -244,15 +247,15 @@ fn arm_hits_wall(job: &Job) -> bool {
 
 /// The physics that replays a plan to judge it.
 pub trait Evaluator: Send + Sync {
-    /// `"2d"` or `"3d"`, as results record it.
-    fn name(&self) -> &'static str;
+    /// Which evaluator it is.
+    fn kind(&self) -> EvaluatorChoice;
     /// One push from its start configuration.
     fn replay(&self, job: &Job) -> Outcome;
 }
 
 impl Evaluator for RapierSim {
-    fn name(&self) -> &'static str {
-        "2d"
+    fn kind(&self) -> EvaluatorChoice {
+        EvaluatorChoice::TwoD
     }
     fn replay(&self, job: &Job) -> Outcome {
         self.rollout(job)
@@ -260,8 +263,8 @@ impl Evaluator for RapierSim {
 }
 
 impl Evaluator for Rapier3dSim {
-    fn name(&self) -> &'static str {
-        "3d"
+    fn kind(&self) -> EvaluatorChoice {
+        EvaluatorChoice::ThreeD
     }
     fn replay(&self, job: &Job) -> Outcome {
         self.rollout(job)
@@ -299,6 +302,20 @@ impl EvaluatorChoice {
             EvaluatorChoice::ThreeD => EvaluatorChoice::TwoD,
         }
     }
+
+    /// `"2d"` or `"3d"`, as results record it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            EvaluatorChoice::TwoD => "2d",
+            EvaluatorChoice::ThreeD => "3d",
+        }
+    }
+}
+
+impl std::fmt::Display for EvaluatorChoice {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
 }
 
 /// Where a device backend's computed substeps ran.
@@ -314,8 +331,9 @@ pub struct DeviceSplit {
 /// Which backend runs, on which adapter, and why it was chosen.
 #[derive(Clone, Debug, PartialEq, Serialize, serde::Deserialize)]
 pub struct BackendInfo {
-    /// `"cpu"` (rapier2d) or `"gpu"` (WGSL).
-    pub name: String,
+    /// Which simulator it is (`name` in JSON).
+    #[serde(rename = "name")]
+    pub kind: BackendKind,
     /// The adapter (GPU) or the CPU engine.
     pub adapter: String,
     /// Why this backend was chosen.

@@ -297,7 +297,7 @@ fn inside_walls(p: Vec2, g: &Geometry) -> Vec2 {
 impl super::Simulator for QuasiStaticSim {
     fn info(&self) -> BackendInfo {
         BackendInfo {
-            name: "cpu-quasi-static".into(),
+            kind: crate::sim::BackendKind::QuasiStatic,
             adapter: "the kernel's model in Rust".into(),
             reason: String::new(),
         }

@@ -123,7 +123,7 @@ impl RapierSim {
 impl super::Simulator for RapierSim {
     fn info(&self) -> BackendInfo {
         BackendInfo {
-            name: "cpu".into(),
+            kind: crate::sim::BackendKind::Cpu,
             adapter: format!("rapier2d on {} threads", rayon::current_num_threads()),
             reason: String::new(),
         }

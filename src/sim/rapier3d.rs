@@ -89,7 +89,7 @@ impl Rapier3dSim {
 impl super::Simulator for Rapier3dSim {
     fn info(&self) -> BackendInfo {
         BackendInfo {
-            name: "3d".into(),
+            kind: crate::sim::BackendKind::ThreeD,
             adapter: format!("rapier3d on {} threads", rayon::current_num_threads()),
             reason: String::new(),
         }

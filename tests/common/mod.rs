@@ -64,16 +64,16 @@ pub fn suite_rapier() -> &'static [Outcome] {
 /// work: two callers that race plan the same scene twice, and the plans
 /// are the same.
 pub fn suite_plans(planner: &str, indices: &[usize]) -> Vec<&'static phpush::planner::Plan> {
-    use phpush::planner::{PLANNER_NAMES, PlanSettings, planner_by_name};
+    use phpush::planner::{PLANNERS, PlanSettings, planner_by_name};
     use rayon::prelude::*;
     type Slots = Vec<OnceLock<phpush::planner::Plan>>;
     static PLANS: OnceLock<Vec<Slots>> = OnceLock::new();
-    let slot = PLANNER_NAMES
+    let slot = PLANNERS
         .iter()
-        .position(|p| *p == planner)
+        .position(|p| p.name == planner)
         .expect("a planner name");
     let slots = &PLANS.get_or_init(|| {
-        PLANNER_NAMES
+        PLANNERS
             .iter()
             .map(|_| shared_suite().iter().map(|_| OnceLock::new()).collect())
             .collect()

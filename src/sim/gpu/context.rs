@@ -116,7 +116,7 @@ impl GpuSim {
             adapter.push_str(&format!(", workgroups of {wg}"));
         }
         let info = BackendInfo {
-            name: "gpu".into(),
+            kind: crate::sim::BackendKind::Gpu,
             adapter,
             reason: String::new(),
         };
