@@ -61,3 +61,8 @@ pub fn is_goal_with(scene: &Scene, config: &Config, clearance: f64) -> bool {
         .is_empty()
         && reach_is_clear(scene, config)
 }
+
+/// The arm's start: outside the shelf on the initial centre line.
+pub fn home(scene: &Scene) -> DVec2 {
+    reach_path(scene, &scene.config())[0]
+}

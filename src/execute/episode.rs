@@ -40,7 +40,7 @@ impl<'a> Run<'a> {
             rng,
             start_target: truth.target,
             truth,
-            at: crate::planner::home_of(scene),
+            at: crate::reach::home(scene),
             length: 0.0,
             states: Vec::new(),
             outcomes: Vec::new(),

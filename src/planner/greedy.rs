@@ -1,9 +1,9 @@
-use glam::DVec2;
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 
 use super::episode::Episode;
 use super::primitives::sweep_at;
+use super::rating::{StepRating, first_best};
 use super::{Action, Plan, PlanSettings, Planner, Primitive, PrimitiveSet, Status, judge};
 use crate::analysis::Analysis;
 use crate::error::Result;
@@ -115,34 +115,28 @@ impl Planner for Greedy {
             // leaves the fewest blockers, then the fewest in the clearance
             // (the first such in candidate order).
             let rejected = &mut ep.rejected;
-            let next = tries
-                .into_iter()
-                .zip(outcomes)
-                .filter_map(|(a, out)| {
-                    super::note(rejected, judge(scene, settings, &out)).map(|c| (a, c))
-                })
-                .min_by_key(|(_, c)| {
-                    let left = |m| path_region_with(scene, c, m).obstacles.len();
-                    let rule = left(0.0);
-                    (
-                        rule,
-                        if clearance > 0.0 {
-                            left(clearance)
-                        } else {
-                            rule
-                        },
-                    )
-                });
+            let moved = tries.into_iter().zip(outcomes).filter_map(|(a, out)| {
+                super::note(rejected, judge(scene, settings, &out)).map(|c| (a, c))
+            });
+            let next = first_best(moved, |(_, c)| {
+                let left = |m| path_region_with(scene, c, m).obstacles.len() as f64;
+                let rule = left(0.0);
+                let wide = if clearance > 0.0 {
+                    left(clearance)
+                } else {
+                    rule
+                };
+                StepRating {
+                    exact: true,
+                    safe: true,
+                    left: [rule, wide],
+                    alive: 1.0,
+                }
+            });
             match next {
                 Some((a, c)) => ep.advance(a, c),
                 None => return Ok(ep.finish(Status::Infeasible)),
             }
         }
     }
-}
-
-/// The arm's start: outside the shelf on the initial centre line.
-pub(crate) fn home(scene: &Scene) -> DVec2 {
-    let cfg = scene.config();
-    crate::reach::reach_path(scene, &cfg)[0]
 }

@@ -12,7 +12,9 @@ mod greedy;
 mod grtc;
 mod phim;
 mod phis;
+mod plans;
 mod primitives;
+mod rating;
 mod rejection;
 mod rphia;
 mod shortcut;
@@ -20,7 +22,6 @@ mod spec;
 mod transition;
 
 pub use action::{Action, Primitive};
-pub(crate) use greedy::home as home_of;
 pub use greedy::{Greedy, GreedyRule};
 pub use grtc::Grtc;
 pub use phim::{EdgeStats, EndState, PhimParams, PhimSearch, puct, reward};

@@ -3,17 +3,17 @@ use std::collections::{HashMap, HashSet};
 use glam::DVec2;
 
 use super::belief::{Model, particle_seeds};
-use super::greedy::home;
 use super::phis::PhisSearch;
+use super::plans::{arm_path, leave_one_out, state_key, with_reach};
 use super::{
     Action, Clock, Plan, PlanSettings, PrimitiveSet, Rejections, Search, Status, Transition,
     candidate_actions, judge, note,
 };
 use crate::analysis::Analysis;
-use crate::reach::{is_goal_with, reach_blockers, reach_path};
+use crate::reach::{home, is_goal_with, reach_blockers};
 use crate::region::path_region_with;
 use crate::scene::{Config, Scene};
-use crate::sim::{Job, Outcome, polyline_length};
+use crate::sim::{Job, Outcome};
 use crate::uncertainty::{NoiseSeeds, Stream};
 
 /// Tunables of PHIM, with their defaults.
@@ -374,26 +374,6 @@ fn blockers(scene: &Scene, c: &Config, clearance: f64) -> usize {
     }
 }
 
-/// A configuration on a grid of [`crate::sim::MOVE_TOL`].
-fn state_key(c: &Config) -> Vec<[i64; 2]> {
-    let g = crate::sim::MOVE_TOL;
-    std::iter::once(&c.target)
-        .chain(&c.obstacles)
-        .map(|p| [(p.x / g).round() as i64, (p.y / g).round() as i64])
-        .collect()
-}
-
-/// Metres of arm path of `actions` from home, the final reach left out.
-fn plan_cost(scene: &Scene, actions: &[Action]) -> f64 {
-    let mut at = home(scene);
-    let mut cost = 0.0;
-    for a in actions {
-        cost += a.path_length(at);
-        at = a.end(at);
-    }
-    cost
-}
-
 /// The PH prior of each action ([`PhimSearch`]), normalised to sum to 1.
 fn priors(an: &Analysis, actions: &[Action]) -> Vec<f64> {
     let last = an.deaths.last().copied().unwrap_or(1.0);
@@ -494,7 +474,7 @@ impl<'a> PhimSearch<'a> {
         }
         let plan = self.warm.take()?.finish();
         if plan.status == Status::Solved && !plan.actions.is_empty() {
-            let cost = plan_cost(self.scene, &plan.actions);
+            let cost = arm_path(self.scene, &plan.actions).0;
             self.warm_plan = Some(Found {
                 actions: plan.actions,
                 states: Vec::new(),
@@ -548,8 +528,7 @@ impl<'a> PhimSearch<'a> {
             };
         }
         let clearance = self.settings.clearance;
-        let reach = reach_path(self.scene, state);
-        let length = cost + at.distance(reach[0]) + polyline_length(&reach);
+        let length = with_reach(self.scene, cost, at, state);
         EndState::Goal {
             clear: clearance <= 0.0 || is_goal_with(self.scene, state, clearance),
             seconds: length / self.scene.arm.speed,
@@ -1074,17 +1053,11 @@ impl<'a> PhimSearch<'a> {
             return Vec::new();
         }
         let mut added = Vec::new();
-        for skip in 0..actions.len() {
-            let rest: Vec<Action> = actions
-                .iter()
-                .enumerate()
-                .filter(|&(i, _)| i != skip)
-                .map(|(_, a)| a.clone())
-                .collect();
+        for (_, rest) in leave_one_out(&actions) {
             if self.found.iter().any(|f| f.actions == rest) {
                 continue;
             }
-            let cost = plan_cost(self.scene, &rest);
+            let cost = arm_path(self.scene, &rest).0;
             self.found.push(Found {
                 actions: rest,
                 states: Vec::new(),

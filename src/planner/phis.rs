@@ -1,16 +1,17 @@
 use glam::DVec2;
 
 use super::belief::{Belief, Model, particle_seeds};
-use super::greedy::home;
-use super::shortcut::{self, Rating, Shortcut};
+use super::plans::{state_key, with_reach};
+use super::rating::{PUSH_TRUST, Rating, Tier};
+use super::shortcut::{self, Shortcut};
 use super::{
     Action, Clock, Plan, PlanSettings, Primitive, PrimitiveSet, Search, Status, Transition, judge,
 };
 use crate::analysis::Analysis;
 use crate::push::Direction;
-use crate::reach::reach_path;
+use crate::reach::home;
 use crate::scene::{Config, Scene};
-use crate::sim::{Job, Outcome, polyline_length};
+use crate::sim::{Job, Outcome};
 use crate::uncertainty::{NoiseSeeds, Stream};
 use crate::walls::outside_x;
 
@@ -170,14 +171,6 @@ pub struct PhisSearch<'a> {
     rollouts: usize,
 }
 
-/// The share of pushes on whose outcome the 2D model and the 3D world agree
-/// (BENCHMARKS.md, "The 2D models against the 3D evaluator": 95% of the
-/// suite's root pushes are flagged alike and leave the same obstacles in
-/// Π(X)): among plans short of the confidence, a plan's particles count
-/// for this much less with every push, so a long plan must be clearly
-/// likelier than a short one in the model to be taken.
-pub(crate) const PUSH_TRUST: f64 = 0.95;
-
 /// [`PhisSearch::push_kind`]'s key.
 type PushKind<'a> = (
     Option<usize>,
@@ -224,18 +217,6 @@ impl ReachFloor {
     fn from(&self, at: DVec2) -> f64 {
         self.reach.max(at.distance(self.target) - self.slack)
     }
-}
-
-/// A configuration on a grid of [`crate::sim::MOVE_TOL`].
-fn state_key(c: &Config) -> Vec<[i64; 2]> {
-    let q = |p: &DVec2| {
-        let g = crate::sim::MOVE_TOL;
-        [(p.x / g).round() as i64, (p.y / g).round() as i64]
-    };
-    std::iter::once(&c.target)
-        .chain(&c.obstacles)
-        .map(q)
-        .collect()
 }
 
 impl<'a> PhisSearch<'a> {
@@ -361,8 +342,7 @@ impl<'a> PhisSearch<'a> {
     /// The arm path of a plan that has come `path` to `at` and reaches
     /// into `config` from there.
     fn with_reach(&self, path: f64, at: DVec2, config: &Config) -> f64 {
-        let reach = reach_path(self.scene, config);
-        path + at.distance(reach[0]) + polyline_length(&reach)
+        with_reach(self.scene, path, at, config)
     }
 
     /// Makes the finished candidates of a layer its nodes, in the order
@@ -474,14 +454,14 @@ impl<'a> PhisSearch<'a> {
         // close to a wall, then the cheapest. Short of the confidence: the
         // likeliest (`Rating::beats`).
         let slot = match rating.tier {
-            2 => &mut self.best,
-            1 => &mut self.fallback,
-            _ => &mut self.likely,
+            Tier::Goal => &mut self.best,
+            Tier::Fallback => &mut self.fallback,
+            Tier::Short => &mut self.likely,
         };
         if slot.is_none_or(|f| rating.beats(&f.rating, PUSH_TRUST)) {
             *slot = Some(Found { node: n, rating });
         }
-        rating.tier > 0
+        rating.tier > Tier::Short
     }
 
     /// The pushes on the way to node `n`, the last first.

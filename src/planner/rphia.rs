@@ -1,4 +1,5 @@
 use super::belief::{Belief, Model, particle_seeds};
+use super::rating::{PUSH_TRUST, StepRating, first_best};
 use super::shortcut::{self, Shortcut, shortcut_on};
 use super::{
     Clock, Plan, PlanSettings, Planner, PrimitiveSet, Rejections, Status, Transition, judge, note,
@@ -128,22 +129,21 @@ impl Planner for Rphia {
                     })
                 })
                 .collect();
-            let next = tries
-                .into_iter()
-                .zip(outcomes)
-                .filter_map(|(a, outs)| {
-                    belief
-                        .after(scene, settings, &outs?, &mut rejected)
-                        .map(|b| (a, b))
-                })
-                .map(|(a, b)| {
-                    let safe = b.alive_share() >= model.confidence;
-                    let [rule, wide, _] = b.progress(scene, model.clearance);
-                    let left = [rule, wide];
-                    (a, b, safe, left)
-                })
-                // The first best in candidate order, as PHIA+ takes it.
-                .reduce(|x, y| if better(&y, &x) { y } else { x });
+            let next = tries.into_iter().zip(outcomes).filter_map(|(a, outs)| {
+                belief
+                    .after(scene, settings, &outs?, &mut rejected)
+                    .map(|b| (a, b))
+            });
+            // The first best in candidate order, as PHIA+ takes it.
+            let next = first_best(next, |(_, b)| {
+                let [rule, wide, _] = b.progress(scene, model.clearance);
+                StepRating {
+                    exact: b.exact_alive(),
+                    safe: b.alive_share() >= model.confidence,
+                    left: [rule, wide],
+                    alive: b.alive_share(),
+                }
+            });
             let gain = |b: &Belief| {
                 b.exact_at_goal(scene)
                     && b.goal_share(scene, model.clearance)
@@ -151,7 +151,7 @@ impl Planner for Rphia {
             };
             let next = next.filter(|n| !clearing || gain(&n.1));
             match next {
-                Some((a, b, _, _)) => {
+                Some((a, b)) => {
                     actions.push(a);
                     belief = b;
                 }
@@ -166,7 +166,7 @@ impl Planner for Rphia {
             None => (status, belief),
         };
         let shorter = if shortcut::wanted(&model, &actions) {
-            let trust = super::phis::PUSH_TRUST;
+            let trust = PUSH_TRUST;
             let s = Shortcut::new(
                 scene,
                 *settings,
@@ -192,22 +192,6 @@ impl Planner for Rphia {
         };
         shortcut::adopt(&mut plan, shorter);
         Ok(plan)
-    }
-}
-
-/// `y` beats `x`: one that breaks no rule in the exact world before one
-/// that does; then safe before unsafe; among safe ones fewer obstacles left
-/// in Π(X), then in its clearance; among unsafe ones more particles alive.
-fn better<A>(y: &(A, Belief, bool, [f64; 2]), x: &(A, Belief, bool, [f64; 2])) -> bool {
-    let (ye, xe) = (y.1.exact_alive(), x.1.exact_alive());
-    if ye != xe {
-        return ye;
-    }
-    match (y.2, x.2) {
-        (true, false) => true,
-        (false, true) => false,
-        (true, true) => y.3 < x.3,
-        (false, false) => y.1.alive_share() > x.1.alive_share(),
     }
 }
 

@@ -4,11 +4,12 @@
 use glam::DVec2;
 
 use super::belief::{Belief, Exact, Model};
+use super::plans::leave_one_out;
+use super::rating::{Rating, Tier};
 use super::{Action, Clock, Plan, PlanSettings, Status, Transition, judge};
 use crate::error::Result;
-use crate::reach::reach_path;
 use crate::scene::{Config, Scene};
-use crate::sim::{Job, Outcome, Simulator, polyline_length};
+use crate::sim::{Job, Outcome, Simulator};
 use crate::uncertainty::{NoiseSeeds, Stream};
 
 /// Where a robust search's plan is rated without each of its pushes in
@@ -21,97 +22,6 @@ const SHORTCUT_DRAWS: u64 = 1 << 48;
 /// plan that fresh draws put at 11 of 16): fresh draws rate it afresh, and
 /// more of them tell apart plans a particle or two apart.
 const SHORTCUT_PARTICLES: usize = 4;
-
-/// How a plan rates on a belief, in the order a PHIS search ranks its
-/// answers: a goal that meets the confidence, then the fallback that meets
-/// it by the rule only, then the likeliest plan, each tier by its own key.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub(crate) struct Rating {
-    /// 2: a goal; 1: the fallback; 0: short of the confidence.
-    pub tier: u8,
-    /// The plan works in the exact world.
-    pub exact: bool,
-    /// Share of the particles at the goal with the model's clearance (a
-    /// goal) or by the rule (the others).
-    pub share: f64,
-    /// [`Model::wall_clearance`] of its pushes.
-    pub wall: f64,
-    /// Its arm path, reach included (m).
-    pub cost: f64,
-    /// Its pushes.
-    pub pushes: usize,
-}
-
-impl Rating {
-    /// Rates `actions`, whose pushes left `belief`.
-    pub fn new(scene: &Scene, model: &Model, actions: &[&Action], belief: &Belief) -> Self {
-        let wall = model.wall_clearance(scene, actions.iter().copied());
-        let cost = plan_cost(scene, actions, &belief.nominal);
-        Self::of(scene, model, belief, wall, cost, actions.len())
-    }
-
-    /// Rates a plan of `pushes` pushes that left `belief`, with arm path
-    /// `cost` and wall clearance `wall`.
-    pub fn of(
-        scene: &Scene,
-        model: &Model,
-        belief: &Belief,
-        wall: f64,
-        cost: f64,
-        pushes: usize,
-    ) -> Self {
-        let exact = belief.exact_at_goal(scene);
-        let rule = belief.goal_share(scene, 0.0);
-        let clear = if model.clearance > 0.0 {
-            belief.goal_share(scene, model.clearance)
-        } else {
-            rule
-        };
-        let (tier, share) = if exact && model.confident(clear, wall) {
-            (2, clear)
-        } else if exact && rule >= model.confidence {
-            (1, rule)
-        } else {
-            (0, rule)
-        };
-        Rating {
-            tier,
-            exact,
-            share,
-            wall,
-            cost,
-            pushes,
-        }
-    }
-
-    /// Ranks above `o` as a PHIS search ranks its answers: by tier; a goal
-    /// or a fallback by the wall clearance it keeps, then the cheaper;
-    /// short of the confidence those that work in the exact world first,
-    /// then the share discounted by `trust` a push, then the cheaper.
-    pub fn beats(&self, o: &Rating, trust: f64) -> bool {
-        if self.tier != o.tier {
-            return self.tier > o.tier;
-        }
-        if self.tier > 0 {
-            let w = self.wall - o.wall;
-            return w > 1e-6 || (w > -1e-6 && self.cost < o.cost);
-        }
-        let t = |r: &Rating| r.share * trust.powi(r.pushes as i32);
-        (self.exact, t(self), -self.cost) > (o.exact, t(o), -o.cost)
-    }
-}
-
-/// A plan's arm path from the arm's home, reach into `end` included (m).
-fn plan_cost(scene: &Scene, actions: &[&Action], end: &Config) -> f64 {
-    let mut at = super::home_of(scene);
-    let mut cost = 0.0;
-    for a in actions {
-        cost += a.path_length(at);
-        at = a.end(at);
-    }
-    let reach = reach_path(scene, end);
-    cost + at.distance(reach[0]) + polyline_length(&reach)
-}
 
 /// One subsequence of the plan being replayed: which of its pushes, and
 /// each world before its first push and after each push done (the
@@ -230,12 +140,10 @@ impl<'a> Shortcut<'a> {
     /// `r`'s plan with one push left out, each in turn, each from `r`'s
     /// worlds before that push.
     fn variants(r: &Replay) -> Vec<Replay> {
-        if r.keep.len() < 2 {
-            return Vec::new();
-        }
-        (0..r.keep.len())
-            .map(|skip| Replay {
-                keep: [&r.keep[..skip], &r.keep[skip + 1..]].concat(),
+        leave_one_out(&r.keep)
+            .into_iter()
+            .map(|(skip, keep)| Replay {
+                keep,
                 history: r.history[..=skip].to_vec(),
             })
             .collect()
@@ -367,7 +275,7 @@ pub(crate) fn adopt(plan: &mut Plan, shorter: Option<(Vec<Action>, Rating)>) {
     if let Some((actions, rating)) = shorter {
         plan.actions = actions;
         plan.probability = Some(rating.share);
-        if rating.tier > 0 {
+        if rating.tier > Tier::Short {
             plan.status = Status::Solved;
         }
     }
@@ -401,38 +309,6 @@ mod tests {
     use crate::scene::toy_scene;
     use crate::sim::{RapierSim, Simulator};
     use crate::uncertainty::Uncertainty;
-
-    fn rating(tier: u8, exact: bool, share: f64, wall: f64, cost: f64, pushes: usize) -> Rating {
-        Rating {
-            tier,
-            exact,
-            share,
-            wall,
-            cost,
-            pushes,
-        }
-    }
-
-    #[test]
-    fn ratings_rank_as_the_search_ranks_its_answers() {
-        let trust = 0.95;
-        let goal = rating(2, true, 0.9, 0.02, 3.0, 2);
-        let fallback = rating(1, true, 1.0, 0.02, 1.0, 1);
-        assert!(goal.beats(&fallback, trust) && !fallback.beats(&goal, trust));
-        // A goal or a fallback: the wall clearance, then the cheaper.
-        let closer = rating(2, true, 1.0, 0.01, 1.0, 1);
-        assert!(goal.beats(&closer, trust));
-        let cheaper = rating(2, true, 0.9, 0.02, 2.0, 1);
-        assert!(cheaper.beats(&goal, trust) && !goal.beats(&cheaper, trust));
-        // Short of the confidence: the exact world first, then the share
-        // discounted a push (0.75 × 0.95⁹ = 0.47 < 0.625 × 0.95³ = 0.54).
-        let long = rating(0, true, 0.75, 0.0, 5.0, 9);
-        let short = rating(0, true, 0.625, 0.0, 6.0, 3);
-        assert!(short.beats(&long, trust) && !long.beats(&short, trust));
-        let fails_there = rating(0, false, 0.875, 0.0, 1.0, 1);
-        assert!(short.beats(&fails_there, trust));
-        assert!(!short.beats(&short, trust), "a tie is not an improvement");
-    }
 
     /// Runs a shortcut to its end on rapier2d.
     fn shortcut(scene: &Scene, plan: Vec<Action>) -> Option<(Vec<Action>, Rating)> {
