@@ -101,13 +101,13 @@ impl Planner for Greedy {
             if let Some(status) = ep.stop() {
                 return Ok(ep.finish(status));
             }
-            let an = Analysis::new(scene, &ep.cfg, &settings.topology);
+            let an = Analysis::new(scene, &ep.state, &settings.topology);
             if an.blockers.is_empty() {
                 // Nothing to push, yet the reach is not clear (a wall): no push helps.
                 return Ok(ep.finish(Status::Infeasible));
             }
-            let tries = self.choices(scene, &ep.cfg, &an, &mut ep.rng);
-            let jobs: Vec<_> = tries.iter().map(|a| a.job(scene, &ep.cfg)).collect();
+            let tries = self.choices(scene, &ep.state, &an, &mut ep.rng);
+            let jobs: Vec<_> = tries.iter().map(|a| a.job(scene, &ep.state)).collect();
             let Some(outcomes) = super::run_by(sim, &jobs, &ep.clock)? else {
                 return Ok(ep.finish(Status::Budget));
             };

@@ -41,7 +41,7 @@ impl Planner for Grtc {
             if let Some(status) = ep.stop() {
                 return Ok(ep.finish(status));
             }
-            let cfg = ep.cfg.clone();
+            let cfg = ep.state.clone();
             let region = path_region(scene, &cfg);
             let Some(&blocker) = region.obstacles.iter().min_by(|&&i, &&j| {
                 let u = |k: usize| region.frame.to_local(cfg.obstacles[k]).x;

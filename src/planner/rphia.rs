@@ -1,14 +1,15 @@
+use glam::DVec2;
+
 use super::belief::{Belief, Model, particle_seeds};
+use super::episode::Episode;
 use super::rating::{PUSH_TRUST, StepRating, first_best};
 use super::shortcut::{self, Shortcut, shortcut_on};
-use super::{
-    Clock, Plan, PlanSettings, Planner, PrimitiveSet, Rejections, Status, Transition, judge, note,
-};
+use super::{Action, Plan, PlanSettings, Planner, PrimitiveSet, Status, Transition, judge, note};
 use crate::analysis::Analysis;
 use crate::error::Result;
 use crate::scene::Scene;
-use crate::sim::{Job, Simulator};
-use crate::uncertainty::Stream;
+use crate::sim::{Job, Outcome, Simulator};
+use crate::uncertainty::{NoiseSeeds, Stream};
 
 /// Robust PHIA (`rphia`): PHIA+'s greedy step over a belief of K particles.
 ///
@@ -40,159 +41,157 @@ impl Planner for Rphia {
     fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan> {
         let model = Model::robust(settings);
         let seeds = particle_seeds(scene, settings, self.name());
-        let clock = Clock::start(settings.budget.time);
-        let mut belief = Belief::root(scene, &model, &seeds);
-        let mut actions = Vec::new();
-        let mut rejected = Rejections::new();
-        let mut nodes = 0;
+        let root = Belief::root(scene, &model, &seeds);
+        let mut ep = Episode::from_state(scene, settings, model.clearance, root);
         let mut rollouts = 0;
-        // Pushes and belief that first met the confidence by the rule's
-        // Π(X) but not with the clearance: one more push is tried.
-        let mut fallback: Option<(usize, Belief)> = None;
         let status = loop {
-            let exact = belief.exact_at_goal(scene);
-            if exact && belief.goal_share(scene, model.clearance) >= model.confidence {
-                fallback = None;
-                break Status::Solved;
+            if let Some(status) = ep.stop() {
+                break status;
             }
-            if fallback.as_ref().is_some_and(|(k, _)| actions.len() > *k) {
-                break Status::Budget;
-            }
-            if exact && fallback.is_none() && belief.goal_share(scene, 0.0) >= model.confidence {
-                fallback = Some((actions.len(), belief.clone()));
-            }
-            let b = &settings.budget;
-            if clock.expired() || nodes >= b.max_nodes || actions.len() >= b.max_depth {
-                break Status::Budget;
-            }
-            nodes += 1;
-            // Under noise, a nominal with nothing left in Π(X) while too
-            // few particles are at the goal: push what lies within the
-            // clearance of it, and keep the push only if more particles
-            // reach the goal with the clearance. (Without noise the one
-            // particle is the nominal, and this stays PHIA+.)
-            let mut an = Analysis::new(scene, &belief.nominal, &settings.topology);
-            let clearing = an.blockers.is_empty() && !model.noise.is_exact();
-            if clearing {
-                an =
-                    Analysis::clearing(scene, &belief.nominal, &settings.topology, model.clearance);
-            }
-            if an.blockers.is_empty() {
-                break Status::Infeasible;
-            }
-            let mut rng = seeds.rng(Stream::Particles, 1 + actions.len() as u64);
-            let tries = model.candidates(scene, &belief.nominal, &an, PrimitiveSet::Plus);
-            let paths: Vec<_> = tries
-                .iter()
-                .map(|a| belief.paths(a, &model.noise, &mut rng))
-                .collect();
-            // Screen on the first particle, then simulate the survivors on
-            // the rest, so a push that fails outright costs one rollout.
-            let first: Vec<Job> = tries
-                .iter()
-                .zip(&paths)
-                .flat_map(|(a, p)| belief.jobs(scene, a, p).take(1))
-                .collect();
-            rollouts += first.len();
-            let Some(screen) = super::run_by(sim, &first, &clock)? else {
-                break Status::Budget;
-            };
-            let keep: Vec<bool> = screen
-                .iter()
-                .map(|o| !matches!(judge(scene, settings, o), Transition::Failed(_)))
-                .collect();
-            for (o, _) in screen.iter().zip(&keep).filter(|(_, k)| !**k) {
-                note(&mut rejected, judge(scene, settings, o));
-            }
-            let rest: Vec<Job> = tries
-                .iter()
-                .zip(&paths)
-                .zip(&keep)
-                .filter(|(_, k)| **k)
-                .flat_map(|((a, p), _)| belief.jobs(scene, a, p).skip(1))
-                .collect();
-            rollouts += rest.len();
-            let Some(rest) = super::run_by(sim, &rest, &clock)? else {
-                break Status::Budget;
-            };
-            let mut rest = rest.into_iter();
-            // Each candidate's jobs: its particles', then the exact world's.
-            let k = paths.first().map_or(0, Vec::len);
-            let outcomes: Vec<Option<Vec<_>>> = screen
-                .into_iter()
-                .zip(&keep)
-                .map(|(o, &kept)| {
-                    kept.then(|| {
-                        std::iter::once(o)
-                            .chain(rest.by_ref().take(k - 1))
-                            .collect()
-                    })
-                })
-                .collect();
-            let next = tries.into_iter().zip(outcomes).filter_map(|(a, outs)| {
-                belief
-                    .after(scene, settings, &outs?, &mut rejected)
-                    .map(|b| (a, b))
-            });
-            // The first best in candidate order, as PHIA+ takes it.
-            let next = first_best(next, |(_, b)| {
-                let [rule, wide, _] = b.progress(scene, model.clearance);
-                StepRating {
-                    exact: b.exact_alive(),
-                    safe: b.alive_share() >= model.confidence,
-                    left: [rule, wide],
-                    alive: b.alive_share(),
-                }
-            });
-            let gain = |b: &Belief| {
-                b.exact_at_goal(scene)
-                    && b.goal_share(scene, model.clearance)
-                        > belief.goal_share(scene, model.clearance)
-            };
-            let next = next.filter(|n| !clearing || gain(&n.1));
-            match next {
-                Some((a, b)) => {
-                    actions.push(a);
-                    belief = b;
-                }
-                None => break Status::Infeasible,
+            if let Some(status) = step(&mut ep, &model, &seeds, sim, &mut rollouts)? {
+                break status;
             }
         };
-        let (status, belief) = match fallback {
-            Some((k, b)) => {
-                actions.truncate(k);
-                (Status::Solved, b)
-            }
-            None => (status, belief),
-        };
-        let shorter = if shortcut::wanted(&model, &actions) {
-            let trust = PUSH_TRUST;
+        let clock = ep.clock;
+        let (mut plan, belief) = ep.finish_with_state(status);
+        plan.probability = Some(belief.goal_share(scene, 0.0));
+        if shortcut::wanted(&model, &plan.actions) {
             let s = Shortcut::new(
                 scene,
                 *settings,
                 model,
-                trust,
+                PUSH_TRUST,
                 &seeds,
-                actions.clone(),
+                plan.actions.clone(),
                 rollouts,
             );
-            shortcut_on(sim, &clock, s)?
-        } else {
-            None
-        };
-        let mut plan = Plan {
-            status,
-            probability: Some(belief.goal_share(scene, 0.0)),
-            iterations: None,
-            rollouts: None,
-            actions,
-            nodes_expanded: nodes,
-            planning_time: clock.elapsed(),
-            rejected,
-        };
-        shortcut::adopt(&mut plan, shorter);
+            let shorter = shortcut_on(sim, &clock, s)?;
+            shortcut::adopt(&mut plan, shorter);
+        }
+        plan.planning_time = clock.elapsed();
         Ok(plan)
     }
+}
+
+/// One greedy step over the belief: `None` when a push was taken, or the
+/// status the episode ends with.
+///
+/// Under noise, a nominal with nothing left in Π(X) while too few
+/// particles are at the goal has what lies within the clearance of Π(X)
+/// pushed, and the push is kept only if more particles reach the goal
+/// with the clearance. (Without noise the one particle is the nominal, and
+/// this stays PHIA+.)
+fn step(
+    ep: &mut Episode<'_, Belief>,
+    model: &Model,
+    seeds: &NoiseSeeds,
+    sim: &dyn Simulator,
+    rollouts: &mut usize,
+) -> Result<Option<Status>> {
+    let (scene, settings) = (ep.scene, ep.settings);
+    let belief = &ep.state;
+    let mut an = Analysis::new(scene, &belief.nominal, &settings.topology);
+    let clearing = an.blockers.is_empty() && !model.noise.is_exact();
+    if clearing {
+        an = Analysis::clearing(scene, &belief.nominal, &settings.topology, model.clearance);
+    }
+    if an.blockers.is_empty() {
+        return Ok(Some(Status::Infeasible));
+    }
+    let mut rng = seeds.rng(Stream::Particles, 1 + ep.actions.len() as u64);
+    let tries = model.candidates(scene, &belief.nominal, &an, PrimitiveSet::Plus);
+    let paths: Vec<_> = tries
+        .iter()
+        .map(|a| belief.paths(a, &model.noise, &mut rng))
+        .collect();
+    let Some(outcomes) = simulate(ep, &tries, &paths, sim, rollouts)? else {
+        return Ok(Some(Status::Budget));
+    };
+    let belief = &ep.state;
+    let rejected = &mut ep.rejected;
+    let moved = tries.into_iter().zip(outcomes).filter_map(|(a, outs)| {
+        belief
+            .after(scene, settings, &outs?, rejected)
+            .map(|b| (a, b))
+    });
+    // The first best in candidate order, as PHIA+ takes it.
+    let next = first_best(moved, |(_, b)| {
+        let [rule, wide, _] = b.progress(scene, model.clearance);
+        StepRating {
+            exact: b.exact_alive(),
+            safe: b.alive_share() >= model.confidence,
+            left: [rule, wide],
+            alive: b.alive_share(),
+        }
+    });
+    let gain = |b: &Belief| {
+        b.exact_at_goal(scene)
+            && b.goal_share(scene, model.clearance) > belief.goal_share(scene, model.clearance)
+    };
+    match next.filter(|n| !clearing || gain(&n.1)) {
+        Some((a, b)) => {
+            ep.advance(a, b);
+            Ok(None)
+        }
+        None => Ok(Some(Status::Infeasible)),
+    }
+}
+
+/// Every candidate on every alive particle, in two batches: the first
+/// particle, then the rest for the candidates that broke no rule on it, so
+/// a push that fails outright costs one rollout. Each candidate's
+/// outcomes (its particles', then the exact world's), `None` for one the
+/// screen rejected; `None` when the clock ran out.
+fn simulate(
+    ep: &mut Episode<'_, Belief>,
+    tries: &[Action],
+    paths: &[Vec<Vec<DVec2>>],
+    sim: &dyn Simulator,
+    rollouts: &mut usize,
+) -> Result<Option<Vec<Option<Vec<Outcome>>>>> {
+    let (scene, settings, belief) = (ep.scene, ep.settings, &ep.state);
+    let first: Vec<Job> = tries
+        .iter()
+        .zip(paths)
+        .flat_map(|(a, p)| belief.jobs(scene, a, p).take(1))
+        .collect();
+    *rollouts += first.len();
+    let Some(screen) = super::run_by(sim, &first, &ep.clock)? else {
+        return Ok(None);
+    };
+    let keep: Vec<bool> = screen
+        .iter()
+        .map(|o| !matches!(judge(scene, settings, o), Transition::Failed(_)))
+        .collect();
+    for (o, _) in screen.iter().zip(&keep).filter(|(_, k)| !**k) {
+        note(&mut ep.rejected, judge(scene, settings, o));
+    }
+    let rest: Vec<Job> = tries
+        .iter()
+        .zip(paths)
+        .zip(&keep)
+        .filter(|(_, k)| **k)
+        .flat_map(|((a, p), _)| belief.jobs(scene, a, p).skip(1))
+        .collect();
+    *rollouts += rest.len();
+    let Some(rest) = super::run_by(sim, &rest, &ep.clock)? else {
+        return Ok(None);
+    };
+    let mut rest = rest.into_iter();
+    let k = paths.first().map_or(0, Vec::len);
+    Ok(Some(
+        screen
+            .into_iter()
+            .zip(&keep)
+            .map(|(o, &kept)| {
+                kept.then(|| {
+                    std::iter::once(o)
+                        .chain(rest.by_ref().take(k - 1))
+                        .collect()
+                })
+            })
+            .collect(),
+    ))
 }
 
 #[cfg(test)]
