@@ -116,7 +116,7 @@ fn trials(file: &str, scene: &Scene, planner: &str) -> Vec<Pair> {
             let params = ExecuteParams {
                 noise,
                 seed: seeds.seed(Stream::Execution, k),
-                max_target_shift: settings.max_target_shift,
+                rules: settings.rules,
             };
             let three = execute(scene, &plan.actions, &Rapier3dSim::default(), &params);
             let two = execute(scene, &plan.actions, &RapierSim::default(), &params);

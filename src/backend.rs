@@ -12,7 +12,8 @@ use crate::sim::{BackendInfo, PhysicsParams, RapierSim, Simulator};
 use crate::sim::{GpuSim, Job, Outcome, QuasiStaticSim};
 
 /// What the user asked for with `--backend`.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Deserialize)]
+#[serde(try_from = "String")]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum BackendChoice {
     /// The GPU when wgpu finds a non-CPU adapter, otherwise rapier2d.
@@ -21,6 +22,27 @@ pub enum BackendChoice {
     Cpu,
     /// The WGSL kernel, even on a software adapter.
     Gpu,
+}
+
+impl std::str::FromStr for BackendChoice {
+    type Err = String;
+
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "auto" => Ok(BackendChoice::Auto),
+            "cpu" => Ok(BackendChoice::Cpu),
+            "gpu" => Ok(BackendChoice::Gpu),
+            _ => Err(format!("--backend must be auto, cpu or gpu, got {s:?}")),
+        }
+    }
+}
+
+impl TryFrom<String> for BackendChoice {
+    type Error = String;
+
+    fn try_from(s: String) -> std::result::Result<Self, String> {
+        s.parse()
+    }
 }
 
 /// A simulator and why it was chosen.

@@ -3,6 +3,25 @@
 
 use serde::{Serialize, Serializer};
 
+/// The rules a push and an episode are judged by, the same for planners
+/// and executors (docs/design.md, "Rules"): besides these limits, nothing
+/// may leave the shelf, the arm may not touch a wall or jam a cylinder,
+/// and in 3D no cylinder may topple or fall.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rules {
+    /// A push or an episode that moves the target further than this from
+    /// its start fails (m).
+    pub max_target_shift: f64,
+}
+
+impl Default for Rules {
+    fn default() -> Self {
+        Rules {
+            max_target_shift: 0.05,
+        }
+    }
+}
+
 /// Why a simulated push was rejected or an executed plan failed. `Display`
 /// gives the sentence results record.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]

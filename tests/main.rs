@@ -13,6 +13,7 @@ mod gpu;
 mod jams;
 mod library;
 mod noise;
+mod options;
 mod phim;
 mod physics;
 mod physics3d;

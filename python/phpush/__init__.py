@@ -21,6 +21,7 @@ from ._native import (
     h0,
     inspect,
     load_scene,
+    planners,
     solve,
 )
 
@@ -34,5 +35,6 @@ __all__ = [
     "h0",
     "inspect",
     "load_scene",
+    "planners",
     "solve",
 ]

@@ -12,14 +12,16 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use core::analysis::{Inspection, TopologyParams};
-use core::backend::{BackendChoice, select};
+use core::backend::select;
 use core::bench::{BenchSettings, Shard, discover, summarise, table_markdown};
 use core::export::ShelfPose;
 use core::plan_file::SavedPlan;
 use core::planner::planner_by_name;
 use core::report::{Context, RunOptions, SolveReport};
-use core::sim::EvaluatorChoice;
 use phpush_core as core;
+
+mod kwargs;
+use kwargs::from_kwargs;
 
 /// The library's error as the Python exception a user expects.
 fn py_err(e: core::Error) -> PyErr {
@@ -359,101 +361,29 @@ impl Report {
     }
 }
 
-fn backend_choice(name: &str) -> PyResult<BackendChoice> {
-    match name {
-        "auto" => Ok(BackendChoice::Auto),
-        "cpu" => Ok(BackendChoice::Cpu),
-        "gpu" => Ok(BackendChoice::Gpu),
-        _ => Err(value_err(format!(
-            "backend must be auto, cpu or gpu, got {name:?}"
-        ))),
-    }
-}
-
-fn evaluator_choice(name: &str) -> PyResult<EvaluatorChoice> {
-    match name {
-        "3d" => Ok(EvaluatorChoice::ThreeD),
-        "2d" => Ok(EvaluatorChoice::TwoD),
-        _ => Err(value_err(format!(
-            "evaluator must be 3d or 2d, got {name:?}"
-        ))),
-    }
-}
-
-/// The keyword arguments `solve` and `bench` share, as the CLI's flags.
-#[allow(clippy::too_many_arguments)]
-fn options(
-    backend: &str,
-    time_limit: f64,
-    max_nodes: Option<usize>,
-    max_depth: Option<usize>,
-    seed: u64,
-    pose_noise: f64,
-    actuation_noise: f64,
-    trials: usize,
-    closed_loop: bool,
-    evaluator: &str,
-    clearance: Option<f64>,
-    particles: Option<usize>,
-) -> PyResult<RunOptions> {
-    let d = RunOptions::default();
-    Ok(RunOptions {
-        backend: backend_choice(backend)?,
-        time_limit,
-        max_nodes: max_nodes.unwrap_or(d.max_nodes),
-        max_depth: max_depth.unwrap_or(d.max_depth),
-        seed,
-        pose_noise,
-        actuation_noise,
-        trials,
-        closed_loop,
-        evaluator: evaluator_choice(evaluator)?,
-        clearance: clearance.unwrap_or(d.clearance),
-        particles: particles.unwrap_or(d.particles),
-        ..d
-    })
+/// The planner names, in the table's order: every name `solve` and
+/// `bench` take, as the CLI's `--planner` does.
+#[pyfunction]
+fn planners() -> Vec<&'static str> {
+    core::planner::planner_names().collect()
 }
 
 /// Plans `scene` with `planner` and judges the plan, as `phpush solve`
 /// does: nominally on the evaluator (3D by default) and on the other, then
-/// in `trials` noisy worlds when there is noise. Option names and meanings
-/// are the CLI's flags (`phpush solve --help`); errors name the flag.
+/// in `trials` noisy worlds when there is noise. The keyword options are
+/// the CLI's flags with underscores (`time_limit=` for `--time-limit`,
+/// `phpush solve --help`), the library's `RunOptions`; one left out or
+/// None keeps its default. An unknown keyword or a bad value raises
+/// ValueError with the message the CLI prints.
 #[pyfunction]
-#[pyo3(signature = (scene, planner = "phis+", backend = "auto", time_limit = 300.0,
-    max_nodes = None, max_depth = None, seed = 0, pose_noise = 0.0, actuation_noise = 0.0,
-    trials = 10, closed_loop = false, evaluator = "3d", clearance = None, particles = None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (scene, planner = "phis+", **options))]
 fn solve(
     py: Python<'_>,
     scene: &Scene,
     planner: &str,
-    backend: &str,
-    time_limit: f64,
-    max_nodes: Option<usize>,
-    max_depth: Option<usize>,
-    seed: u64,
-    pose_noise: f64,
-    actuation_noise: f64,
-    trials: usize,
-    closed_loop: bool,
-    evaluator: &str,
-    clearance: Option<f64>,
-    particles: Option<usize>,
+    options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Report> {
-    let opts = options(
-        backend,
-        time_limit,
-        max_nodes,
-        max_depth,
-        seed,
-        pose_noise,
-        actuation_noise,
-        trials,
-        closed_loop,
-        evaluator,
-        clearance,
-        particles,
-    )?;
+    let opts: RunOptions = from_kwargs(options)?;
     let run = opts.run_settings().map_err(py_err)?;
     let planner = planner_by_name(planner).map_err(py_err)?;
     let inner = py.detach(|| {
@@ -472,80 +402,44 @@ fn solve(
 
 /// Runs every scene × planner, as `phpush bench` does: one JSON line per
 /// pair appended to `out` at once (so a kill loses nothing finished), and
-/// `resume=True` runs only the missing pairs. Returns a dict: `reports`
+/// `resume=True` runs only the missing pairs. The other keyword options
+/// are `solve`'s. Returns a dict: `reports`
 /// (a Report per pair, in the run's order), `table` (a dict per row of the
 /// paper's table) and `markdown` (the table as text).
 #[pyfunction]
-#[pyo3(signature = (scenes, out = "results.jsonl".into(), planners = None, backend = "auto",
-    jobs = None, resume = false, shard = None, time_limit = 300.0, max_nodes = None,
-    max_depth = None, seed = 0, pose_noise = 0.0, actuation_noise = 0.0, trials = 10,
-    closed_loop = false, evaluator = "3d", clearance = None, particles = None))]
+#[pyo3(signature = (scenes, out = "results.jsonl".into(), planners = None, jobs = None,
+    resume = false, shard = None, **options))]
 #[pyo3(name = "bench")]
+// Python's own arguments and the GIL token; the run's options are keywords.
 #[allow(clippy::too_many_arguments)]
 fn run_bench<'py>(
     py: Python<'py>,
     scenes: &Bound<'py, PyAny>,
     out: PathBuf,
     planners: Option<Vec<String>>,
-    backend: &str,
     jobs: Option<usize>,
     resume: bool,
     shard: Option<String>,
-    time_limit: f64,
-    max_nodes: Option<usize>,
-    max_depth: Option<usize>,
-    seed: u64,
-    pose_noise: f64,
-    actuation_noise: f64,
-    trials: usize,
-    closed_loop: bool,
-    evaluator: &str,
-    clearance: Option<f64>,
-    particles: Option<usize>,
+    options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let paths: Vec<PathBuf> = match scenes.extract::<PathBuf>() {
         Ok(p) => vec![p],
         Err(_) => scenes.extract()?,
     };
-    let opts = options(
-        backend,
-        time_limit,
-        max_nodes,
-        max_depth,
-        seed,
-        pose_noise,
-        actuation_noise,
-        trials,
-        closed_loop,
-        evaluator,
-        clearance,
-        particles,
-    )?;
-    let mut settings = BenchSettings {
+    let opts: RunOptions = from_kwargs(options)?;
+    let defaults = BenchSettings::default();
+    let settings = BenchSettings {
         levels: vec![opts.run_settings().map_err(py_err)?],
         resume,
+        planners: planners.unwrap_or(defaults.planners),
+        jobs: jobs.unwrap_or(defaults.jobs),
+        shard: shard
+            .map(|s| s.parse::<Shard>())
+            .transpose()
+            .map_err(value_err)?,
         ..BenchSettings::default()
     };
-    if let Some(p) = planners {
-        for (k, name) in p.iter().enumerate() {
-            planner_by_name(name).map_err(py_err)?;
-            if p[..k].contains(name) {
-                return Err(value_err(format!("planners names {name} twice")));
-            }
-        }
-        settings.planners = p;
-    }
-    if let Some(j) = jobs {
-        if !(1..=1024).contains(&j) {
-            return Err(value_err(format!(
-                "jobs must be between 1 and 1024, got {j}"
-            )));
-        }
-        settings.jobs = j;
-    }
-    if let Some(s) = shard {
-        settings.shard = Some(s.parse::<Shard>().map_err(value_err)?);
-    }
+    settings.validate().map_err(py_err)?;
     let done = py.detach(|| {
         let entries = discover(&paths)?;
         let backend = select(opts.backend, opts.physics()?)?;
@@ -619,6 +513,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(h0, m)?)?;
     m.add_function(wrap_pyfunction!(load_scene, m)?)?;
     m.add_function(wrap_pyfunction!(inspect, m)?)?;
+    m.add_function(wrap_pyfunction!(planners, m)?)?;
     m.add_function(wrap_pyfunction!(solve, m)?)?;
     m.add_function(wrap_pyfunction!(run_bench, m)?)?;
     m.add_function(wrap_pyfunction!(export, m)?)?;

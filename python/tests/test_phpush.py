@@ -136,6 +136,38 @@ def test_bad_options_raise_the_clis_messages():
         phpush.solve(scene, trials=0, pose_noise=0.005)
 
 
+@pytest.mark.parametrize(
+    "case", json.loads((ROOT / "tests" / "data" / "bad_options.json").read_text())
+)
+def test_each_bad_option_raises_the_message_the_library_and_cli_give(case):
+    # tests/options.rs checks the same cases against the library and the CLI.
+    scene = phpush.load_scene(str(FIG1))
+    with pytest.raises(ValueError) as e:
+        phpush.solve(scene, backend="cpu", **{case["option"]: case["value"]})
+    assert str(e.value).startswith(case["message"])
+
+
+def test_unknown_keywords_are_an_error_naming_them():
+    scene = phpush.load_scene(str(FIG1))
+    with pytest.raises(ValueError, match="time_limt"):
+        phpush.solve(scene, time_limt=5.0)
+    with pytest.raises(ValueError, match="tpu"):
+        phpush.bench([str(ROOT / "scenes" / "simple")], backend="tpu")
+
+
+def test_every_planner_of_the_table_runs_by_name_as_the_cli_runs_it():
+    # The list comes from the library's table, so a planner cannot be
+    # missing here and present in the CLI (tests/options.rs checks the CLI).
+    names = phpush.planners()
+    assert "phis+" in names and len(names) == len(set(names))
+    help_text = subprocess.run([str(BIN), "bench", "--help"], capture_output=True, text=True).stdout
+    scene = phpush.load_scene(str(FIG1))
+    for name in names:
+        assert name in help_text
+        report = phpush.solve(scene, planner=name, backend="cpu")
+        assert report.planner == name
+
+
 def test_planning_releases_the_gil():
     # While a bench plans in a thread, this thread keeps running Python: with
     # the GIL held it could not count at all until the bench returned.

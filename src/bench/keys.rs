@@ -5,15 +5,23 @@ use crate::report::{NoiseLevel, SolveReport};
 /// What makes a result line one run: the scene, the planner and the
 /// conditions (noise, open or closed loop), so a resume or a merge keeps
 /// the lines of each noise level apart.
-pub type PairKey = (String, String, String);
+#[derive(Clone, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct PairKey {
+    /// The scene file, as the line names it.
+    pub scene: String,
+    /// The planner's name.
+    pub planner: String,
+    /// The noise level and loop ([`condition`]).
+    pub condition: String,
+}
 
 /// The key of a result line.
 pub fn key(r: &SolveReport) -> PairKey {
-    (
-        r.scene.clone(),
-        r.planner.clone(),
-        condition(r.noise, r.closed_loop),
-    )
+    PairKey {
+        scene: r.scene.clone(),
+        planner: r.planner.clone(),
+        condition: condition(r.noise, r.closed_loop),
+    }
 }
 
 /// A noise level and loop as the table prints them: σ_p/σ_a in mm (one

@@ -31,6 +31,8 @@ pub use charts::write_report;
 pub use discover::{SceneEntry, discover, folders};
 pub use keys::{PairKey, Shard, condition, key};
 pub use merge::{Merged, merge};
-pub use runner::{BenchOutcome, BenchSettings, Progress, Quiet, Stages, run};
+pub use runner::{
+    BenchOutcome, BenchSettings, MAX_JOBS, Progress, Quiet, Stages, default_jobs, run,
+};
 pub use store::{ResultsLock, ValidLines, read_valid, regular_or_absent, rewrite};
 pub use summary::{Row, summarise, table_markdown};

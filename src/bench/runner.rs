@@ -46,13 +46,48 @@ pub struct BenchSettings {
     pub wave: usize,
 }
 
+/// Most pairs a run may take at once (`--jobs`): far beyond any machine's
+/// cores, and low enough that spawning their threads cannot exhaust the
+/// process's.
+pub const MAX_JOBS: usize = 1024;
+
+impl BenchSettings {
+    /// Checks the planners (known, each named once), `jobs` and every
+    /// level; a bad one is a usage error that names its flag.
+    pub fn validate(&self) -> Result<()> {
+        for (k, p) in self.planners.iter().enumerate() {
+            planner_by_name(p)?;
+            if self.planners[..k].contains(p) {
+                return Err(Error::Input(format!(
+                    "--planners names {p} twice; every pair would be counted twice"
+                )));
+            }
+        }
+        if !(1..=MAX_JOBS).contains(&self.jobs) {
+            return Err(Error::Input(format!(
+                "--jobs must be between 1 and {MAX_JOBS}, got {}",
+                self.jobs
+            )));
+        }
+        if self.wave == 0 {
+            return Err(Error::Input("--wave must be at least 1".into()));
+        }
+        Ok(())
+    }
+}
+
+/// Pairs run at once unless told: one per core.
+pub fn default_jobs() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 impl Default for BenchSettings {
     fn default() -> Self {
         BenchSettings {
             planners: default_planners().map(str::to_string).collect(),
             levels: vec![RunSettings::default()],
             resume: false,
-            jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            jobs: default_jobs(),
             threads: rayon::current_num_threads(),
             shard: None,
             wave: 1024,
@@ -151,9 +186,7 @@ pub fn run(
     settings: &BenchSettings,
     progress: &dyn Progress,
 ) -> Result<BenchOutcome> {
-    for p in &settings.planners {
-        planner_by_name(p)?;
-    }
+    settings.validate()?;
     let Some(first) = settings.levels.first() else {
         return Ok(BenchOutcome::default());
     };
@@ -246,7 +279,11 @@ fn canonical_order<'a>(
         let c = condition(level.noise(), level.closed_loop);
         for (i, s) in scenes.iter().enumerate() {
             for p in &settings.planners {
-                let key = (s.path.display().to_string(), p.clone(), c.clone());
+                let key = PairKey {
+                    scene: s.path.display().to_string(),
+                    planner: p.clone(),
+                    condition: c.clone(),
+                };
                 order.push((key, (l, i, p.as_str())));
             }
         }

@@ -8,10 +8,10 @@ use indicatif::{HumanDuration, ProgressBar, ProgressStyle};
 
 use phpush::backend::select;
 use phpush::bench::{
-    BenchSettings, Progress, Shard, discover, summarise, table_markdown, write_report,
+    BenchSettings, Progress, Shard, default_jobs, discover, summarise, table_markdown, write_report,
 };
 use phpush::error::Error;
-use phpush::planner::{PLANNERS, default_planners, planner_by_name, planner_names};
+use phpush::planner::{PLANNERS, default_planners, planner_names};
 use phpush::report::{RunOptions, RunSettings, SolveReport};
 
 /// Runs every scene × planner, appending one JSONL line per finished pair,
@@ -73,21 +73,6 @@ pub struct Args {
     json: bool,
 }
 
-/// Most threads `--jobs` may ask for: far beyond any machine's cores, and
-/// low enough that spawning them cannot exhaust the process's threads.
-const MAX_JOBS: usize = 1024;
-
-/// `--jobs`: at least 1 and at most [`MAX_JOBS`]; unset, every core.
-fn check_jobs(jobs: Option<usize>) -> phpush::Result<usize> {
-    match jobs {
-        None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get())),
-        Some(n) if (1..=MAX_JOBS).contains(&n) => Ok(n),
-        Some(n) => Err(Error::Input(format!(
-            "--jobs must be between 1 and {MAX_JOBS}, got {n}"
-        ))),
-    }
-}
-
 /// The global pool's size as rayon would choose it (RAYON_NUM_THREADS, else
 /// every core), found without starting that pool.
 fn default_threads() -> usize {
@@ -130,22 +115,25 @@ fn levels(a: &Args) -> phpush::Result<Vec<RunSettings>> {
 
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let started = Instant::now();
-    let levels = levels(&a)?;
-    for (k, p) in a.planners.iter().enumerate() {
-        planner_by_name(p)?;
-        if a.planners[..k].contains(p) {
-            return Err(Error::Input(format!(
-                "--planners names {p} twice; every pair would be counted twice"
-            )));
-        }
-    }
-    let jobs = check_jobs(a.jobs)?;
+    // Not `BenchSettings::default()`: its thread count would start rayon's
+    // global pool before the run sizes it.
+    let jobs = a.jobs.unwrap_or_else(default_jobs);
+    let mut settings = BenchSettings {
+        planners: a.planners.clone(),
+        levels: levels(&a)?,
+        resume: a.resume,
+        jobs,
+        threads: default_threads().max(jobs),
+        shard: a.shard,
+        wave: a.wave as usize,
+    };
+    settings.validate()?;
     if let Some(dir) = &a.report {
         // Made now, so a report path that cannot be written fails before the run.
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
     let scenes = discover(&a.scenes)?;
-    let threads = default_threads().max(jobs);
+    let threads = settings.threads;
     // The run's pool has at least `jobs` threads; the global one is sized to
     // match, so the backend's adapter line names the threads it runs on. An
     // already started global pool keeps its size.
@@ -161,15 +149,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         backend.info.adapter,
         backend.info.reason
     );
-    let settings = BenchSettings {
-        planners: a.planners.clone(),
-        levels,
-        resume: a.resume,
-        jobs,
-        threads,
-        shard: a.shard,
-        wave: a.wave as usize,
-    };
+    settings.threads = threads;
     let bar = Bar::new(&a.out);
     let result = phpush::bench::run(&scenes, &backend, &a.out, &settings, &bar);
     bar.bar.finish_and_clear();

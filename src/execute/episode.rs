@@ -89,7 +89,7 @@ impl<'a> Run<'a> {
                 Some(Failure::RegionNotEmpty)
             } else if !reach_is_clear(scene, cfg) {
                 Some(Failure::ReachCollides)
-            } else if cfg.target.distance(self.start_target) > self.params.max_target_shift {
+            } else if cfg.target.distance(self.start_target) > self.params.rules.max_target_shift {
                 Some(Failure::TargetMoved)
             } else {
                 None

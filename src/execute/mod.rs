@@ -10,32 +10,22 @@ mod trials;
 pub use closed_loop::closed_loop;
 pub use trials::{Loop, Replanner, TrialSettings, Trials, run_trials};
 
-use crate::planner::{Action, PlanSettings};
-use crate::rules::Failure;
+use crate::planner::Action;
+use crate::rules::{Failure, Rules};
 use crate::scene::{Config, Scene};
 use crate::sim::{Evaluator, EvaluatorChoice, Outcome};
 use crate::uncertainty::Uncertainty;
 use episode::Run;
 
 /// Noise and thresholds of one execution.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ExecuteParams {
     /// The world's pose noise and the arm's actuation noise.
     pub noise: Uncertainty,
     /// Seed of this execution's draws.
     pub seed: u64,
-    /// Largest allowed target displacement (m).
-    pub max_target_shift: f64,
-}
-
-impl Default for ExecuteParams {
-    fn default() -> Self {
-        ExecuteParams {
-            noise: Uncertainty::default(),
-            seed: 0,
-            max_target_shift: PlanSettings::default().max_target_shift,
-        }
-    }
+    /// The rules the episode is judged by.
+    pub rules: Rules,
 }
 
 /// What happened when a plan was replayed.

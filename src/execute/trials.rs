@@ -6,7 +6,7 @@ use serde::Serialize;
 use super::{ExecuteParams, Execution, closed_loop, execute};
 use crate::error::Result;
 use crate::planner::{Action, PlanSettings, Planner};
-use crate::rules::Failure;
+use crate::rules::{Failure, Rules};
 use crate::scene::Scene;
 use crate::sim::{Evaluator, Simulator};
 use crate::uncertainty::{NoiseSeeds, Stream, Uncertainty};
@@ -18,8 +18,8 @@ pub struct TrialSettings {
     pub trials: usize,
     /// The noise of every trial.
     pub noise: Uncertainty,
-    /// Largest allowed target displacement (m).
-    pub max_target_shift: f64,
+    /// The rules every trial is judged by.
+    pub rules: Rules,
 }
 
 impl Default for TrialSettings {
@@ -27,7 +27,7 @@ impl Default for TrialSettings {
         TrialSettings {
             trials: 10,
             noise: Uncertainty::default(),
-            max_target_shift: PlanSettings::default().max_target_shift,
+            rules: Rules::default(),
         }
     }
 }
@@ -105,7 +105,7 @@ pub fn run_trials(
             let p = ExecuteParams {
                 noise: t.noise,
                 seed: seeds.seed(Stream::Execution, k),
-                max_target_shift: t.max_target_shift,
+                rules: t.rules,
             };
             match mode {
                 Loop::Closed(r) => closed_loop(

@@ -45,6 +45,7 @@ use serde::Serialize;
 
 use crate::analysis::TopologyParams;
 use crate::error::Result;
+use crate::rules::Rules;
 use crate::scene::Scene;
 use crate::sim::{Job, Outcome, Simulator};
 use crate::uncertainty::Uncertainty;
@@ -77,8 +78,8 @@ pub struct PlanSettings {
     pub budget: Budget,
     /// ν for the persistent radii.
     pub topology: TopologyParams,
-    /// A push that moves the target further than this from its start fails (m).
-    pub max_target_shift: f64,
+    /// The rules a simulated push is judged by.
+    pub rules: Rules,
     /// Seed of the planners that sample (GRTC, random, and the robust
     /// planners' particles).
     pub seed: u64,
@@ -106,7 +107,7 @@ impl Default for PlanSettings {
         PlanSettings {
             budget: Budget::default(),
             topology: TopologyParams::default(),
-            max_target_shift: 0.05,
+            rules: Rules::default(),
             seed: 0,
             uncertainty: Uncertainty::default(),
             particles: 16,

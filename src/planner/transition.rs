@@ -21,7 +21,7 @@ pub fn judge(scene: &Scene, settings: &PlanSettings, out: &Outcome) -> Transitio
         return Transition::Failed(why);
     }
     let shift = out.end.target.distance(scene.config().target);
-    if shift > settings.max_target_shift {
+    if shift > settings.rules.max_target_shift {
         return Transition::Failed(Failure::TargetMoved);
     }
     if out.moved.is_empty() {

@@ -40,7 +40,7 @@ impl RunSettings {
         RunSettings {
             plan: PlanSettings {
                 uncertainty: trials.noise,
-                max_target_shift: trials.max_target_shift,
+                rules: trials.rules,
                 ..plan
             },
             trials,
@@ -75,7 +75,7 @@ impl RunSettings {
             max_nodes: s.budget.max_nodes,
             max_depth: s.budget.max_depth,
             seed: s.seed,
-            max_target_shift: s.max_target_shift,
+            max_target_shift: s.rules.max_target_shift,
             particles: s.particles,
             confidence: s.confidence,
             beam: s.beam,
@@ -112,7 +112,7 @@ pub fn judge(
 ) -> Result<SolveReport> {
     let run = ctx.run;
     let nominal = ExecuteParams {
-        max_target_shift: run.trials.max_target_shift,
+        rules: run.trials.rules,
         ..ExecuteParams::default()
     };
     let exec_on = |e: EvaluatorChoice| {

@@ -1,18 +1,25 @@
 use std::time::Duration;
 
+use serde::Deserialize;
+
 use crate::backend::BackendChoice;
 use crate::error::{Error, Result};
 use crate::execute::TrialSettings;
 use crate::planner::{Budget, PhimParams, PlanSettings};
+use crate::rules::Rules;
 use crate::sim::{EvaluatorChoice, PhysicsParams};
 use crate::uncertainty::Uncertainty;
 
 use super::RunSettings;
 
 /// The options of a solve or a bench run, as plain numbers: the flags of
-/// `phpush solve` and `phpush bench` (and the keyword arguments of the
-/// Python `phpush.solve`). [`RunOptions::run_settings`] checks them.
-#[derive(Debug, Clone, PartialEq)]
+/// `phpush solve` and `phpush bench`, and the keyword arguments of the
+/// Python `phpush.solve` and `phpush.bench` (deserialized, so an unknown
+/// one is an error naming it). [`RunOptions::default`] holds every default
+/// once; [`RunOptions::validate`] checks them, with messages that name the
+/// flag.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(default, deny_unknown_fields)]
 #[cfg_attr(feature = "cli", derive(clap::Args))]
 pub struct RunOptions {
     /// Simulator the planner uses: auto picks the GPU on a hardware adapter,
@@ -20,39 +27,39 @@ pub struct RunOptions {
     #[cfg_attr(feature = "cli", arg(long, value_enum, default_value = "auto"))]
     pub backend: BackendChoice,
     /// Planning budget per scene and planner (s).
-    #[cfg_attr(feature = "cli", arg(long, default_value_t = 300.0))]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().time_limit))]
     pub time_limit: f64,
     /// Most search nodes per solve.
-    #[cfg_attr(feature = "cli", arg(long, default_value_t = Budget::default().max_nodes))]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().max_nodes))]
     pub max_nodes: usize,
     /// Most pushes per plan.
-    #[cfg_attr(feature = "cli", arg(long, default_value_t = Budget::default().max_depth))]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().max_depth))]
     pub max_depth: usize,
     /// Seed of the sampling planners (grtc, random), of the particles of
     /// rphia, rphis and phim, and of the trials' noise.
-    #[cfg_attr(feature = "cli", arg(long, default_value_t = 0))]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().seed))]
     pub seed: u64,
     /// Pose noise σ_p of the trials: std. dev. of every cylinder's x and y
     /// in the true world (m); the planner sees the nominal poses.
-    #[cfg_attr(feature = "cli", arg(long, default_value_t = 0.0))]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().pose_noise))]
     pub pose_noise: f64,
     /// Actuation noise σ_a of the trials: std. dev. of every executed arm
     /// waypoint inside the shelf (m).
-    #[cfg_attr(feature = "cli", arg(long, default_value_t = 0.0))]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().actuation_noise))]
     pub actuation_noise: f64,
     /// Executions of each plan under the noise, each in its own seeded world
     /// (run when there is noise or --closed-loop; the nominal execution is
     /// always run as well).
-    #[cfg_attr(feature = "cli", arg(long, default_value_t = TrialSettings::default().trials))]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().trials))]
     pub trials: usize,
     /// Particles per belief of the robust planners (rphia, rphis): each
     /// candidate push is simulated on every one; phim replays its best
     /// plans on as many worlds.
-    #[cfg_attr(feature = "cli", arg(long, default_value_t = PlanSettings::default().particles))]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().particles))]
     pub particles: usize,
     /// Share of their particles the robust planners must bring to the goal,
     /// in (0, 1].
-    #[cfg_attr(feature = "cli", arg(long, default_value_t = PlanSettings::default().confidence))]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().confidence))]
     pub confidence: f64,
     /// Run the trials as a robot does: execute one push, observe the world
     /// through fresh pose noise, replan from the observation with the same
@@ -60,12 +67,12 @@ pub struct RunOptions {
     #[cfg_attr(feature = "cli", arg(long))]
     pub closed_loop: bool,
     /// A push or an episode that moves the target further than this fails (m).
-    #[cfg_attr(feature = "cli", arg(long, default_value_t = 0.05))]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().max_target_shift))]
     pub max_target_shift: f64,
     /// How far beyond Π(X)'s edge (m) the improved planners (phia+, phis+,
     /// rphia, rphis, phim) aim to push what they clear; where no plan gets that
     /// far they take one that meets the rule. 0 plans to the rule itself.
-    #[cfg_attr(feature = "cli", arg(long, default_value_t = PlanSettings::default().clearance))]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().clearance))]
     pub clearance: f64,
     /// Physics that judges the executed plan: 3d (rapier3d, the reference:
     /// cylinders that can topple and fall, a force-limited arm) or 2d
@@ -74,7 +81,7 @@ pub struct RunOptions {
     pub evaluator: EvaluatorChoice,
     /// PHIM's leaves per iteration, selected apart by virtual loss (0: 8 on
     /// the CPU, 64 on the GPU).
-    #[cfg_attr(feature = "cli", arg(long, default_value_t = 0))]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().batch))]
     pub batch: usize,
     /// Let rapier2d's discs spin, slowed by the floor's friction torque
     /// (planning on the CPU backend and the 2D verdict). Off by default, a
@@ -84,13 +91,13 @@ pub struct RunOptions {
     pub disc_spin: bool,
     /// The 3D evaluator's time step (s), to check that a verdict has
     /// converged in the step (docs/physics.md, "The step").
-    #[cfg_attr(feature = "cli", arg(long, default_value_t = PhysicsParams::default().eval_dt))]
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().eval_dt))]
     pub eval_dt: f64,
 }
 
 impl RunOptions {
-    /// The run's settings from the flags; bad numbers are usage errors.
-    pub fn run_settings(&self) -> Result<RunSettings> {
+    /// Checks every option; a bad one is a usage error that names its flag.
+    pub fn validate(&self) -> Result<()> {
         let ok = |name: &str, v: f64| {
             if v.is_finite() && v >= 0.0 {
                 Ok(v)
@@ -106,7 +113,8 @@ impl RunOptions {
                 "--time-limit must be at most {MAX_TIME_LIMIT} s (a year), got {time}"
             )));
         }
-        let trials = self.trial_settings(ok("max-target-shift", self.max_target_shift)?)?;
+        ok("max-target-shift", self.max_target_shift)?;
+        self.trial_settings()?;
         if self.particles == 0 || self.particles > MAX_PARTICLES {
             return Err(Error::Input(format!(
                 "--particles must be between 1 and {MAX_PARTICLES}, got {}",
@@ -125,6 +133,15 @@ impl RunOptions {
                 self.batch
             )));
         }
+        clearance(self.clearance)?;
+        self.physics()?;
+        Ok(())
+    }
+
+    /// The run's settings from the options, once [`RunOptions::validate`]
+    /// passes.
+    pub fn run_settings(&self) -> Result<RunSettings> {
+        self.validate()?;
         let plan = PlanSettings {
             phim: PhimParams {
                 batch: self.batch,
@@ -133,17 +150,22 @@ impl RunOptions {
             particles: self.particles,
             confidence: self.confidence,
             budget: Budget {
-                time: Duration::from_secs_f64(time),
+                time: Duration::from_secs_f64(self.time_limit),
                 max_nodes: self.max_nodes,
                 max_depth: self.max_depth,
             },
-            clearance: clearance(self.clearance)?,
+            clearance: self.clearance,
             seed: self.seed,
             ..PlanSettings::default()
         };
         Ok(RunSettings {
             physics: self.physics()?,
-            ..RunSettings::new(plan, trials, self.closed_loop, self.evaluator)
+            ..RunSettings::new(
+                plan,
+                self.trial_settings()?,
+                self.closed_loop,
+                self.evaluator,
+            )
         })
     }
 
@@ -164,7 +186,7 @@ impl RunOptions {
         })
     }
 
-    fn trial_settings(&self, max_target_shift: f64) -> Result<TrialSettings> {
+    fn trial_settings(&self) -> Result<TrialSettings> {
         let noise = Uncertainty::new(self.pose_noise, self.actuation_noise)
             .map_err(|e| Error::Input(format!("--pose-noise/--actuation-noise: {e}")))?;
         if self.trials == 0 {
@@ -179,7 +201,9 @@ impl RunOptions {
         Ok(TrialSettings {
             trials: self.trials,
             noise,
-            max_target_shift,
+            rules: Rules {
+                max_target_shift: self.max_target_shift,
+            },
         })
     }
 }
@@ -189,21 +213,21 @@ impl Default for RunOptions {
         let plan = PlanSettings::default();
         RunOptions {
             backend: BackendChoice::Auto,
-            time_limit: 300.0,
+            time_limit: plan.budget.time.as_secs_f64(),
             max_nodes: plan.budget.max_nodes,
             max_depth: plan.budget.max_depth,
-            seed: 0,
-            pose_noise: 0.0,
-            actuation_noise: 0.0,
+            seed: plan.seed,
+            pose_noise: plan.uncertainty.pose,
+            actuation_noise: plan.uncertainty.actuation,
             trials: TrialSettings::default().trials,
             particles: plan.particles,
             confidence: plan.confidence,
             closed_loop: false,
-            max_target_shift: 0.05,
+            max_target_shift: Rules::default().max_target_shift,
             clearance: plan.clearance,
-            evaluator: EvaluatorChoice::ThreeD,
-            batch: 0,
-            disc_spin: false,
+            evaluator: EvaluatorChoice::default(),
+            batch: plan.phim.batch,
+            disc_spin: PhysicsParams::default().disc_spin,
             eval_dt: PhysicsParams::default().eval_dt,
         }
     }

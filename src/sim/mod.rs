@@ -272,7 +272,8 @@ impl Evaluator for Rapier3dSim {
 }
 
 /// Which evaluator judges executed plans.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(try_from = "String")]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum EvaluatorChoice {
     /// rapier2d, the planners' own CPU physics.
@@ -309,6 +310,26 @@ impl EvaluatorChoice {
             EvaluatorChoice::TwoD => "2d",
             EvaluatorChoice::ThreeD => "3d",
         }
+    }
+}
+
+impl std::str::FromStr for EvaluatorChoice {
+    type Err = String;
+
+    fn from_str(s: &str) -> std::result::Result<Self, String> {
+        match s {
+            "3d" => Ok(EvaluatorChoice::ThreeD),
+            "2d" => Ok(EvaluatorChoice::TwoD),
+            _ => Err(format!("--evaluator must be 3d or 2d, got {s:?}")),
+        }
+    }
+}
+
+impl TryFrom<String> for EvaluatorChoice {
+    type Error = String;
+
+    fn try_from(s: String) -> std::result::Result<Self, String> {
+        s.parse()
     }
 }
 

@@ -6,7 +6,7 @@ use super::*;
 /// The least arm path from a point to any goal below the root. The rest of
 /// the path ends at the grasp point, one radius short of the target, with
 /// the straight reach from outside the shelf (x = [`outside_x`]). A push
-/// that moves the target more than [`PlanSettings::max_target_shift`]
+/// that moves the target more than [`crate::rules::Rules::max_target_shift`]
 /// from the scene's pose breaks a rule, and a particle that nothing moved
 /// keeps its drawn pose, so no nominal (a mean of particles) has its
 /// target further from the scene's. Once a search has a goal, a push whose
@@ -25,7 +25,7 @@ pub(super) struct ReachFloor {
 impl ReachFloor {
     pub(super) fn new(scene: &Scene, settings: &PlanSettings, root: &Belief) -> Self {
         let target = scene.config().target;
-        let shift = settings.max_target_shift;
+        let shift = settings.rules.max_target_shift;
         let drawn = root.alive.iter().map(|c| c.target);
         let nearest_x = drawn.clone().map(|t| t.x).fold(target.x - shift, f64::min);
         let furthest = drawn.map(|t| t.distance(target)).fold(shift, f64::max);
