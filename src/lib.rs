@@ -1,9 +1,9 @@
 //! phpush: persistent-homology push planning for reaching through shelf clutter.
 //!
 //! The pipeline follows Vieira et al., ICRA 2022: the path region Π(X)
-//! ([`region`], Algorithm 1), the H0 persistence of the obstacles in it
-//! ([`topology`]), the circumscribed rectangle of the closest cluster and the
-//! sweep that pushes it ([`push`], Algorithms 2 and 3).
+//! ([`geometry::region`], Algorithm 1), the H0 persistence of the obstacles
+//! in it ([`topology`]), the circumscribed rectangle of the closest cluster
+//! and the sweep that pushes it ([`geometry::push`], Algorithms 2 and 3).
 //!
 //! Planning a scene and judging the plan on the 3D reference physics:
 //!
@@ -40,16 +40,13 @@ pub mod bench;
 pub mod error;
 pub mod execute;
 pub mod export;
-pub mod frame;
 pub mod generate;
+pub mod geometry;
 pub mod hash;
 pub mod log;
 pub mod plan_file;
 pub mod planner;
 pub mod points;
-pub mod push;
-pub mod reach;
-pub mod region;
 #[cfg(feature = "render")]
 pub mod render;
 pub mod report;
@@ -58,6 +55,7 @@ pub mod scene;
 pub mod sim;
 pub mod topology;
 pub mod uncertainty;
-pub mod walls;
 
 pub use error::{Error, Result};
+// The geometry's modules where they have always been found.
+pub use geometry::{frame, push, reach, region, walls};

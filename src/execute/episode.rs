@@ -3,9 +3,8 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 use super::{ExecuteParams, Execution};
+use crate::geometry::Corridor;
 use crate::planner::Action;
-use crate::reach::{reach_is_clear, reach_path};
-use crate::region::path_region;
 use crate::rules::Failure;
 use crate::scene::{Config, Scene};
 use crate::sim::{Evaluator, Job, Outcome, polyline_length};
@@ -82,18 +81,11 @@ impl<'a> Run<'a> {
     /// As [`Run::finish`], for a closed loop that replanned `replans` times.
     pub fn finish_with(mut self, replans: usize) -> Execution {
         let (scene, cfg) = (self.scene, &self.truth);
-        let reach = reach_path(scene, cfg);
+        let corridor = Corridor::new(scene, cfg);
+        let reach = corridor.reach;
         self.length += self.at.distance(reach[0]) + polyline_length(&reach);
         if self.failure.is_none() {
-            self.failure = if !path_region(scene, cfg).obstacles.is_empty() {
-                Some(Failure::RegionNotEmpty)
-            } else if !reach_is_clear(scene, cfg) {
-                Some(Failure::ReachCollides)
-            } else if cfg.target.distance(self.start_target) > self.params.rules.max_target_shift {
-                Some(Failure::TargetMoved)
-            } else {
-                None
-            };
+            self.failure = corridor.verdict(self.start_target, &self.params.rules);
         }
         Execution {
             success: self.failure.is_none(),
