@@ -536,7 +536,10 @@ fn phis_on_the_gpu_keeps_its_time_limit() {
             max_depth: 40,
         },
         uncertainty: phpush::uncertainty::Uncertainty::new(0.005, 0.005).unwrap(),
-        particles: 2,
+        robust: phpush::planner::RobustParams {
+            particles: 2,
+            ..Default::default()
+        },
         ..PlanSettings::default()
     };
     // Robust PHIS, whose layers are the largest: phis+ now stops soon

@@ -107,9 +107,9 @@ fn a_fixed_seed_and_batch_give_the_same_plan_and_noise_gives_a_probability() {
     let phim = planner_by_name("phim").unwrap();
     let mut settings = PlanSettings {
         uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
-        particles: 8,
         ..PlanSettings::default()
     };
+    settings.robust.particles = 8;
     settings.phim.batch = 4;
     settings.phim.iterations = 12;
     settings.phim.patience = 3;

@@ -42,10 +42,8 @@ fn without_noise_one_particle_is_the_plus_search() {
     let scenes: Vec<&Scene> = common::shared_suite().iter().step_by(9).collect();
     assert!(scenes.len() >= 13);
     for k in [1, 16] {
-        let settings = PlanSettings {
-            particles: k,
-            ..PlanSettings::default()
-        };
+        let mut settings = PlanSettings::default();
+        settings.robust.particles = k;
         // K = 16 on every other one of them: it takes the same path.
         let some: Vec<&Scene> = scenes
             .iter()
@@ -77,11 +75,12 @@ fn without_noise_one_particle_is_the_plus_search() {
 }
 
 fn noisy(k: usize) -> PlanSettings {
-    PlanSettings {
+    let mut settings = PlanSettings {
         uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
-        particles: k,
         ..PlanSettings::default()
-    }
+    };
+    settings.robust.particles = k;
+    settings
 }
 
 fn scene(name: &str) -> Scene {

@@ -242,14 +242,14 @@ impl Model {
             particles: if s.uncertainty.is_exact() {
                 1
             } else {
-                s.particles.max(1)
+                s.robust.particles.max(1)
             },
             noise: s.uncertainty,
-            confidence: s.confidence,
+            confidence: s.robust.confidence,
             beam: if s.uncertainty.is_exact() {
                 usize::MAX
             } else {
-                s.beam.max(1)
+                s.robust.beam.max(1)
             },
             clearance: s.clearance,
             margins_for: s.uncertainty,
@@ -282,6 +282,29 @@ pub(crate) enum Exact {
     Alive(Config),
     /// A push broke a rule there.
     Failed,
+}
+
+/// Tunables of the robust planners (`rphia`, `rphis`), which PHIM's
+/// validation shares, with their defaults.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct RobustParams {
+    /// Particles per belief (K).
+    pub particles: usize,
+    /// Share of particles a robust plan must bring to the goal, in (0, 1].
+    pub confidence: f64,
+    /// Most nodes of a layer `rphis` expands, the likeliest first: each
+    /// costs a batch of candidates × particles.
+    pub beam: usize,
+}
+
+impl Default for RobustParams {
+    fn default() -> Self {
+        RobustParams {
+            particles: 16,
+            confidence: 0.9,
+            beam: 4,
+        }
+    }
 }
 
 /// The seeds of a planner's own draws: the Particles stream, never the
@@ -512,7 +535,10 @@ mod tests {
         let an = Analysis::new(&s, &c, &TopologyParams::default());
         let told = PlanSettings {
             uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
-            particles: 4,
+            robust: RobustParams {
+                particles: 4,
+                ..RobustParams::default()
+            },
             ..PlanSettings::default()
         };
         let seeds = particle_seeds(&s, &told, "rphis");

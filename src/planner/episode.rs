@@ -23,7 +23,7 @@ impl EpisodeState for Config {
 /// share of its particles at the goal meets the confidence.
 impl EpisodeState for Belief {
     fn at_goal(&self, scene: &Scene, settings: &PlanSettings, clearance: f64) -> bool {
-        self.exact_at_goal(scene) && self.goal_share(scene, clearance) >= settings.confidence
+        self.exact_at_goal(scene) && self.goal_share(scene, clearance) >= settings.robust.confidence
     }
 }
 

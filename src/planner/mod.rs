@@ -22,6 +22,7 @@ mod spec;
 mod transition;
 
 pub use action::{Action, Primitive};
+pub use belief::RobustParams;
 pub use greedy::{Greedy, GreedyRule};
 pub use grtc::Grtc;
 pub use phim::{EdgeStats, EndState, PhimParams, PhimSearch, puct, reward};
@@ -86,13 +87,9 @@ pub struct PlanSettings {
     /// The noise the robust planners (`rphia`, `rphis`) plan against: the
     /// same model execution trials draw from.
     pub uncertainty: Uncertainty,
-    /// Particles per belief of the robust planners (K).
-    pub particles: usize,
-    /// Share of particles a robust plan must bring to the goal, in (0, 1].
-    pub confidence: f64,
-    /// Most nodes of a layer `rphis` expands, the likeliest first: each
-    /// costs a batch of candidates × particles.
-    pub beam: usize,
+    /// The robust planners' tunables (`rphia`, `rphis`, and PHIM's
+    /// validation).
+    pub robust: RobustParams,
     /// How far beyond Π(X)'s edge (m) the improved planners (`phia+`,
     /// `phis+`, `rphia`, `rphis`) push the obstacles they clear before they
     /// call a configuration a goal; where no plan reaches that, they take
@@ -110,9 +107,7 @@ impl Default for PlanSettings {
             rules: Rules::default(),
             seed: 0,
             uncertainty: Uncertainty::default(),
-            particles: 16,
-            confidence: 0.9,
-            beam: 4,
+            robust: RobustParams::default(),
             clearance: 0.01,
             phim: PhimParams::default(),
         }

@@ -18,7 +18,7 @@ use crate::uncertainty::{NoiseSeeds, Stream};
 /// candidate on every alive particle with its own actuation noise (in two
 /// batches: the first particle, then the rest for the candidates that broke
 /// no rule on it), and takes, among the candidates that keep at least
-/// [`PlanSettings::confidence`] of the particles alive, the one that leaves
+/// [`crate::planner::RobustParams::confidence`] of the particles alive, the one that leaves
 /// the fewest obstacles in Π(X) on average; when none keeps that many, the
 /// one that keeps the most, never one that breaks a rule in the scene's own
 /// poses pushed without noise (simulated beside the particles) over one

@@ -323,7 +323,10 @@ mod tests {
     ) -> Option<(Vec<Action>, Rating)> {
         let settings = PlanSettings {
             uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
-            particles: 4,
+            robust: crate::planner::RobustParams {
+                particles: 4,
+                ..Default::default()
+            },
             ..PlanSettings::default()
         };
         let model = Model::robust(&settings);

@@ -5,7 +5,7 @@ use serde::Deserialize;
 use crate::backend::BackendChoice;
 use crate::error::{Error, Result};
 use crate::execute::TrialSettings;
-use crate::planner::{Budget, PhimParams, PlanSettings};
+use crate::planner::{Budget, PhimParams, PlanSettings, RobustParams};
 use crate::rules::Rules;
 use crate::sim::{EvaluatorChoice, PhysicsParams};
 use crate::uncertainty::Uncertainty;
@@ -147,8 +147,11 @@ impl RunOptions {
                 batch: self.batch,
                 ..PhimParams::default()
             },
-            particles: self.particles,
-            confidence: self.confidence,
+            robust: RobustParams {
+                particles: self.particles,
+                confidence: self.confidence,
+                ..RobustParams::default()
+            },
             budget: Budget {
                 time: Duration::from_secs_f64(self.time_limit),
                 max_nodes: self.max_nodes,
@@ -220,8 +223,8 @@ impl Default for RunOptions {
             pose_noise: plan.uncertainty.pose,
             actuation_noise: plan.uncertainty.actuation,
             trials: TrialSettings::default().trials,
-            particles: plan.particles,
-            confidence: plan.confidence,
+            particles: plan.robust.particles,
+            confidence: plan.robust.confidence,
             closed_loop: false,
             max_target_shift: Rules::default().max_target_shift,
             clearance: plan.clearance,

@@ -61,7 +61,7 @@ pub(super) fn replayed(search: &mut PhimSearch, pushes: usize, off: f64) -> Vec<
         cost: pushes as f64,
     });
     let plan = search.found.len() - 1;
-    (0..search.settings.particles)
+    (0..search.settings.robust.particles)
         .map(|j| Check {
             plan,
             state: end.clone(),

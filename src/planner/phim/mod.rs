@@ -166,7 +166,7 @@ enum Phase {
 /// from a noisy copy of its parent, with actuation noise), so a node's value
 /// estimates its chance of success; the best plans found, and their
 /// variants with one push left out ([`PhimParams::shorten`]), are then
-/// replayed on [`PlanSettings::particles`] worlds each, the nominal one
+/// replayed on [`crate::planner::RobustParams::particles`] worlds each, the nominal one
 /// first, and the likeliest that works in the nominal world is returned (the
 /// fewest pushes within [`PhimParams::fewer_pushes_within`] particles of
 /// it), with its probability. A

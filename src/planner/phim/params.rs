@@ -43,7 +43,7 @@ pub struct PhimParams {
     /// tree on the same simulator batches): where the tree finds no plan
     /// as likely as that one, PHIM returns it.
     pub seed_with_phis: bool,
-    /// How many particles' worth of share (of [`crate::planner::PlanSettings::particles`])
+    /// How many particles' worth of share (of [`crate::planner::RobustParams::particles`])
     /// a plan with fewer pushes may fall short of the likeliest validated
     /// plan and still be chosen over it: a plan that needs more pushes must
     /// be clearly more robust to be worth them.

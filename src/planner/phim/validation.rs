@@ -34,7 +34,7 @@ impl PhimSearch<'_> {
                 plans.push((v, p));
             }
         }
-        let k = self.settings.particles.max(1);
+        let k = self.settings.robust.particles.max(1);
         let root = self.scene.config();
         let mut checks = Vec::new();
         for &(plan, draws) in &plans {
@@ -215,7 +215,7 @@ impl PhimSearch<'_> {
             ok as f64 / s.particles as f64 * survival[&p]
         };
         let top = share.keys().map(|&p| rate(p)).fold(0.0, f64::max);
-        let particle = 1.0 / self.settings.particles.max(1) as f64;
+        let particle = 1.0 / self.settings.robust.particles.max(1) as f64;
         let pushes = |p: usize| self.found[p].actions.len();
         // The fewest pushes among the plans within `fewer_pushes_within`
         // particles of the likeliest: a longer plan must be clearly more

@@ -81,10 +81,8 @@ mod tests {
     #[test]
     fn the_beam_takes_one_of_each_push_before_a_second_copy_of_any() {
         let s = toy_scene([0.5, 0.3], &[[0.2, 0.32], [0.3, 0.2]]);
-        let settings = PlanSettings {
-            particles: 2,
-            ..noisy()
-        };
+        let mut settings = noisy();
+        settings.robust.particles = 2;
         let mut search = PhisSearch::robust(&s, settings);
         let c = s.config();
         let an = Analysis::new(&s, &c, &TopologyParams::default());

@@ -112,11 +112,11 @@ struct Found {
 /// least the reach from outside the shelf) costs as much is not simulated.
 ///
 /// Robust PHIS (`rphis`) searches the same tree over beliefs: every node
-/// holds K particles ([`PlanSettings::particles`]) drawn from
+/// holds K particles ([`crate::planner::RobustParams::particles`]) drawn from
 /// [`PlanSettings::uncertainty`], each candidate push is simulated on every
 /// particle with its own actuation noise, and a node is a goal when the
 /// share of particles with an empty Π(X) and a clear reach reaches
-/// [`PlanSettings::confidence`]. A candidate is first simulated on one
+/// [`crate::planner::RobustParams::confidence`]. A candidate is first simulated on one
 /// particle, and if it broke no rule there on the rest, in up to four
 /// rounds, the cheapest first, so that a goal found in one
 /// round spares the later rounds the pushes it beats. Beside the particles it pushes the scene's
