@@ -69,7 +69,7 @@ fn waypoints_follow_the_design_layout() {
 
 #[test]
 fn a_lane_margin_moves_only_the_insertion_lane_away_from_the_group() {
-    use phpush::push::{Margins, paper_reach, short_sweep, sweep_at_depth};
+    use phpush::push::{Margins, SweepAt, paper_reach};
     // The scene of the layout test: the paper lane is at y = 0.245, 5 mm
     // below the cylinder's edge band; a 1 cm lane margin puts it at 0.235
     // and leaves every other waypoint where it was, for each primitive.
@@ -81,15 +81,18 @@ fn a_lane_margin_moves_only_the_insertion_lane_away_from_the_group() {
         lane: 0.01,
         ..Margins::default()
     };
+    let at = |m| SweepAt {
+        scene: &s,
+        region: &region,
+        rect: &p.rect,
+        dir: p.direction,
+        reach,
+        m,
+    };
+    let (paper, wider) = (at(Margins::default()), at(wide));
     let pairs = [
-        (
-            sweep_at_depth(&s, &region, &p.rect, p.direction, reach, Margins::default()),
-            sweep_at_depth(&s, &region, &p.rect, p.direction, reach, wide),
-        ),
-        (
-            short_sweep(&s, &region, &p.rect, p.direction, reach, Margins::default()).unwrap(),
-            short_sweep(&s, &region, &p.rect, p.direction, reach, wide).unwrap(),
-        ),
+        (paper.full(), wider.full()),
+        (paper.short().unwrap(), wider.short().unwrap()),
     ];
     for (paper, copy) in pairs {
         assert!((paper[1].y - 0.245).abs() < 1e-12, "{paper:?}");

@@ -26,7 +26,7 @@ pub struct Args {
         value_delimiter = ',',
         default_values_t = default_planners().map(str::to_string),
         help = format!(
-            "Comma-separated planners, of {}; {} plan many worlds at a time and run only when named",
+            "Comma-separated planners, of {}; {} run only when named (the robust planners and phim plan many worlds at a time)",
             planner_names().collect::<Vec<_>>().join(", "),
             PLANNERS.iter().filter(|p| !p.default).map(|p| p.name).collect::<Vec<_>>().join(", "),
         )

@@ -111,8 +111,15 @@ pub fn cluster_push(
 /// The sweep of docs/design.md: sideways to the lane outside the shelf, insert, sweep
 /// across until the trailing edge clears Π(X) by r, retract.
 pub fn sweep(scene: &Scene, region: &PathRegion, rect: &Rect, dir: Direction) -> Vec<DVec2> {
-    let reach = paper_reach(scene, region, rect);
-    sweep_at_depth(scene, region, rect, dir, reach, Margins::default())
+    SweepAt {
+        scene,
+        region,
+        rect,
+        dir,
+        reach: paper_reach(scene, region, rect),
+        m: Margins::default(),
+    }
+    .full()
 }
 
 /// The paper's insertion depth (local x): past the rectangle by r, but the
@@ -147,100 +154,98 @@ impl Default for Margins {
     }
 }
 
-/// The same sweep with the tip inserted to local depth `reach`.
-pub fn sweep_at_depth(
-    scene: &Scene,
-    region: &PathRegion,
-    rect: &Rect,
-    dir: Direction,
-    reach: f64,
-    m: Margins,
-) -> Vec<DVec2> {
-    let past = scene.arm.radius + scene.object_radius + m.overshoot;
-    sweep_ending(scene, region, rect, dir, reach, past, (m, m.wall))
+/// A sweep of a group's rectangle towards `dir` with the tip inserted to
+/// local depth `reach`, kept off the walls and the group by `m`: the full
+/// sweep and the variants that stop it sooner.
+#[derive(Clone, Copy)]
+pub struct SweepAt<'a> {
+    /// The scene.
+    pub scene: &'a Scene,
+    /// Π(X) of the configuration pushed.
+    pub region: &'a PathRegion,
+    /// The group's rectangle in Π(X)'s frame.
+    pub rect: &'a Rect,
+    /// Which way the group is swept.
+    pub dir: Direction,
+    /// The tip's insertion depth (local x).
+    pub reach: f64,
+    /// The margins.
+    pub m: Margins,
 }
 
-/// The sweep at depth `reach` stopped as soon as the cylinders it pushes
-/// ahead of the arm are [`SHORT_MARGIN`] past Π(X)'s far edge: the arm's
-/// axis ends a + r − margin inside the band instead of r + a beyond it, so
-/// the group moves no further than it must, and is not driven into the
-/// cylinders beyond the band. `None` when that end is not past the lane.
-pub fn short_sweep(
-    scene: &Scene,
-    region: &PathRegion,
-    rect: &Rect,
-    dir: Direction,
-    reach: f64,
-    m: Margins,
-) -> Option<Vec<DVec2>> {
-    let past = SHORT_MARGIN + m.overshoot - (scene.arm.radius + scene.object_radius);
-    let w = sweep_ending(scene, region, rect, dir, reach, past, (m, m.wall));
-    let f = &region.frame;
-    let (lane, end) = (f.to_local(w[2]).y, f.to_local(w[3]).y);
-    (dir.sign() * (end - lane) > LANE_MARGIN).then_some(w)
-}
+impl SweepAt<'_> {
+    /// The sweep across until the trailing edge clears Π(X) by r.
+    pub fn full(&self) -> Vec<DVec2> {
+        let past = self.scene.arm.radius + self.scene.object_radius + self.m.overshoot;
+        self.ending(past, self.m.wall)
+    }
 
-/// The sweep at depth `reach` stopped short of the wall it heads for, so
-/// that `rows` rows of cylinders packed against that wall still clear the
-/// arm (by [`ROOM_MARGIN`]): the paper's sweep ends 1 mm off the wall, which
-/// crushes whatever it carries there. `None` when the sweep does not come
-/// that close to the wall, or when stopping short would leave the arm short
-/// of the centre line, where the carried group would stay in Π(X).
-pub fn sweep_leaving_room(
-    scene: &Scene,
-    region: &PathRegion,
-    rect: &Rect,
-    dir: Direction,
-    reach: f64,
-    rows: usize,
-    m: Margins,
-) -> Option<Vec<DVec2>> {
-    let room = m.wall + 2.0 * scene.object_radius * rows as f64 + ROOM_MARGIN;
-    let full = sweep_at_depth(scene, region, rect, dir, reach, m);
-    let past = scene.arm.radius + scene.object_radius + m.overshoot;
-    let short = sweep_ending(scene, region, rect, dir, reach, past, (m, room));
-    let f = &region.frame;
-    let (end, end_full) = (f.to_local(short[3]).y, f.to_local(full[3]).y);
-    let past_centre = dir.sign() * (end - region.centre_y()) > LANE_MARGIN;
-    (past_centre && (end - end_full).abs() > 1e-3).then_some(short)
-}
+    /// The sweep stopped as soon as the cylinders it pushes ahead of the
+    /// arm are [`SHORT_MARGIN`] past Π(X)'s far edge: the arm's axis ends
+    /// a + r − margin inside the band instead of r + a beyond it, so the
+    /// group moves no further than it must, and is not driven into the
+    /// cylinders beyond the band. `None` when that end is not past the lane.
+    pub fn short(&self) -> Option<Vec<DVec2>> {
+        let (scene, m) = (self.scene, self.m);
+        let past = SHORT_MARGIN + m.overshoot - (scene.arm.radius + scene.object_radius);
+        let w = self.ending(past, m.wall);
+        let f = &self.region.frame;
+        let (lane, end) = (f.to_local(w[2]).y, f.to_local(w[3]).y);
+        (self.dir.sign() * (end - lane) > LANE_MARGIN).then_some(w)
+    }
 
-/// The sweep whose arm axis ends `past` beyond Π(X)'s far edge (negative:
-/// inside it), its insertion lane kept `sides.0`'s wall clearance off every
-/// wall and its gap off the group, and its end `sides.1` off every wall.
-fn sweep_ending(
-    scene: &Scene,
-    region: &PathRegion,
-    rect: &Rect,
-    dir: Direction,
-    reach: f64,
-    past: f64,
-    sides: (Margins, f64),
-) -> Vec<DVec2> {
-    let (a, r) = (scene.arm.radius, scene.object_radius);
-    let s = dir.sign();
-    let (near, far) = match dir {
-        Direction::Up => (rect.min.y, region.band.max.y),
-        Direction::Down => (rect.max.y, region.band.min.y),
-    };
-    let centre = region.centre_y();
-    let lane = clamp_lateral_to(
-        scene,
-        &region.frame,
-        reach,
-        centre,
-        near - s * (a + r + LANE_MARGIN + sides.0.lane),
-        sides.0.wall,
-    );
-    let end = clamp_lateral_to(scene, &region.frame, reach, centre, far + s * past, sides.1);
-    let f = &region.frame;
-    vec![
-        outside_on_line(scene, f, centre),
-        outside_on_line(scene, f, lane),
-        f.to_world(DVec2::new(reach, lane)),
-        f.to_world(DVec2::new(reach, end)),
-        outside_on_line(scene, f, end),
-    ]
+    /// The sweep stopped short of the wall it heads for, so that `rows`
+    /// rows of cylinders packed against that wall still clear the arm (by
+    /// [`ROOM_MARGIN`]): the paper's sweep ends 1 mm off the wall, which
+    /// crushes whatever it carries there. `None` when the sweep does not
+    /// come that close to the wall, or when stopping short would leave the
+    /// arm short of the centre line, where the carried group would stay in
+    /// Π(X).
+    pub fn leaving_room(&self, rows: usize) -> Option<Vec<DVec2>> {
+        let (scene, m) = (self.scene, self.m);
+        let room = m.wall + 2.0 * scene.object_radius * rows as f64 + ROOM_MARGIN;
+        let full = self.full();
+        let past = scene.arm.radius + scene.object_radius + m.overshoot;
+        let short = self.ending(past, room);
+        let f = &self.region.frame;
+        let (end, end_full) = (f.to_local(short[3]).y, f.to_local(full[3]).y);
+        let past_centre = self.dir.sign() * (end - self.region.centre_y()) > LANE_MARGIN;
+        (past_centre && (end - end_full).abs() > 1e-3).then_some(short)
+    }
+
+    /// The sweep whose arm axis ends `past` beyond Π(X)'s far edge
+    /// (negative: inside it), its insertion lane kept the margins' wall
+    /// clearance off every wall and its gap off the group, and its end
+    /// `end_wall` off every wall.
+    fn ending(&self, past: f64, end_wall: f64) -> Vec<DVec2> {
+        let (scene, region, rect, dir, reach) =
+            (self.scene, self.region, self.rect, self.dir, self.reach);
+        let sides = (self.m, end_wall);
+        let (a, r) = (scene.arm.radius, scene.object_radius);
+        let s = dir.sign();
+        let (near, far) = match dir {
+            Direction::Up => (rect.min.y, region.band.max.y),
+            Direction::Down => (rect.max.y, region.band.min.y),
+        };
+        let centre = region.centre_y();
+        let lane = clamp_lateral_to(
+            scene,
+            &region.frame,
+            reach,
+            centre,
+            near - s * (a + r + LANE_MARGIN + sides.0.lane),
+            sides.0.wall,
+        );
+        let end = clamp_lateral_to(scene, &region.frame, reach, centre, far + s * past, sides.1);
+        let f = &region.frame;
+        vec![
+            outside_on_line(scene, f, centre),
+            outside_on_line(scene, f, lane),
+            f.to_world(DVec2::new(reach, lane)),
+            f.to_world(DVec2::new(reach, end)),
+            outside_on_line(scene, f, end),
+        ]
+    }
 }
 
 /// The point of the local line y = `v` whose shelf x is [`outside_x`].

@@ -1,8 +1,6 @@
 use crate::analysis::Analysis;
 use crate::planner::action::{Action, Primitive};
-use crate::push::{
-    Direction, Margins, cluster_push, paper_reach, short_sweep, sweep_at_depth, sweep_leaving_room,
-};
+use crate::push::{Direction, Margins, SweepAt, cluster_push, paper_reach};
 use crate::scene::{Config, Scene};
 
 /// Which pushes a planner may choose among.
@@ -61,7 +59,15 @@ fn candidates(
         for &c in &margins[1..] {
             let mut p = push.clone();
             let reach = paper_reach(scene, &analysis.region, &rect);
-            p.waypoints = sweep_at_depth(scene, &analysis.region, &rect, p.direction, reach, c);
+            p.waypoints = SweepAt {
+                scene,
+                region: &analysis.region,
+                rect: &rect,
+                dir: p.direction,
+                reach,
+                m: c,
+            }
+            .full();
             out.push(Action::from_push(p, Primitive::Sweep, heading));
         }
         for &m in margins {
@@ -95,31 +101,33 @@ fn plus_primitives(
     for dir in [Direction::Up, Direction::Down] {
         let mut p = push.clone();
         p.direction = dir;
+        let at = |reach| SweepAt {
+            scene,
+            region,
+            rect: &rect,
+            dir,
+            reach,
+            m: margins,
+        };
         let mut add = |primitive, waypoints| {
             let mut q = p.clone();
             q.waypoints = waypoints;
             out.push(Action::from_push(q, primitive, heading));
         };
         if dir != push.direction {
-            add(
-                Primitive::ReverseSweep,
-                sweep_at_depth(scene, region, &rect, dir, shallow, margins),
-            );
+            add(Primitive::ReverseSweep, at(shallow).full());
         }
-        add(
-            Primitive::DeepSweep,
-            sweep_at_depth(scene, region, &rect, dir, deep, margins),
-        );
+        add(Primitive::DeepSweep, at(deep).full());
         // Each depth again, stopped short of the wall with room for the
         // group, and stopped once the group is just out of Π(X).
         for depth in [shallow, deep] {
             let most = push.objects.len().clamp(1, 3);
             for k in std::iter::once(1).chain((most > 1).then_some(most)) {
-                if let Some(w) = sweep_leaving_room(scene, region, &rect, dir, depth, k, margins) {
+                if let Some(w) = at(depth).leaving_room(k) {
                     add(Primitive::RoomSweep, w);
                 }
             }
-            if let Some(w) = short_sweep(scene, region, &rect, dir, depth, margins) {
+            if let Some(w) = at(depth).short() {
                 add(Primitive::ShortSweep, w);
             }
         }
