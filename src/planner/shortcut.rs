@@ -18,9 +18,8 @@ const SHORTCUT_DRAWS: u64 = 1 << 48;
 
 /// How many times the search's particles a plan and its variants are
 /// replayed on. The search's answer is the best of many plans on its
-/// particles, so they overrate it (on random-090, 15 of 16 particles for a
-/// plan that fresh draws put at 11 of 16): fresh draws rate it afresh, and
-/// more of them tell apart plans a particle or two apart.
+/// particles, so they overrate it (the winner's curse): fresh draws rate
+/// it afresh, and more of them tell apart plans a particle or two apart.
 const SHORTCUT_PARTICLES: usize = 4;
 
 /// One subsequence of the plan being replayed: which of its pushes, and
