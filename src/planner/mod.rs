@@ -33,9 +33,10 @@ pub use primitives::{
 pub(crate) use rejection::note;
 pub use rejection::{Rejection, Rejections};
 pub use rphia::Rphia;
+use spec::spec;
 pub use spec::{
-    Build, PLANNERS, PlannerSpec, SearchFn, default_planners, is_lockstep, lockstep_search,
-    planner_by_name, planner_names, planner_spec,
+    Build, PlannerSpec, SearchFn, default_planners, is_lockstep, lockstep_search, planner_by_name,
+    planner_names, planner_spec,
 };
 pub use transition::{Transition, judge};
 
@@ -48,8 +49,57 @@ use crate::analysis::TopologyParams;
 use crate::error::Result;
 use crate::rules::Rules;
 use crate::scene::Scene;
-use crate::sim::{Job, Outcome, Simulator};
+use crate::sim::{BackendKind, Job, Outcome, Simulator};
 use crate::uncertainty::Uncertainty;
+
+/// Every planner, in table order: the names the CLI, the library and
+/// Python accept. Adding a planner is its `mod` line above, its row here,
+/// and its own file. The robust ones and PHIM plan many particles at a
+/// time and are asked for by name.
+pub const PLANNERS: &[PlannerSpec] = &[
+    spec(
+        "phia",
+        true,
+        Build::Planner(|| Box::new(Greedy::new(GreedyRule::MinRadius, PrimitiveSet::Paper))),
+    ),
+    spec(
+        "phis",
+        true,
+        Build::Search(|s, p, _| Box::new(PhisSearch::new(s, p, PrimitiveSet::Paper))),
+    ),
+    spec(
+        "phia+",
+        true,
+        Build::Planner(|| Box::new(Greedy::new(GreedyRule::MinRadius, PrimitiveSet::Plus))),
+    ),
+    spec(
+        "phis+",
+        true,
+        Build::Search(|s, p, _| Box::new(PhisSearch::new(s, p, PrimitiveSet::Plus))),
+    ),
+    spec("rphia", false, Build::Planner(|| Box::new(Rphia))),
+    spec(
+        "rphis",
+        false,
+        Build::Search(|s, p, _| Box::new(PhisSearch::robust(s, p))),
+    ),
+    spec(
+        "phim",
+        false,
+        Build::Search(|s, p, b| Box::new(PhimSearch::new(s, p, b == BackendKind::Gpu))),
+    ),
+    spec(
+        "ooa",
+        true,
+        Build::Planner(|| Box::new(Greedy::new(GreedyRule::OneObject, PrimitiveSet::Paper))),
+    ),
+    spec("grtc", true, Build::Planner(|| Box::new(Grtc::default()))),
+    spec(
+        "random",
+        true,
+        Build::Planner(|| Box::new(Greedy::new(GreedyRule::Random, PrimitiveSet::Paper))),
+    ),
+];
 
 /// Limits that stop a solve.
 #[derive(Clone, Copy, Debug, PartialEq)]

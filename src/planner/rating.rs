@@ -1,6 +1,10 @@
 //! How the planners rank what they found: a plan under a belief
-//! ([`Rating`], PHIS, `rphis`' shortcut and `rphia`'s), and a greedy step's
-//! outcome ([`StepRating`], PHIA+ and `rphia`).
+//! ([`Rating`], PHIS, `rphis`' shortcut and `rphia`'s), a plan found in the
+//! nominal world ([`NominalRating`], PHIM's search), and a greedy step's
+//! outcome ([`StepRating`], PHIA+ and `rphia`). PHIM's final choice among
+//! its validated plans is a rule over the set, not a pairwise ranking (the
+//! fewest pushes within a few particles of the likeliest), and stays with
+//! its validation (`phim/validation.rs`).
 
 use super::Action;
 use super::belief::{Belief, Model};
@@ -102,6 +106,28 @@ impl Rating {
         }
         let t = |r: &Rating| r.share * trust.powi(r.pushes as i32);
         (self.exact, t(self), -self.cost) > (o.exact, t(o), -o.cost)
+    }
+}
+
+/// How a plan found in the nominal world rates, as PHIM's search keeps its
+/// best: the clearance first, then the fewest pushes, then the shortest
+/// arm path.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct NominalRating {
+    /// It ends with Π(X) clear by the clearance.
+    pub clear: bool,
+    /// Its pushes.
+    pub pushes: usize,
+    /// Its arm path, the final reach left out (m).
+    pub cost: f64,
+}
+
+impl NominalRating {
+    /// The order, the best first.
+    pub fn order(&self, o: &NominalRating) -> std::cmp::Ordering {
+        (!self.clear, self.pushes)
+            .cmp(&(!o.clear, o.pushes))
+            .then(self.cost.total_cmp(&o.cost))
     }
 }
 

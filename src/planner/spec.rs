@@ -1,12 +1,8 @@
-//! The table of planners: every name the CLI, the library and Python
-//! accept, and how each is built. Adding a planner is one row here and its
-//! own file.
+//! What a row of the planner table ([`PLANNERS`], in `planner/mod.rs`
+//! beside the planners' modules) holds, and the lookups every front end
+//! goes through.
 
-use super::{
-    Greedy, GreedyRule, Grtc, Plan, PlanSettings, Planner, PrimitiveSet, Rphia, Search,
-    drive_search,
-};
-use super::{PhimSearch, PhisSearch};
+use super::{PLANNERS, Plan, PlanSettings, Planner, Search, drive_search};
 use crate::error::{Error, Result};
 use crate::scene::Scene;
 use crate::sim::{BackendKind, Simulator};
@@ -35,54 +31,8 @@ pub struct PlannerSpec {
     pub build: Build,
 }
 
-/// Every planner, in table order. The robust ones and PHIM plan many
-/// particles at a time and are asked for by name.
-pub const PLANNERS: &[PlannerSpec] = &[
-    spec(
-        "phia",
-        true,
-        Build::Planner(|| Box::new(Greedy::new(GreedyRule::MinRadius, PrimitiveSet::Paper))),
-    ),
-    spec(
-        "phis",
-        true,
-        Build::Search(|s, p, _| Box::new(PhisSearch::new(s, p, PrimitiveSet::Paper))),
-    ),
-    spec(
-        "phia+",
-        true,
-        Build::Planner(|| Box::new(Greedy::new(GreedyRule::MinRadius, PrimitiveSet::Plus))),
-    ),
-    spec(
-        "phis+",
-        true,
-        Build::Search(|s, p, _| Box::new(PhisSearch::new(s, p, PrimitiveSet::Plus))),
-    ),
-    spec("rphia", false, Build::Planner(|| Box::new(Rphia))),
-    spec(
-        "rphis",
-        false,
-        Build::Search(|s, p, _| Box::new(PhisSearch::robust(s, p))),
-    ),
-    spec(
-        "phim",
-        false,
-        Build::Search(|s, p, b| Box::new(PhimSearch::new(s, p, b == BackendKind::Gpu))),
-    ),
-    spec(
-        "ooa",
-        true,
-        Build::Planner(|| Box::new(Greedy::new(GreedyRule::OneObject, PrimitiveSet::Paper))),
-    ),
-    spec("grtc", true, Build::Planner(|| Box::new(Grtc::default()))),
-    spec(
-        "random",
-        true,
-        Build::Planner(|| Box::new(Greedy::new(GreedyRule::Random, PrimitiveSet::Paper))),
-    ),
-];
-
-const fn spec(name: &'static str, default: bool, build: Build) -> PlannerSpec {
+/// A row of [`PLANNERS`].
+pub(crate) const fn spec(name: &'static str, default: bool, build: Build) -> PlannerSpec {
     PlannerSpec {
         name,
         default,

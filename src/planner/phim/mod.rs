@@ -20,6 +20,7 @@ use glam::DVec2;
 use super::belief::{Model, particle_seeds};
 use super::phis::PhisSearch;
 use super::plans::{arm_path, leave_one_out, state_key, with_reach};
+use super::rating::NominalRating;
 use super::{
     Action, Clock, Plan, PlanSettings, PrimitiveSet, Rejections, Search, Status, Transition,
     candidate_actions, judge, note,
@@ -106,12 +107,16 @@ struct Found {
 }
 
 impl Found {
-    /// The search's ranking: the clearance first, then the fewest pushes,
-    /// then the shortest arm path.
+    fn rating(&self) -> NominalRating {
+        NominalRating {
+            clear: self.clear,
+            pushes: self.actions.len(),
+            cost: self.cost,
+        }
+    }
+
     fn rank(&self, o: &Found) -> std::cmp::Ordering {
-        (!self.clear, self.actions.len())
-            .cmp(&(!o.clear, o.actions.len()))
-            .then(self.cost.total_cmp(&o.cost))
+        self.rating().order(&o.rating())
     }
 
     fn better_than(&self, o: &Found) -> bool {
