@@ -284,29 +284,6 @@ pub(crate) enum Exact {
     Failed,
 }
 
-/// Tunables of the robust planners (`rphia`, `rphis`), which PHIM's
-/// validation shares, with their defaults.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RobustParams {
-    /// Particles per belief (K).
-    pub particles: usize,
-    /// Share of particles a robust plan must bring to the goal, in (0, 1].
-    pub confidence: f64,
-    /// Most nodes of a layer `rphis` expands, the likeliest first: each
-    /// costs a batch of candidates × particles.
-    pub beam: usize,
-}
-
-impl Default for RobustParams {
-    fn default() -> Self {
-        RobustParams {
-            particles: 16,
-            confidence: 0.9,
-            beam: 4,
-        }
-    }
-}
-
 /// The seeds of a planner's own draws: the Particles stream, never the
 /// executor's.
 pub(crate) fn particle_seeds(scene: &Scene, s: &PlanSettings, planner: &str) -> NoiseSeeds {
@@ -535,9 +512,9 @@ mod tests {
         let an = Analysis::new(&s, &c, &TopologyParams::default());
         let told = PlanSettings {
             uncertainty: Uncertainty::new(0.005, 0.005).unwrap(),
-            robust: RobustParams {
+            robust: crate::planner::RobustParams {
                 particles: 4,
-                ..RobustParams::default()
+                ..Default::default()
             },
             ..PlanSettings::default()
         };

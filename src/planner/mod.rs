@@ -16,13 +16,13 @@ mod plans;
 mod primitives;
 mod rating;
 mod rejection;
+mod robust;
 mod rphia;
 mod shortcut;
 mod spec;
 mod transition;
 
 pub use action::{Action, Primitive};
-pub use belief::RobustParams;
 pub use greedy::{Greedy, GreedyRule};
 pub use grtc::Grtc;
 pub use phim::{EdgeStats, EndState, PhimParams, PhimSearch, puct, reward};
@@ -32,6 +32,7 @@ pub use primitives::{
 };
 pub(crate) use rejection::note;
 pub use rejection::{Rejection, Rejections};
+pub use robust::RobustParams;
 pub use rphia::Rphia;
 use spec::spec;
 pub use spec::{
