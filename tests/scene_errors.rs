@@ -94,6 +94,24 @@ fn messages_name_the_file_and_the_problem() {
             "narrower than the arm's corridor",
         ),
         (with(r#""depth": 0.6"#, r#""depth": 1e300"#), "out of range"),
+        (
+            with(
+                r#""units": "m","#,
+                r#""units": "m", "arm": {"speed": 1e-300},"#,
+            ),
+            "arm.speed must be between 0.01 and 10 m/s, found 1e-300",
+        ),
+        (
+            with(r#""units": "m","#, r#""units": "m", "arm": {"speed": -1},"#),
+            "arm.speed must be between 0.01 and 10 m/s, found -1",
+        ),
+        (
+            with(
+                r#""units": "m","#,
+                r#""units": "m", "arm": {"max_force": 0},"#,
+            ),
+            "arm.max_force must be between 0.01 and 10000 N, found 0",
+        ),
         (with(r#""depth": 0.6"#, r#""depth": 1e400"#), "invalid JSON"),
         (with("[0.1, 0.1]", "[0.1]"), "obstacles[0]"),
         (

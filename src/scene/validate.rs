@@ -6,6 +6,12 @@ use super::Scene;
 pub(crate) const OVERLAP_TOL: f64 = 1e-6;
 /// Largest accepted magnitude of any length or coordinate, in metres.
 const MAX_LENGTH: f64 = 1000.0;
+/// The arm's tip speed (m/s): below 1 cm/s a plan's simulated time, and so
+/// every rollout and replay, grows without a bound a planner's time limit
+/// can stop; above 10 m/s no shelf arm moves.
+const SPEED: (f64, f64) = (0.01, 10.0);
+/// The arm's stall force (N), from a feather's touch to far past any push.
+const FORCE: (f64, f64) = (0.01, 10_000.0);
 /// Most obstacles a scene may hold. Every rollout simulates them all, so a
 /// larger scene would plan for hours; it is refused up front instead.
 pub const MAX_OBSTACLES: usize = 10_000;
@@ -26,8 +32,8 @@ pub(super) fn validate(s: &Scene) -> Check {
     positive("object_height", s.object_height)?;
     positive("arm.radius", s.arm.radius)?;
     positive("arm.gripper_width", s.arm.gripper_width)?;
-    positive("arm.speed", s.arm.speed)?;
-    positive("arm.max_force", s.arm.max_force)?;
+    within("arm.speed", s.arm.speed, SPEED, "m/s")?;
+    within("arm.max_force", s.arm.max_force, FORCE, "N")?;
     if let Some(z) = s.arm.push_height {
         positive("arm.push_height", z)?;
         if z > s.object_height {
@@ -74,6 +80,28 @@ fn positive(name: &str, v: f64) -> Check {
         ));
     }
     Ok(())
+}
+
+/// `v` within `(lo, hi)`, inclusive, in `unit`.
+fn within(name: &str, v: f64, (lo, hi): (f64, f64), unit: &str) -> Check {
+    if v.is_finite() && (lo..=hi).contains(&v) {
+        Ok(())
+    } else {
+        Err(format!(
+            "{name} must be between {lo} and {hi} {unit}, found {}",
+            readable(v)
+        ))
+    }
+}
+
+/// `v` as a person reads it: in exponent form when plain digits would run
+/// to dozens of them.
+fn readable(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&v.abs()) {
+        format!("{v}")
+    } else {
+        format!("{v:e}")
+    }
 }
 
 fn finite_point(name: &str, p: [f64; 2]) -> Check {
