@@ -118,7 +118,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     // Not `BenchSettings::default()`: its thread count would start rayon's
     // global pool before the run sizes it.
     let jobs = a.jobs.unwrap_or_else(default_jobs);
-    let mut settings = BenchSettings {
+    let settings = BenchSettings {
         planners: a.planners.clone(),
         levels: levels(&a)?,
         resume: a.resume,
@@ -133,12 +133,11 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
     let scenes = discover(&a.scenes)?;
-    let threads = settings.threads;
     // The run's pool has at least `jobs` threads; the global one is sized to
     // match, so the backend's adapter line names the threads it runs on. An
     // already started global pool keeps its size.
     let _ = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
+        .num_threads(settings.threads)
         .build_global();
     let backend = select(a.opts.backend, a.opts.physics()?)?;
     let loaded = started.elapsed();
@@ -149,7 +148,6 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         backend.info.adapter,
         backend.info.reason
     );
-    settings.threads = threads;
     let bar = Bar::new(&a.out);
     let result = phpush::bench::run(&scenes, &backend, &a.out, &settings, &bar);
     bar.bar.finish_and_clear();

@@ -25,13 +25,7 @@ impl PhisSearch<'_> {
         let share = belief.goal_share(self.scene, self.model.clearance);
         self.model
             .confident(share, wall)
-            .then(|| self.with_reach(p.cost, p.end, &belief.nominal))
-    }
-
-    /// The arm path of a plan that has come `path` to `at` and reaches
-    /// into `config` from there.
-    pub(super) fn with_reach(&self, path: f64, at: DVec2, config: &Config) -> f64 {
-        with_reach(self.scene, path, at, config)
+            .then(|| with_reach(self.scene, p.cost, p.end, &belief.nominal))
     }
 
     /// A belief can still give a better plan than the ones found: one that
@@ -60,7 +54,7 @@ impl PhisSearch<'_> {
     /// first.
     pub(super) fn goal_test(&mut self, n: usize) -> bool {
         let node = &self.nodes[n];
-        let cost = self.with_reach(node.cost, node.at, &node.belief.nominal);
+        let cost = with_reach(self.scene, node.cost, node.at, &node.belief.nominal);
         let wall = self.wall_clearance(n);
         let rating = Rating::of(
             self.scene,

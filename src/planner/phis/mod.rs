@@ -24,7 +24,7 @@ use super::{
 use crate::analysis::Analysis;
 use crate::push::Direction;
 use crate::reach::home;
-use crate::scene::{Config, Scene};
+use crate::scene::Scene;
 use crate::sim::{Job, Outcome};
 use crate::uncertainty::{NoiseSeeds, Stream};
 use crate::walls::outside_x;
