@@ -74,6 +74,13 @@ fn every_planner_in_the_table_runs_by_its_name_in_the_library_and_the_cli() {
         let line: Value = serde_json::from_slice(&o.stdout).unwrap();
         assert_eq!(line["planner"], spec.name);
     }
-    assert_eq!(planner_names().count(), PLANNERS.len());
+    let mut names: Vec<&str> = planner_names().collect();
+    names.sort_unstable();
+    names.dedup();
+    assert_eq!(
+        names.len(),
+        PLANNERS.len(),
+        "a planner name is in the table twice"
+    );
     assert!(planner_by_name("nope").is_err());
 }
