@@ -5,6 +5,9 @@
 //! Prints, folder by folder, how often the verdicts agree and how far the
 //! engines' cylinders end apart.
 //! `cargo bench --bench crosscheck -- RESULTS.jsonl ENGINE.jsonl [NAME]`
+//! With `XC_VERDICTS=FILE` it also writes one line a plan (scene, planner,
+//! our verdict, the other engine's) so two engine runs can be compared plan
+//! by plan.
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -102,6 +105,27 @@ fn physics() -> PhysicsParams {
     p
 }
 
+/// One tab-separated line a plan: scene, planner, ours, theirs (1 or 0).
+fn write_verdicts(path: &str, runs: &[plans::SavedRun], judged: &[(Execution, Execution)]) {
+    let text: String = runs
+        .iter()
+        .zip(judged)
+        .map(|(run, (ours, other))| {
+            format!(
+                "{}\t{}\t{}\t{}\n",
+                run.scene_file,
+                run.planner,
+                u8::from(ours.success),
+                u8::from(other.success)
+            )
+        })
+        .collect();
+    if let Err(e) = std::fs::write(path, text) {
+        eprintln!("{path}: {e}");
+        std::process::exit(2);
+    }
+}
+
 #[derive(Default)]
 struct Tally {
     plans: usize,
@@ -153,6 +177,9 @@ fn main() {
             (ours, execute(&run.scene, &run.actions, &recorded, &p))
         })
         .collect();
+    if let Ok(path) = std::env::var("XC_VERDICTS") {
+        write_verdicts(&path, &runs, &judged);
+    }
     let mut folders: BTreeMap<String, Tally> = BTreeMap::new();
     for (run, (ours, other)) in runs.iter().zip(&judged) {
         for key in [run.folder.clone(), "all".to_string()] {

@@ -234,11 +234,22 @@ def rollout(s, config, action, dt, window):
     }
 
 
+def jittered(config, sigma, seed):
+    """The start poses moved by a normal draw of σ each, a probe of how much
+    a plan's outcome hangs on tenths of a millimetre."""
+    if sigma <= 0:
+        return config
+    rng = np.random.default_rng(seed)
+    move = lambda p: (np.asarray(p, float) + rng.normal(0.0, sigma, 2)).tolist()
+    return {"target": move(config["target"]), "obstacles": [move(p) for p in config["obstacles"]]}
+
+
 def replay(args):
-    line, root, dt, window = args
+    line, root, dt, window, jitter = args
     r = json.loads(line)
     s = load_scene(os.path.join(root, r["scene"]))
-    config = {"target": s["target"], "obstacles": s["obstacles"]}
+    seed = sum(ord(c) for c in r["scene"] + r["planner"])
+    config = jittered({"target": s["target"], "obstacles": s["obstacles"]}, jitter, seed)
     pushes = []
     for a in r["actions"]:
         out = rollout(s, config, a, dt, window)
@@ -259,12 +270,14 @@ def main():
                    help="MuJoCo's frictional-to-normal impedance ratio (higher: less creep in static friction)")
     p.add_argument("--noslip", type=int, default=0,
                    help="MuJoCo's noslip iterations (0: off; more: friction that does not creep)")
+    p.add_argument("--jitter", type=float, default=0.0,
+                   help="move every start pose by a normal draw of this σ (m) first: how chaotic a plan is")
     p.add_argument("--jobs", type=int, default=os.cpu_count() or 1)
     a = p.parse_args()
     SOLVER.update(impratio=a.impratio, noslip=a.noslip)
     with open(a.results) as f:
         lines = [l for l in f if l.strip()]
-    work = [(l, a.root, a.dt, a.force_window) for l in lines]
+    work = [(l, a.root, a.dt, a.force_window, a.jitter) for l in lines]
     with Pool(a.jobs) as pool, open(a.out, "w") as out:
         for i, row in enumerate(pool.imap(replay, work, chunksize=1)):
             out.write(row + "\n")
