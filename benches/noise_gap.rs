@@ -20,6 +20,7 @@ use phpush::planner::{Action, PlanSettings, planner_by_name};
 use phpush::region::path_region;
 use phpush::rules::Failure;
 use phpush::scene::{Config, Scene, load_scene, scene_files};
+use phpush::sim::PhysicsDraw;
 use phpush::sim::{Evaluator, Job, Rapier3dSim, RapierSim};
 use phpush::uncertainty::{NoiseSeeds, Stream, Uncertainty};
 
@@ -147,6 +148,7 @@ fn cause(scene: &Scene, actions: &[Action], params: &ExecuteParams, e: &Executio
                     start: &before,
                     path: &path[..n],
                     heading: a.heading,
+                    physics: PhysicsDraw::NOMINAL,
                 };
                 sim.replay(&job).stalled
             };

@@ -48,7 +48,8 @@ struct Params {
     iterations: u32,
     max_step: f32,
     dispatch_x: u32,
-    arm_friction: f32,
+    // Where the arm's friction was before each job carried its own.
+    unused: u32,
     jam_depth: f32,
     jam_iterations: u32,
     // Loop iterations an invocation may run (llvmpipe's limit), 0 for no limit.
@@ -68,6 +69,8 @@ struct JobDesc {
     heading_y: f32,
     arm_len: f32,
     outside_x: f32,
+    // Cylinder–cylinder and arm–cylinder friction of this job's world.
+    friction: f32,
 }
 
 struct JobResult {
@@ -156,7 +159,7 @@ fn out_of_arm(p: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading
 // Out of the arm along the normal, then Coulomb friction: the disc's motion
 // relative to the arm since the substep began (`origin`) loses its tangential
 // part, up to friction × depth (position-based friction).
-fn pushed_by_arm(p: vec2<f32>, origin: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>) -> vec2<f32> {
+fn pushed_by_arm(p: vec2<f32>, origin: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, friction: f32) -> vec2<f32> {
     let out = out_of_arm(p, tail, tip, reach, heading);
     let depth = length(out - p);
     if (depth == 0.0) {
@@ -169,7 +172,7 @@ fn pushed_by_arm(p: vec2<f32>, origin: vec2<f32>, tail: vec2<f32>, tip: vec2<f32
     if (tl <= 1e-9) {
         return out;
     }
-    return out - t * (min(params.arm_friction * depth, tl) / tl);
+    return out - t * (min(friction * depth, tl) / tl);
 }
 
 // Keeps a disc inside the S, N and back walls; past the open edge there are none.
@@ -260,7 +263,7 @@ fn partner(i: u32, t: u32, full: bool, word: ptr<function, u32>) -> u32 {
 // The Jacobi correction of disc i: half of every overlap, away from the
 // other disc, and half of the pair's tangential slip this substep, up to
 // friction × depth.
-fn correction(i: u32, n: u32, r: f32) -> vec2<f32> {
+fn correction(i: u32, n: u32, r: f32, friction: f32) -> vec2<f32> {
     let p = pos[i];
     // llvmpipe loads workgroup memory one lane at a time, so each value is
     // loaded once.
@@ -286,7 +289,7 @@ fn correction(i: u32, n: u32, r: f32) -> vec2<f32> {
                 let slip = rel - nrm * dot(rel, nrm);
                 let sl = length(slip);
                 if (sl > 1e-9) {
-                    c -= slip * (0.5 * min(params.arm_friction * depth / sl, 1.0));
+                    c -= slip * (0.5 * min(friction * depth / sl, 1.0));
                 }
             } else if (i < q) {
                 c += vec2<f32>(0.0, -r);
@@ -308,7 +311,7 @@ fn left_anchor(i: u32, p: vec2<f32>) -> bool {
 // moved past the relaxation's tolerance; y: 1 if it left its anchor.
 fn apply(i: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, job: JobDesc) -> vec2<u32> {
     let old = pos[i];
-    let p = inside_walls(pushed_by_arm(old + corr[i], start[i], tail, tip, reach, heading, motion), job);
+    let p = inside_walls(pushed_by_arm(old + corr[i], start[i], tail, tip, reach, heading, motion, job.friction), job);
     pos[i] = p;
     return vec2<u32>(u32(length(p - old) > RELAX_TOL), u32(left_anchor(i, p)));
 }
@@ -462,7 +465,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             var gap = bitcast<f32>(FAR_BITS);
             for (var i = lid; i < n; i += WG) {
                 start[i] = pos[i];
-                let p = inside_walls(pushed_by_arm(pos[i], pos[i], tail, tip, reach, heading, motion), job);
+                let p = inside_walls(pushed_by_arm(pos[i], pos[i], tail, tip, reach, heading, motion, job.friction), job);
                 if (any(p != pos[i])) {
                     moved = true;
                     away = away || left_anchor(i, p);
@@ -522,7 +525,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 }
                 loops += pass_base + pair_loops(per_lane, len);
                 for (var i = lid; i < n; i += WG) {
-                    corr[i] = correction(i, n, r);
+                    corr[i] = correction(i, n, r, job.friction);
                 }
                 workgroupBarrier();
                 var relaxed = 0u;

@@ -1,18 +1,21 @@
 //! The uncertainty model (docs/design.md, "Uncertainty"), shared by execution
 //! trials, closed-loop observation and the robust planners' particles.
 //!
-//! The planner sees the nominal poses; the world is nominal + pose noise, and
-//! every in-shelf arm waypoint is off by actuation noise. Every draw comes
+//! The planner sees the nominal poses; the world is nominal + pose noise,
+//! every in-shelf arm waypoint is off by actuation noise, and under model
+//! noise each world draws its own physics ([`PhysicsDraw`]). Every draw comes
 //! from a seed made by [`NoiseSeeds`], so a shard, a resume or another
 //! thread count draws the same noise.
 
 use glam::DVec2;
+use rand::Rng;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
 
 use crate::error::{Error, Result};
 use crate::scene::{Config, Scene};
+use crate::sim::PhysicsDraw;
 
 /// Draws of a disc that overlaps a wall or another disc before it is left at
 /// its nominal pose.
@@ -20,16 +23,25 @@ pub const MAX_REDRAWS: usize = 100;
 /// Largest accepted standard deviation (m): far beyond any camera or arm,
 /// and it keeps perturbed waypoints near the shelf, so a path stays short.
 pub const MAX_SIGMA: f64 = 0.1;
+/// Largest accepted model noise F: masses and frictions then range over
+/// ×[0.5, 1.5], and the push height over the middle half of the cylinder.
+pub const MAX_MODEL_NOISE: f64 = 0.5;
 /// Discs closer than 2r by more than this overlap (as in scene validation).
 const OVERLAP_TOL: f64 = 1e-6;
 
-/// Pose and actuation noise, as standard deviations of x and y (m).
+/// Pose and actuation noise, as standard deviations of x and y (m), and
+/// model noise, as a relative spread of the physics.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Uncertainty {
     /// σ_p: every cylinder's x and y, target included.
     pub pose: f64,
     /// σ_a: every arm waypoint inside the shelf (x > 0).
     pub actuation: f64,
+    /// F: each world's floor friction, contact friction and cylinder mass
+    /// are the nominal times a uniform draw in [1 − F, 1 + F], and its push
+    /// height the nominal ± a uniform draw up to F·H/2 (docs/physics.md,
+    /// "Noise").
+    pub model: f64,
 }
 
 impl Uncertainty {
@@ -42,12 +54,43 @@ impl Uncertainty {
                 )));
             }
         }
-        Ok(Uncertainty { pose, actuation })
+        Ok(Uncertainty {
+            pose,
+            actuation,
+            model: 0.0,
+        })
     }
 
-    /// Both deviations are zero: every draw is the nominal.
+    /// This model with model noise `f`, checked: finite, ≥ 0 and ≤
+    /// [`MAX_MODEL_NOISE`].
+    pub fn with_model(self, f: f64) -> Result<Self> {
+        if !(f.is_finite() && (0.0..=MAX_MODEL_NOISE).contains(&f)) {
+            return Err(Error::Input(format!(
+                "model noise must be a relative spread between 0 and {MAX_MODEL_NOISE}, got {f}"
+            )));
+        }
+        Ok(Uncertainty { model: f, ..self })
+    }
+
+    /// Every noise is zero: every draw is the nominal.
     pub fn is_exact(&self) -> bool {
-        self.pose == 0.0 && self.actuation == 0.0
+        self.pose == 0.0 && self.actuation == 0.0 && self.model == 0.0
+    }
+
+    /// One world's physics for `scene`: nominal without model noise (and
+    /// then `rng` is not touched, so the other draws stay as they were).
+    pub fn sample_physics(&self, scene: &Scene, rng: &mut ChaCha8Rng) -> PhysicsDraw {
+        let f = self.model;
+        if f == 0.0 {
+            return PhysicsDraw::NOMINAL;
+        }
+        let mut factor = || 1.0 + rng.random_range(-f..=f);
+        PhysicsDraw {
+            floor_friction: factor(),
+            contact_friction: factor(),
+            disc_mass: factor(),
+            push_height: (factor() - 1.0) * scene.object_height / 2.0,
+        }
     }
 
     /// A physical draw of the world around `nominal`: each disc, in scene

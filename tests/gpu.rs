@@ -7,6 +7,7 @@ use crate::common;
 
 use common::suite;
 use phpush::scene::{Scene, load_scene, scene_files};
+use phpush::sim::PhysicsDraw;
 use phpush::sim::gpu::{AdapterChoice, GpuJob, GpuParams, GpuResult, PUSH_SIM_WGSL};
 use phpush::sim::{GpuSim, Job, PhysicsParams, QuasiStaticSim, Simulator};
 
@@ -330,6 +331,7 @@ fn more_than_65535_jobs_use_a_2d_dispatch_and_keep_their_order() {
             start,
             path: &path,
             heading: DVec2::X,
+            physics: PhysicsDraw::NOMINAL,
         })
         .collect();
     let out = gpu.run(&jobs).unwrap();
@@ -689,4 +691,34 @@ fn crowded_discs_past_the_neighbour_lists_match_the_exact_copy() {
         jobs.len(),
         obstacles.len()
     );
+}
+
+#[test]
+fn a_batch_of_mixed_physics_on_the_kernel_matches_its_copy_job_by_job() {
+    let _serial = serial();
+    let Some(gpu) = gpu() else { return };
+    let frictions = [1.0, 0.5, 1.5];
+    let jobs: Vec<Job> = common::suite_jobs()
+        .into_iter()
+        .step_by(10)
+        .flat_map(|j| {
+            frictions.map(|contact_friction| Job {
+                physics: PhysicsDraw {
+                    contact_friction,
+                    ..PhysicsDraw::NOMINAL
+                },
+                ..j
+            })
+        })
+        .collect();
+    let got = gpu.run(&jobs).unwrap();
+    let copy = phpush::sim::QuasiStaticSim::default();
+    let mut differ = 0;
+    for (k, (j, g)) in jobs.iter().zip(&got).enumerate() {
+        let w = copy.run(std::slice::from_ref(j)).unwrap().remove(0);
+        assert!(end_difference(g, &w) <= copy_tolerance(&gpu), "job {k}");
+        assert_eq!(g.jammed, w.jammed, "job {k}");
+        differ += usize::from(k % 3 != 0 && g.end != got[k - k % 3].end);
+    }
+    assert!(differ > 0, "the job's friction changed nothing on the kernel");
 }

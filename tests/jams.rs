@@ -5,6 +5,7 @@ use crate::common;
 use common::scene;
 use glam::DVec2;
 use phpush::scene::Scene;
+use phpush::sim::PhysicsDraw;
 use phpush::sim::{Job, QuasiStaticSim, RapierSim};
 
 /// One disc 1 cm off the N wall, swept north by the arm inserted beside it to
@@ -28,6 +29,7 @@ fn both(s: &Scene, path: &[DVec2]) -> [bool; 2] {
         start: &start,
         path,
         heading: DVec2::X,
+        physics: PhysicsDraw::NOMINAL,
     };
     [
         QuasiStaticSim::default().rollout(&job).jammed,

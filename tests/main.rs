@@ -12,6 +12,7 @@ mod fuzz;
 mod gpu;
 mod jams;
 mod library;
+mod model_noise;
 mod noise;
 mod options;
 mod phim;

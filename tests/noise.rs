@@ -394,6 +394,8 @@ fn bench_trials_are_the_same_across_jobs_and_shards() {
             "0.005",
             "--trials",
             "3",
+            "--model-noise",
+            "0.25",
             "--out",
             out.to_str().unwrap(),
         ];
@@ -420,8 +422,9 @@ fn bench_trials_are_the_same_across_jobs_and_shards() {
     let shards = strip(shards);
     assert_eq!(full.len(), 20);
     assert!(
-        full.iter()
-            .all(|l| l["trials"] == 3 && l["success_rate"].is_number())
+        full.iter().all(|l| l["trials"] == 3
+            && l["success_rate"].is_number()
+            && l["noise"]["model"] == 0.25)
     );
     assert_eq!(full, one, "--jobs changed the draws");
     assert_eq!(full, shards, "sharding changed the draws");

@@ -7,6 +7,7 @@ use glam::DVec2;
 use phpush::push::paper_push;
 use phpush::region::path_region;
 use phpush::scene::{Config, Scene, load_scene, scene_files};
+use phpush::sim::PhysicsDraw;
 use phpush::sim::{Job, Outcome, RapierSim, Simulator};
 
 /// The paper push of a scene's root: its start, waypoints and heading.
@@ -36,6 +37,7 @@ impl Case<'_> {
             start: &self.start,
             path: &self.path,
             heading: self.heading,
+            physics: PhysicsDraw::NOMINAL,
         }
     }
 }

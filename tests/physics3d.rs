@@ -6,6 +6,7 @@ use common::scene;
 use glam::DVec2;
 use phpush::rules::Failure;
 use phpush::scene::{Config, Scene};
+use phpush::sim::PhysicsDraw;
 use phpush::sim::{Job, PhysicsParams, Rapier3dSim};
 
 /// A job whose arm points along +x.
@@ -15,6 +16,7 @@ fn x_job<'a>(s: &'a Scene, start: &'a Config, path: &'a [DVec2]) -> Job<'a> {
         start,
         path,
         heading: DVec2::X,
+        physics: PhysicsDraw::NOMINAL,
     }
 }
 
@@ -216,6 +218,7 @@ fn group_pushes_end_near_where_an_independent_engine_ends_them() {
                 start: &cfg,
                 path: &path,
                 heading: point(&a["heading"]),
+                physics: PhysicsDraw::NOMINAL,
             };
             let out = sim.rollout(&job);
             let their_obstacles = theirs["obstacles"].as_array().unwrap();

@@ -15,6 +15,7 @@ use glam::DVec2;
 use phpush::planner::{Budget, PlanSettings, Rejection, Status, planner_by_name};
 use phpush::rules::Failure;
 use phpush::scene::{Config, load_scene};
+use phpush::sim::PhysicsDraw;
 use phpush::sim::{BackendInfo, Job, Outcome, RapierSim, Simulator};
 use serde_json::Value;
 
@@ -234,6 +235,7 @@ fn exploding_states_fail_the_push_and_never_reach_the_planner() {
         start: &start,
         path: &[DVec2::new(-0.05, 0.3)],
         heading: DVec2::X,
+        physics: PhysicsDraw::NOMINAL,
     };
     let out = Exploding.run(std::slice::from_ref(&job)).unwrap().remove(0);
     assert!(out.non_finite && out.broke_rule());

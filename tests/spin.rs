@@ -7,6 +7,7 @@ use crate::common;
 use common::scene;
 use glam::DVec2;
 use phpush::scene::Scene;
+use phpush::sim::PhysicsDraw;
 use phpush::sim::{Job, Outcome, PhysicsParams, QuasiStaticSim, RapierSim, Simulator};
 
 fn spinning() -> RapierSim {
@@ -28,6 +29,7 @@ fn hit(sim: &dyn Simulator, offset: f64) -> (Scene, Outcome) {
         start: &start,
         path: &path,
         heading: DVec2::X,
+        physics: PhysicsDraw::NOMINAL,
     };
     let out = sim.run(&[job]).unwrap().remove(0);
     (s, out)

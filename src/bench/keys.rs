@@ -25,7 +25,8 @@ pub fn key(r: &SolveReport) -> PairKey {
 }
 
 /// A noise level and loop as the table prints them: σ_p/σ_a in mm (one
-/// number when they are equal), and "closed" for a closed loop.
+/// number when they are equal), "F=…" under model noise, and "closed" for
+/// a closed loop.
 pub fn condition(noise: NoiseLevel, closed_loop: bool) -> String {
     let (p, a) = (noise.pose * 1e3, noise.actuation * 1e3);
     let mut c = if p == a {
@@ -33,6 +34,9 @@ pub fn condition(noise: NoiseLevel, closed_loop: bool) -> String {
     } else {
         format!("{p}/{a}")
     };
+    if noise.model > 0.0 {
+        c.push_str(&format!(" F={}", noise.model));
+    }
     if closed_loop {
         c.push_str(" closed");
     }

@@ -7,7 +7,7 @@ use crate::geometry::Corridor;
 use crate::planner::Action;
 use crate::rules::Failure;
 use crate::scene::{Config, Scene};
-use crate::sim::{Evaluator, Job, Outcome, polyline_length};
+use crate::sim::{Evaluator, Job, Outcome, PhysicsDraw, polyline_length};
 
 /// One executed episode in the true world: pushes so far, where the arm is,
 /// and the first broken rule.
@@ -18,6 +18,8 @@ pub(super) struct Run<'a> {
     rng: ChaCha8Rng,
     /// The world as it is (not as anyone observes it).
     pub truth: Config,
+    /// Its physics.
+    physics: PhysicsDraw,
     start_target: DVec2,
     at: DVec2,
     length: f64,
@@ -32,7 +34,9 @@ impl<'a> Run<'a> {
     pub fn new(scene: &'a Scene, sim: &'a dyn Evaluator, params: &ExecuteParams) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
         let truth = params.noise.sample_config(scene, &scene.config(), &mut rng);
+        let physics = params.noise.sample_physics(scene, &mut rng);
         Run {
+            physics,
             scene,
             sim,
             params: *params,
@@ -61,6 +65,7 @@ impl<'a> Run<'a> {
             start: &self.truth,
             path: &path,
             heading: a.heading,
+            physics: self.physics,
         };
         let out = self.sim.replay(&job);
         self.length += a.path_length(self.at);

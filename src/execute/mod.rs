@@ -20,7 +20,7 @@ use episode::Run;
 /// Noise and thresholds of one execution.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ExecuteParams {
-    /// The world's pose noise and the arm's actuation noise.
+    /// The world's pose noise, the arm's actuation noise and the world's model noise.
     pub noise: Uncertainty,
     /// Seed of this execution's draws.
     pub seed: u64,

@@ -3,6 +3,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::push::{Direction, Push};
 use crate::scene::{Config, Scene};
+use crate::sim::PhysicsDraw;
 use crate::sim::{Job, polyline_length};
 
 /// Which primitive an action uses.
@@ -77,6 +78,7 @@ impl Action {
             start,
             path: &self.waypoints,
             heading: self.heading,
+            physics: PhysicsDraw::NOMINAL,
         }
     }
 }

@@ -7,6 +7,7 @@ use crate::push::Margins;
 use crate::reach::is_goal_with;
 use crate::region::{path_region, path_region_with};
 use crate::scene::{Config, Scene};
+use crate::sim::PhysicsDraw;
 use crate::sim::{Job, Outcome};
 use crate::uncertainty::{NoiseSeeds, Stream, Uncertainty};
 
@@ -421,6 +422,7 @@ impl Belief {
             start,
             path,
             heading,
+            physics: PhysicsDraw::NOMINAL,
         })
     }
 

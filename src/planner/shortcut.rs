@@ -9,6 +9,7 @@ use super::rating::{Rating, Tier};
 use super::{Action, Clock, Plan, PlanSettings, Status, Transition, judge};
 use crate::error::Result;
 use crate::scene::{Config, Scene};
+use crate::sim::PhysicsDraw;
 use crate::sim::{Job, Outcome, Simulator};
 use crate::uncertainty::{NoiseSeeds, Stream};
 
@@ -221,6 +222,7 @@ impl<'a> Shortcut<'a> {
                         start,
                         path: &self.paths[push][w],
                         heading,
+                        physics: PhysicsDraw::NOMINAL,
                     });
                 }
             }

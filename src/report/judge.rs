@@ -61,6 +61,7 @@ impl RunSettings {
         NoiseLevel {
             pose: self.trials.noise.pose,
             actuation: self.trials.noise.actuation,
+            model: self.trials.noise.model,
         }
     }
 

@@ -47,6 +47,12 @@ pub struct RunOptions {
     /// waypoint inside the shelf (m).
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().actuation_noise))]
     pub actuation_noise: f64,
+    /// Model noise F of the trials and the robust planners' particles: each
+    /// world's floor friction, contact friction and cylinder mass are the
+    /// nominal times a uniform draw in [1 − F, 1 + F], its push height the
+    /// nominal ± up to F·H/2; 0 to 0.5.
+    #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().model_noise))]
+    pub model_noise: f64,
     /// Executions of each plan under the noise, each in its own seeded world
     /// (run when there is noise or --closed-loop; the nominal execution is
     /// always run as well).
@@ -191,7 +197,9 @@ impl RunOptions {
 
     fn trial_settings(&self) -> Result<TrialSettings> {
         let noise = Uncertainty::new(self.pose_noise, self.actuation_noise)
-            .map_err(|e| Error::Input(format!("--pose-noise/--actuation-noise: {e}")))?;
+            .map_err(|e| Error::Input(format!("--pose-noise/--actuation-noise: {e}")))?
+            .with_model(self.model_noise)
+            .map_err(|e| Error::Input(format!("--model-noise: {e}")))?;
         if self.trials == 0 {
             return Err(Error::Input("--trials must be at least 1".into()));
         }
@@ -222,6 +230,7 @@ impl Default for RunOptions {
             seed: plan.seed,
             pose_noise: plan.uncertainty.pose,
             actuation_noise: plan.uncertainty.actuation,
+            model_noise: plan.uncertainty.model,
             trials: TrialSettings::default().trials,
             particles: plan.robust.particles,
             confidence: plan.robust.confidence,

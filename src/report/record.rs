@@ -125,13 +125,21 @@ pub struct Verdicts {
     pub two_d: Verdict,
 }
 
-/// σ_p and σ_a of the trials (m).
+/// σ_p and σ_a of the trials (m), and their model noise F.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct NoiseLevel {
     /// σ_p, on every cylinder's x and y.
     pub pose: f64,
     /// σ_a, on every arm waypoint in the shelf.
     pub actuation: f64,
+    /// F, the relative spread of each world's frictions, mass and push
+    /// height; absent when 0, as in lines from before it existed.
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
+    pub model: f64,
+}
+
+fn is_zero_f64(v: &f64) -> bool {
+    *v == 0.0
 }
 
 /// What produced a report, and a fingerprint of it that a resume or a

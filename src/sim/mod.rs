@@ -12,6 +12,7 @@ mod arm_force;
 pub mod gpu;
 mod kind;
 mod path;
+mod physics_draw;
 pub mod quasi_static;
 mod rapier;
 mod rapier3d;
@@ -22,6 +23,7 @@ pub use arm_force::ArmForce;
 pub use gpu::GpuSim;
 pub use kind::BackendKind;
 pub use path::{PathSampler, polyline_length};
+pub use physics_draw::PhysicsDraw;
 pub use quasi_static::QuasiStaticSim;
 pub use rapier::RapierSim;
 pub use rapier3d::{BACK_OFF, Rapier3dSim, TOPPLE_ANGLE};
@@ -122,6 +124,8 @@ pub struct Job<'a> {
     pub path: &'a [DVec2],
     /// Unit heading of the arm link (tip minus tail direction).
     pub heading: DVec2,
+    /// This job's world: [`PhysicsDraw::NOMINAL`] but under model noise.
+    pub physics: PhysicsDraw,
 }
 
 /// What one rollout did.

@@ -90,7 +90,7 @@ impl QuasiStaticSim {
             width: s.shelf.width as f32,
             heading: job.heading.as_vec2(),
             arm_len: arm_length(s) as f32,
-            friction: self.params.contact_friction as f32,
+            friction: job.physics.apply(&self.params).contact_friction as f32,
         };
         let out_x = outside_x(s) as f32;
         let (mut pos, segment, first_step, mut substeps, mut executed) = match from {

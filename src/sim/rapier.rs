@@ -78,7 +78,7 @@ impl RapierSim {
         } else {
             0
         };
-        let mut world = World::new(job, &self.params, skipped > 0);
+        let mut world = World::new(job, &job.physics.apply(&self.params), skipped > 0);
         let first = match skipped {
             0 => tips.start(),
             n => tips.by_ref().take(n).last(),

@@ -46,7 +46,7 @@ impl Rapier3dSim {
 
     /// One push in a fresh world.
     pub fn rollout(&self, job: &Job) -> Outcome {
-        let mut world = World3::new(job, &self.params);
+        let mut world = World3::new(job, &job.physics.apply(&self.params));
         let dt = self.params.eval_dt;
         let step = job.scene.arm.speed * dt;
         let max_force = job.scene.arm.max_force;
@@ -140,7 +140,10 @@ impl World3 {
                 .restitution(0.0);
             discs.push(world.insert(body, collider).0);
         }
-        let push_height = s.arm.push_height_for(s.object_height) as f32;
+        let push_height = job
+            .physics
+            .push_height(s.arm.push_height_for(s.object_height), s.object_height)
+            as f32;
         let tail = -job.heading * arm_length(s);
         let arm_body = RigidBodyBuilder::kinematic_position_based();
         let arm_shape =

@@ -2,6 +2,7 @@
 //! it steps through, the goals it keeps and its plan.
 
 use super::*;
+use crate::sim::PhysicsDraw;
 
 impl<'a> PhimSearch<'a> {
     /// A search from the scene's initial configuration; `gpu` sizes the
@@ -244,6 +245,7 @@ impl Search for PhimSearch<'_> {
                 start: &self.starts[w.start],
                 path: &w.path,
                 heading: w.heading,
+                physics: PhysicsDraw::NOMINAL,
             })
             .collect()
     }

@@ -415,6 +415,7 @@ mod tests {
                 start: &start,
                 path: &path,
                 heading: DVec2::X,
+                physics: crate::sim::PhysicsDraw::NOMINAL,
             };
             let outs = checks
                 .iter()

@@ -194,6 +194,7 @@ impl GpuSim {
                 heading_y: j.heading.y as f32,
                 arm_len: arm_length(s) as f32,
                 outside_x: outside_x(s) as f32,
+                friction: j.physics.apply(&self.params).contact_friction as f32,
             });
             let f = |v: &DVec2| [v.x as f32, v.y as f32];
             p.discs.extend(
@@ -247,7 +248,7 @@ impl GpuSim {
             iterations: self.params.iterations,
             max_step: self.params.max_step as f32,
             dispatch_x,
-            arm_friction: self.params.contact_friction as f32,
+            unused: 0,
             jam_depth: self.params.jam_depth as f32,
             jam_iterations: self.params.jam_iterations,
             loop_limit: if self.device_type == wgpu::DeviceType::Cpu {

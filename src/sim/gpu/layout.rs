@@ -14,8 +14,8 @@ pub struct GpuParams {
     pub max_step: f32,
     /// Workgroups along x; the job index is `y · dispatch_x + x`.
     pub dispatch_x: u32,
-    /// Arm–disc friction coefficient.
-    pub arm_friction: f32,
+    /// Unused: each job carries its own friction ([`GpuJob::friction`]).
+    pub unused: u32,
     /// Residual overlap past which a substep has jammed (m).
     pub jam_depth: f32,
     /// Most relaxation passes of a substep with residual overlap.
@@ -53,6 +53,8 @@ pub struct GpuJob {
     pub arm_len: f32,
     /// Tip x at or below which the arm is outside the shelf.
     pub outside_x: f32,
+    /// Cylinder–cylinder and arm–cylinder friction of the job's world.
+    pub friction: f32,
 }
 
 /// `JobResult`.
