@@ -109,6 +109,18 @@ impl Uncertainty {
         c
     }
 
+    /// A world drawn around `nominal`: its poses ([`Uncertainty::sample_config`]),
+    /// then its physics ([`Uncertainty::sample_physics`]).
+    pub fn sample_world(
+        &self,
+        scene: &Scene,
+        nominal: &Config,
+        rng: &mut ChaCha8Rng,
+    ) -> (Config, PhysicsDraw) {
+        let c = self.sample_config(scene, nominal, rng);
+        (c, self.sample_physics(scene, rng))
+    }
+
     /// `path` with actuation noise on every waypoint inside the shelf.
     pub fn sample_path(&self, path: &[DVec2], rng: &mut ChaCha8Rng) -> Vec<DVec2> {
         let mut out = path.to_vec();

@@ -720,5 +720,8 @@ fn a_batch_of_mixed_physics_on_the_kernel_matches_its_copy_job_by_job() {
         assert_eq!(g.jammed, w.jammed, "job {k}");
         differ += usize::from(k % 3 != 0 && g.end != got[k - k % 3].end);
     }
-    assert!(differ > 0, "the job's friction changed nothing on the kernel");
+    assert!(
+        differ > 0,
+        "the job's friction changed nothing on the kernel"
+    );
 }

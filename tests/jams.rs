@@ -117,7 +117,7 @@ fn no_successful_plan_ends_a_sweep_inside_a_cylinder() {
         })
         .collect();
     let mut settings = PlanSettings::default();
-    settings.phim.model_noise = 0.0;
+    settings.phim.noise_floor = 0.0;
     settings.phim.iterations = 8;
     settings.phim.patience = 2;
     for (i, p) in PLANNERS.iter().map(|p| &p.name).enumerate() {

@@ -122,3 +122,38 @@ fn model_draws_are_seeded_in_range_and_touch_nothing_without_noise() {
         assert!(exact.with_model(bad).is_err(), "{bad}");
     }
 }
+
+#[cfg(feature = "cli")]
+#[test]
+fn the_line_records_the_model_noise_and_a_belief_that_differs() {
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "solve",
+            "scenes/fig1/fig1.json",
+            "--planner",
+            "rphis",
+            "--backend",
+            "cpu",
+            "--model-noise",
+            "0.25",
+            "--trials",
+            "2",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let o = common::phpush(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v
+    };
+    let same = run(&[]);
+    assert_eq!(same["noise"]["model"], 0.25);
+    assert_eq!(same["trials"], 2);
+    assert!(same["run"]["settings"].get("belief_model_noise").is_none());
+    let apart = run(&["--belief-model-noise", "0.1"]);
+    assert_eq!(apart["run"]["settings"]["belief_model_noise"], 0.1);
+    assert_ne!(
+        same["run"]["fingerprint"], apart["run"]["fingerprint"],
+        "the particles' noise changes plans, so it is in the fingerprint"
+    );
+}

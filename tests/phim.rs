@@ -36,7 +36,7 @@ fn its_plans_replay_on_rapier_to_the_states_its_tree_recorded() {
     // σ = 0: the search plans the nominal exactly, without its model noise.
     // A short search: the replay holds for any plan the tree recorded.
     let mut exact = PlanSettings::default();
-    exact.phim.model_noise = 0.0;
+    exact.phim.noise_floor = 0.0;
     exact.phim.iterations = 16;
     exact.phim.patience = 3;
     for k in 1..=6 {
@@ -69,7 +69,7 @@ fn time_nodes_and_depth_each_stop_it_with_status_budget_and_the_best_plan_so_far
     let scene = dense(3);
     // The nominal search (no model noise) is enough to show it needs two.
     let mut nominal = PlanSettings::default();
-    nominal.phim.model_noise = 0.0;
+    nominal.phim.noise_floor = 0.0;
     let full = phim.plan(&scene, &sim, &nominal).unwrap();
     assert!(
         full.actions.len() >= 2,

@@ -33,8 +33,7 @@ impl<'a> Run<'a> {
     /// A world drawn around the scene's nominal poses.
     pub fn new(scene: &'a Scene, sim: &'a dyn Evaluator, params: &ExecuteParams) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
-        let truth = params.noise.sample_config(scene, &scene.config(), &mut rng);
-        let physics = params.noise.sample_physics(scene, &mut rng);
+        let (truth, physics) = params.noise.sample_world(scene, &scene.config(), &mut rng);
         Run {
             physics,
             scene,

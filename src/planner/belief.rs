@@ -266,6 +266,8 @@ impl Model {
 #[derive(Clone, Debug)]
 pub(crate) struct Belief {
     pub alive: Vec<Config>,
+    /// The physics of each alive particle's world, in `alive`'s order.
+    pub physics: Vec<PhysicsDraw>,
     pub drawn: usize,
     pub nominal: Config,
     pub exact: Exact,
@@ -297,9 +299,9 @@ impl Belief {
     pub fn root(scene: &Scene, model: &Model, seeds: &NoiseSeeds) -> Self {
         let nominal = scene.config();
         let mut rng = seeds.rng(Stream::Particles, 0);
-        let alive = (0..model.particles)
-            .map(|_| model.noise.sample_config(scene, &nominal, &mut rng))
-            .collect();
+        let (alive, physics) = (0..model.particles)
+            .map(|_| model.noise.sample_world(scene, &nominal, &mut rng))
+            .unzip();
         let exact = if model.noise.is_exact() {
             Exact::Untracked
         } else {
@@ -307,15 +309,24 @@ impl Belief {
         };
         Belief {
             alive,
+            physics,
             drawn: model.particles,
             nominal,
             exact,
         }
     }
 
-    /// The particles `alive` of the `drawn` at the root, and the exact
-    /// world; the nominal is their mean, or `none_alive` without any.
-    pub fn from_worlds(alive: Vec<Config>, drawn: usize, exact: Exact, none_alive: Config) -> Self {
+    /// The particles `alive`, in worlds of `physics`, of the `drawn` at the
+    /// root, and the exact world; the nominal is their mean, or
+    /// `none_alive` without any.
+    pub fn from_worlds(
+        alive: Vec<Config>,
+        physics: Vec<PhysicsDraw>,
+        drawn: usize,
+        exact: Exact,
+        none_alive: Config,
+    ) -> Self {
+        debug_assert_eq!(alive.len(), physics.len());
         let nominal = if alive.is_empty() {
             none_alive
         } else {
@@ -323,6 +334,7 @@ impl Belief {
         };
         Belief {
             alive,
+            physics,
             drawn,
             nominal,
             exact,
@@ -408,22 +420,29 @@ impl Belief {
         paths
     }
 
-    /// One job per alive particle, on its own path, then the exact world's.
+    /// One job per alive particle, on its own path in its own world, then
+    /// the exact world's (nominal physics).
     pub fn jobs<'a>(
         &'a self,
         scene: &'a Scene,
         action: &Action,
         paths: &'a [Vec<DVec2>],
     ) -> impl Iterator<Item = Job<'a>> {
+        debug_assert_eq!(self.alive.len(), self.physics.len());
         let heading = action.heading;
-        let starts = self.alive.iter().chain(self.exact_config());
-        starts.zip(paths).map(move |(start, path)| Job {
-            scene,
-            start,
-            path,
-            heading,
-            physics: PhysicsDraw::NOMINAL,
-        })
+        let exact = self.exact_config();
+        let starts = self.alive.iter().chain(exact);
+        let physics = (self.physics.iter().copied()).chain(exact.map(|_| PhysicsDraw::NOMINAL));
+        starts
+            .zip(physics)
+            .zip(paths)
+            .map(move |((start, physics), path)| Job {
+                scene,
+                start,
+                path,
+                heading,
+                physics,
+            })
     }
 
     /// The belief after a push with these outcomes (one per alive particle,
@@ -438,6 +457,7 @@ impl Belief {
         rejected: &mut Rejections,
     ) -> Option<Belief> {
         let mut alive = Vec::with_capacity(outcomes.len());
+        let mut physics = Vec::with_capacity(outcomes.len());
         let mut moved = false;
         let exact = match (self.exact_config(), outcomes.get(self.alive.len())) {
             (Some(c), Some(out)) => match judge(scene, settings, out) {
@@ -448,13 +468,17 @@ impl Belief {
             (Some(_), None) => Exact::Failed,
             (None, _) => self.exact.clone(),
         };
-        for (c, out) in self.alive.iter().zip(outcomes) {
+        for ((c, world), out) in self.alive.iter().zip(&self.physics).zip(outcomes) {
             match judge(scene, settings, out) {
                 Transition::Moved(next) => {
                     moved = true;
                     alive.push(next);
+                    physics.push(*world);
                 }
-                Transition::Unchanged => alive.push(c.clone()),
+                Transition::Unchanged => {
+                    alive.push(c.clone());
+                    physics.push(*world);
+                }
                 failed => {
                     note(rejected, failed);
                 }
@@ -470,6 +494,7 @@ impl Belief {
         Some(Belief {
             nominal: mean(&alive),
             alive,
+            physics,
             drawn: self.drawn,
             exact,
         })
@@ -537,6 +562,50 @@ mod tests {
                 assert_eq!(b.exact, Exact::Untracked);
             }
         }
+    }
+
+    #[test]
+    fn under_model_noise_each_particle_pushes_in_its_own_world_and_keeps_it() {
+        let s = toy_scene([0.5, 0.3], &[[0.2, 0.32]]);
+        let c = s.config();
+        let an = Analysis::new(&s, &c, &TopologyParams::default());
+        let settings = PlanSettings {
+            uncertainty: Uncertainty::new(0.005, 0.005)
+                .unwrap()
+                .with_model(0.25)
+                .unwrap(),
+            robust: crate::planner::RobustParams {
+                particles: 8,
+                ..Default::default()
+            },
+            ..PlanSettings::default()
+        };
+        let seeds = particle_seeds(&s, &settings, "rphis");
+        let model = Model::robust(&settings);
+        let b = Belief::root(&s, &model, &seeds);
+        assert_eq!(b.physics.len(), b.alive.len());
+        assert!(b.physics.iter().all(|p| *p != PhysicsDraw::NOMINAL));
+        assert!(b.physics.windows(2).all(|w| w[0] != w[1]));
+        let a = &model.candidates(&s, &c, &an, PrimitiveSet::Plus)[0];
+        let paths = b.paths(a, &model.noise, &mut seeds.rng(Stream::Particles, 1));
+        let jobs: Vec<Job> = b.jobs(&s, a, &paths).collect();
+        let worlds: Vec<PhysicsDraw> = jobs.iter().map(|j| j.physics).collect();
+        // The particles' worlds, then the exact world's nominal one.
+        assert_eq!(worlds[..8], b.physics[..]);
+        assert_eq!(worlds[8], PhysicsDraw::NOMINAL);
+        // A particle whose push breaks a rule dies with its world: the
+        // survivors keep theirs, in order.
+        use crate::sim::Simulator;
+        let mut outs = crate::sim::RapierSim::default().run(&jobs).unwrap();
+        outs[2].left_shelf = true;
+        let mut rejected = Rejections::default();
+        let next = b
+            .after(&s, &settings, &outs, &mut rejected)
+            .expect("the push moves the obstacle");
+        let mut kept = b.physics.clone();
+        kept.remove(2);
+        assert_eq!(next.physics, kept);
+        assert_eq!(next.alive.len(), 7);
     }
 
     #[test]

@@ -92,10 +92,16 @@ impl<'a> Shortcut<'a> {
         let mut rng = seeds.rng(Stream::Particles, SHORTCUT_DRAWS);
         let nominal = scene.config();
         let particles = (model.particles * SHORTCUT_PARTICLES).max(1);
-        let drawn = (0..particles)
-            .map(|_| model.noise.sample_config(scene, &nominal, &mut rng))
-            .collect();
-        let root = Belief::from_worlds(drawn, particles, Exact::Alive(nominal.clone()), nominal);
+        let (drawn, physics) = (0..particles)
+            .map(|_| model.noise.sample_world(scene, &nominal, &mut rng))
+            .unzip();
+        let root = Belief::from_worlds(
+            drawn,
+            physics,
+            particles,
+            Exact::Alive(nominal.clone()),
+            nominal,
+        );
         let paths = plan
             .iter()
             .map(|a| root.paths(a, &model.noise, &mut rng))
@@ -197,13 +203,23 @@ impl<'a> Shortcut<'a> {
     fn rate(&self, r: &Replay) -> Rating {
         let k = self.root.alive.len();
         let worlds = r.worlds();
-        let alive: Vec<Config> = worlds[..k].iter().flatten().cloned().collect();
+        let (alive, physics): (Vec<Config>, Vec<PhysicsDraw>) = worlds[..k]
+            .iter()
+            .zip(&self.root.physics)
+            .filter_map(|(w, p)| Some((w.clone()?, *p)))
+            .unzip();
         // The scene's own poses are always replayed (`Shortcut::new`).
         let exact = match worlds.get(k) {
             Some(Some(c)) => Exact::Alive(c.clone()),
             _ => Exact::Failed,
         };
-        let belief = Belief::from_worlds(alive, self.root.drawn, exact, self.root.nominal.clone());
+        let belief = Belief::from_worlds(
+            alive,
+            physics,
+            self.root.drawn,
+            exact,
+            self.root.nominal.clone(),
+        );
         let actions: Vec<&Action> = r.keep.iter().map(|&i| &self.plan[i]).collect();
         Rating::new(self.scene, &self.model, &actions, &belief)
     }
@@ -222,7 +238,9 @@ impl<'a> Shortcut<'a> {
                         start,
                         path: &self.paths[push][w],
                         heading,
-                        physics: PhysicsDraw::NOMINAL,
+                        // The particles' own worlds, then the scene's
+                        // (`Shortcut::new`).
+                        physics: self.root.physics.get(w).copied().unwrap_or_default(),
                     });
                 }
             }

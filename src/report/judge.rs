@@ -85,6 +85,8 @@ impl RunSettings {
             batch: s.phim.batch,
             disc_spin: self.physics.disc_spin,
             eval_dt_s: Some(self.physics.eval_dt),
+            belief_model_noise: (s.uncertainty.model != self.trials.noise.model)
+                .then_some(s.uncertainty.model),
         }
     }
 }

@@ -53,6 +53,10 @@ pub struct RunOptions {
     /// nominal ± up to F·H/2; 0 to 0.5.
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().model_noise))]
     pub model_noise: f64,
+    /// The model noise the robust planners' particles draw, where it should
+    /// differ from --model-noise (which sets both by default).
+    #[cfg_attr(feature = "cli", arg(long))]
+    pub belief_model_noise: Option<f64>,
     /// Executions of each plan under the noise, each in its own seeded world
     /// (run when there is noise or --closed-loop; the nominal execution is
     /// always run as well).
@@ -120,7 +124,7 @@ impl RunOptions {
             )));
         }
         ok("max-target-shift", self.max_target_shift)?;
-        self.trial_settings()?;
+        self.belief_noise(self.trial_settings()?.noise)?;
         if self.particles == 0 || self.particles > MAX_PARTICLES {
             return Err(Error::Input(format!(
                 "--particles must be between 1 and {MAX_PARTICLES}, got {}",
@@ -167,15 +171,15 @@ impl RunOptions {
             seed: self.seed,
             ..PlanSettings::default()
         };
-        Ok(RunSettings {
-            physics: self.physics()?,
-            ..RunSettings::new(
-                plan,
-                self.trial_settings()?,
-                self.closed_loop,
-                self.evaluator,
-            )
-        })
+        let mut run = RunSettings::new(
+            plan,
+            self.trial_settings()?,
+            self.closed_loop,
+            self.evaluator,
+        );
+        run.physics = self.physics()?;
+        run.plan.uncertainty = self.belief_noise(run.plan.uncertainty)?;
+        Ok(run)
     }
 
     /// The physics these options ask for: the defaults, with `disc_spin`
@@ -193,6 +197,17 @@ impl RunOptions {
             eval_dt: self.eval_dt,
             ..PhysicsParams::default()
         })
+    }
+
+    /// The particles' noise: the trials' `noise`, with `belief_model_noise`
+    /// where it is given.
+    fn belief_noise(&self, noise: Uncertainty) -> Result<Uncertainty> {
+        match self.belief_model_noise {
+            None => Ok(noise),
+            Some(f) => noise
+                .with_model(f)
+                .map_err(|e| Error::Input(format!("--belief-model-noise: {e}"))),
+        }
     }
 
     fn trial_settings(&self) -> Result<TrialSettings> {
@@ -231,6 +246,7 @@ impl Default for RunOptions {
             pose_noise: plan.uncertainty.pose,
             actuation_noise: plan.uncertainty.actuation,
             model_noise: plan.uncertainty.model,
+            belief_model_noise: None,
             trials: TrialSettings::default().trials,
             particles: plan.robust.particles,
             confidence: plan.robust.confidence,

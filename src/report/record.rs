@@ -192,6 +192,10 @@ pub struct RunFields {
     /// recorded, whose reference read the arm's force over one step.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub eval_dt_s: Option<f64>,
+    /// The model noise the robust planners' particles draw, where it is not
+    /// the trials' (`--belief-model-noise`); absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub belief_model_noise: Option<f64>,
 }
 
 fn is_zero(v: &usize) -> bool {

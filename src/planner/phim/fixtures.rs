@@ -65,6 +65,7 @@ pub(super) fn replayed(search: &mut PhimSearch, pushes: usize, off: f64) -> Vec<
         .map(|j| Check {
             plan,
             state: end.clone(),
+            physics: PhysicsDraw::NOMINAL,
             step: pushes,
             failed: false,
             exact: j == 0,

@@ -29,7 +29,7 @@ use crate::analysis::Analysis;
 use crate::reach::{home, is_goal_with, reach_blockers};
 use crate::region::path_region_with;
 use crate::scene::{Config, Scene};
-use crate::sim::{Job, Outcome};
+use crate::sim::{Job, Outcome, PhysicsDraw};
 use crate::uncertainty::{NoiseSeeds, Stream};
 
 #[derive(Clone, Debug)]
@@ -77,6 +77,8 @@ struct Rollout {
     /// The leaf whose iteration this is (its path holds the virtual loss).
     leaf: usize,
     state: Config,
+    /// The physics of the rollout's world: its particle's, under noise.
+    physics: PhysicsDraw,
     cost: f64,
     at: DVec2,
     depth: usize,
@@ -137,6 +139,8 @@ struct Share {
 struct Check {
     plan: usize,
     state: Config,
+    /// The physics of the particle's world.
+    physics: PhysicsDraw,
     step: usize,
     failed: bool,
     /// The nominal world, without noise.
@@ -205,8 +209,9 @@ pub struct PhimSearch<'a> {
     nodes: Vec<Node>,
     phase: Phase,
     work: Vec<Work>,
-    /// The start configurations of `work`'s jobs, one per configuration.
-    starts: Vec<Config>,
+    /// The start configurations of `work`'s jobs, one per configuration,
+    /// with the physics of the world each is in.
+    starts: Vec<(Config, PhysicsDraw)>,
     root_blockers: usize,
     found: Vec<Found>,
     best: Option<usize>,

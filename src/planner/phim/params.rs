@@ -29,7 +29,7 @@ pub struct PhimParams {
     /// 2D model is not the world, so a plan that only works in the exact
     /// nominal is not wanted even when no noise is given. 0 plans the
     /// nominal exactly.
-    pub model_noise: f64,
+    pub noise_floor: f64,
     /// σ of the error the 2D model makes on every cylinder a push moves
     /// (m), drawn on each particle after each simulated push of its
     /// rollouts and of the validation, never on the nominal world. The 2D
@@ -63,7 +63,7 @@ impl Default for PhimParams {
             patience: 6,
             validate: 8,
             shorten: true,
-            model_noise: 0.005,
+            noise_floor: 0.005,
             model_error: 0.005,
             seed_with_phis: true,
             fewer_pushes_within: 2.0,

@@ -10,7 +10,7 @@ impl PhimSearch<'_> {
         for r in rollouts.iter_mut().filter(|r| !r.done) {
             if let Some(a) = r.replay.take() {
                 let path = self.model.noise.sample_path(&a.waypoints, &mut r.rng);
-                self.share_start(r.state.clone());
+                self.share_start(r.state.clone(), r.physics);
                 self.queue(path, a.heading);
                 r.trying = vec![a];
                 continue;
@@ -26,7 +26,7 @@ impl PhimSearch<'_> {
                 continue;
             }
             r.trying = candidate_actions(self.scene, &r.state, &an, PrimitiveSet::Plus);
-            self.share_start(r.state.clone());
+            self.share_start(r.state.clone(), r.physics);
             for a in &r.trying {
                 let path = self.model.noise.sample_path(&a.waypoints, &mut r.rng);
                 self.queue(path, a.heading);

@@ -2,14 +2,13 @@
 //! it steps through, the goals it keeps and its plan.
 
 use super::*;
-use crate::sim::PhysicsDraw;
 
 impl<'a> PhimSearch<'a> {
     /// A search from the scene's initial configuration; `gpu` sizes the
     /// default batch.
     pub fn new(scene: &'a Scene, settings: PlanSettings, gpu: bool) -> Self {
         let params = settings.phim;
-        let floor = params.model_noise.max(0.0);
+        let floor = params.noise_floor.max(0.0);
         let mut planned = settings;
         planned.uncertainty.pose = planned.uncertainty.pose.max(floor);
         planned.uncertainty.actuation = planned.uncertainty.actuation.max(floor);
@@ -240,12 +239,15 @@ impl Search for PhimSearch<'_> {
         }
         self.work
             .iter()
-            .map(|w| Job {
-                scene: self.scene,
-                start: &self.starts[w.start],
-                path: &w.path,
-                heading: w.heading,
-                physics: PhysicsDraw::NOMINAL,
+            .map(|w| {
+                let (start, physics) = &self.starts[w.start];
+                Job {
+                    scene: self.scene,
+                    start,
+                    path: &w.path,
+                    heading: w.heading,
+                    physics: *physics,
+                }
             })
             .collect()
     }

@@ -101,9 +101,10 @@ impl PhimSearch<'_> {
         self.add_pending(leaf, -1.0);
     }
 
-    /// Queues `start` as the start of the jobs [`PhimSearch::queue`] adds next.
-    pub(super) fn share_start(&mut self, start: Config) {
-        self.starts.push(start);
+    /// Queues `start`, in a world of `physics`, as the start of the jobs
+    /// [`PhimSearch::queue`] adds next.
+    pub(super) fn share_start(&mut self, start: Config, physics: PhysicsDraw) {
+        self.starts.push((start, physics));
     }
 
     /// Queues a job from the last shared start.
@@ -149,7 +150,7 @@ impl PhimSearch<'_> {
                     .candidates(self.scene, &state, &an, PrimitiveSet::Plus)
             };
             let pr = priors(&an, &actions);
-            self.share_start(state);
+            self.share_start(state, PhysicsDraw::NOMINAL);
             for a in &actions {
                 self.queue(a.waypoints.clone(), a.heading);
             }
@@ -228,16 +229,17 @@ impl PhimSearch<'_> {
             let n = &self.nodes[child];
             let noisy = self.noisy();
             let mut rng = self.seeds.rng(Stream::Particles, 1 + self.rollouts as u64);
-            let state = if noisy {
+            let (state, physics) = if noisy {
                 let parent = &self.nodes[leaf].state;
-                self.model.noise.sample_config(self.scene, parent, &mut rng)
+                self.model.noise.sample_world(self.scene, parent, &mut rng)
             } else {
-                n.state.clone()
+                (n.state.clone(), PhysicsDraw::NOMINAL)
             };
             rollouts.push(Rollout {
                 node: child,
                 leaf,
                 state,
+                physics,
                 cost: n.cost,
                 at: n.at,
                 depth: n.depth,

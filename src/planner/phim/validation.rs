@@ -43,14 +43,15 @@ impl PhimSearch<'_> {
                     .seeds
                     .rng(Stream::Particles, (1 << 40) + (draws * k + j) as u64);
                 // Particle 0 is the nominal world itself, pushed exactly.
-                let state = if j == 0 {
-                    root.clone()
+                let (state, physics) = if j == 0 {
+                    (root.clone(), PhysicsDraw::NOMINAL)
                 } else {
-                    self.model.noise.sample_config(self.scene, &root, &mut rng)
+                    self.model.noise.sample_world(self.scene, &root, &mut rng)
                 };
                 checks.push(Check {
                     plan,
                     state,
+                    physics,
                     step: 0,
                     failed: false,
                     exact: j == 0,
@@ -73,7 +74,7 @@ impl PhimSearch<'_> {
                     self.model.noise.sample_path(&a.waypoints, &mut c.rng)
                 };
                 let heading = a.heading;
-                self.share_start(c.state.clone());
+                self.share_start(c.state.clone(), c.physics);
                 self.queue(path, heading);
             }
         }

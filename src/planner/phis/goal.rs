@@ -160,6 +160,7 @@ mod tests {
             node.parent = Some(0);
             let particle = |i| if i < at_goal { &clear } else { &blocked };
             node.belief.alive = (0..16).map(|i| particle(i).clone()).collect();
+            node.belief.physics = vec![crate::sim::PhysicsDraw::NOMINAL; 16];
             node.belief.drawn = 16;
             node.belief.nominal = clear.clone();
             node.belief.exact = crate::planner::belief::Exact::Alive(clear.clone());
