@@ -44,6 +44,7 @@ pub mod generate;
 pub mod geometry;
 pub mod hash;
 pub mod log;
+pub mod output;
 pub mod plan_file;
 pub mod planner;
 pub mod points;

@@ -2,7 +2,10 @@
 //! (`phpush bench: ...`, `phpush gpu: ...`), so they are told apart from
 //! what drivers and loaders print into the same stream.
 
-/// Prints `msg` on stderr as `phpush PART: msg`.
+/// Prints `msg` on stderr as `phpush PART: msg`. A failed write (stderr on
+/// a full disk) is let pass: these lines report progress, and a run must
+/// not die with its results for want of them.
 pub fn note(part: &str, msg: impl std::fmt::Display) {
-    eprintln!("phpush {part}: {msg}");
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "phpush {part}: {msg}");
 }

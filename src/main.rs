@@ -20,7 +20,9 @@ fn main() -> ExitCode {
     match cli::run(args) {
         Ok(code) => code,
         Err(e) => {
-            eprintln!("phpush: error: {e}");
+            use std::io::Write;
+            // Exit 2 says it even where stderr cannot.
+            let _ = writeln!(std::io::stderr(), "phpush: error: {e}");
             ExitCode::from(2)
         }
     }

@@ -465,3 +465,202 @@ fn the_largest_scene_keeps_a_one_second_limit_and_reports_its_budget() {
         assert_eq!(v["status"], "budget", "{planner}: a cut search is a budget");
     }
 }
+
+/// `phpush args` with stdout, or stderr, on a full disk.
+fn onto_full_disk(args: &[&str], stderr_too: bool) -> Output {
+    let full = || Stdio::from(std::fs::File::create("/dev/full").unwrap());
+    let mut c = Command::new(env!("CARGO_BIN_EXE_phpush"));
+    c.args(args).stdout(full());
+    if stderr_too {
+        c.stderr(full());
+    }
+    c.output().unwrap()
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_full_disk_on_stdout_is_exit_2_and_on_stderr_loses_no_result() {
+    let d = fresh_dir("full-disk");
+    let plan = d.join("plan.json");
+    common::write_fig1_plan(&plan);
+    let plan = plan.to_str().unwrap();
+    let pts = d.join("pts.csv");
+    std::fs::write(&pts, "0,0\n1,0\n").unwrap();
+    let fig1 = "scenes/fig1/fig1.json";
+    let cases: [&[&str]; 6] = [
+        &["inspect", fig1],
+        &["inspect", fig1, "--json"],
+        &["h0", pts.to_str().unwrap()],
+        &["solve", fig1, "--planner", "phia", "--backend", "cpu"],
+        &["export", plan, "--shelf-pose=1,0,0.7,0"],
+        &["bench-sim", "--backend", "cpu", "--batch", "4", "--json"],
+    ];
+    for args in cases {
+        refused(&onto_full_disk(args, false), "standard output");
+    }
+    // With stderr full too the run still ends, exit 2, and nothing panics.
+    let o = onto_full_disk(&["inspect", fig1], true);
+    assert_eq!(o.status.code(), Some(2));
+    // A bench whose progress cannot be written still writes its results.
+    let out = d.join("results.jsonl");
+    let o = onto_full_disk(
+        &[
+            "bench",
+            "scenes/simple",
+            "--planners",
+            "phia",
+            "--backend",
+            "cpu",
+            "--out",
+            out.to_str().unwrap(),
+        ],
+        true,
+    );
+    assert_eq!(o.status.code(), Some(2), "the table could not be printed");
+    assert_eq!(line_count(&out), 10, "every result line was written");
+}
+
+#[cfg(unix)]
+#[test]
+fn no_command_writes_through_a_link_onto_an_input_or_into_a_missing_folder() {
+    let d = fresh_dir("not-ours");
+    let outside = d.join("outside.txt");
+    std::fs::write(&outside, "not phpush's").unwrap();
+    let unchanged = |what: &str| {
+        assert_eq!(
+            std::fs::read_to_string(&outside).unwrap(),
+            "not phpush's",
+            "{what} wrote through the link"
+        );
+    };
+    // gen --force: a scene name in --out is a link to a file elsewhere.
+    let gen_out = d.join("gen");
+    std::fs::create_dir(&gen_out).unwrap();
+    std::os::unix::fs::symlink(&outside, gen_out.join("random-001.json")).unwrap();
+    let generate = |out: &Path| {
+        phpush(&[
+            "gen",
+            "--kind",
+            "random",
+            "--count",
+            "1",
+            "--seed",
+            "1",
+            "--force",
+            "--out",
+            out.to_str().unwrap(),
+        ])
+    };
+    refused(&generate(&gen_out), "is a symbolic link");
+    unchanged("gen --force");
+    refused(&generate(&d.join("no/such/folder")), "does not exist");
+    assert!(!d.join("no").exists(), "gen made the missing folders");
+    // render -o and export -o through a link, and onto their own input.
+    let link = d.join("link.svg");
+    std::os::unix::fs::symlink(&outside, &link).unwrap();
+    let fig1 = "scenes/fig1/fig1.json";
+    refused(
+        &phpush(&["render", fig1, "-o", link.to_str().unwrap()]),
+        "is a symbolic link",
+    );
+    unchanged("render -o");
+    let scene = d.join("fig1.json");
+    std::fs::copy(fig1, &scene).unwrap();
+    let before = std::fs::read(&scene).unwrap();
+    let s = scene.to_str().unwrap();
+    refused(
+        &phpush(&["render", s, "-o", s]),
+        "is one of this command's inputs",
+    );
+    let plan = d.join("plan.json");
+    common::write_fig1_plan(&plan);
+    let p = plan.to_str().unwrap();
+    refused(
+        &phpush(&[
+            "export",
+            p,
+            "--shelf-pose=1,0,0.7,0",
+            "-o",
+            link.to_str().unwrap(),
+        ]),
+        "is a symbolic link",
+    );
+    unchanged("export -o");
+    refused(
+        &phpush(&["export", p, "--shelf-pose=1,0,0.7,0", "-o", p]),
+        "is one of this command's inputs",
+    );
+    // bench --out: a scene of its own, a file inside a folder it reads, a
+    // missing folder.
+    let suite = two_scene_suite(&d);
+    let one = suite.join("simple-001.json");
+    let scene_before = std::fs::read(&one).unwrap();
+    refused(
+        &bench_on(&suite, &one, &[]),
+        "is one of this command's inputs",
+    );
+    assert_eq!(std::fs::read(&one).unwrap(), scene_before);
+    refused(
+        &bench_on(&suite, &suite.join("results.jsonl"), &[]),
+        "a folder this run reads scenes from",
+    );
+    let missing = d.join("nonexistent/dir/x.jsonl");
+    refused(&bench_on(&suite, &missing, &[]), "does not exist");
+    assert!(!d.join("nonexistent").exists());
+    // merge --out onto one of its shards.
+    let shard = d.join("shard.jsonl");
+    assert!(bench_on(&suite, &shard, &[]).status.success());
+    let shard_before = std::fs::read(&shard).unwrap();
+    let sh = shard.to_str().unwrap();
+    refused(
+        &phpush(&["merge", sh, "--out", sh]),
+        "is one of this command's inputs",
+    );
+    assert_eq!(std::fs::read(&shard).unwrap(), shard_before);
+    assert_eq!(std::fs::read(&scene).unwrap(), before);
+}
+
+/// `bench SUITE --planners phia --out OUT EXTRA...`.
+fn bench_on(suite: &Path, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec![
+        "bench",
+        suite.to_str().unwrap(),
+        "--planners",
+        "phia",
+        "--backend",
+        "cpu",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    args.extend_from_slice(extra);
+    phpush(&args)
+}
+
+#[cfg(unix)]
+#[test]
+fn results_files_take_the_umask_and_a_resume_keeps_their_mode() {
+    use std::os::unix::fs::PermissionsExt;
+    let d = fresh_dir("modes");
+    let suite = two_scene_suite(&d);
+    let out = d.join("results.jsonl");
+    let bin = env!("CARGO_BIN_EXE_phpush");
+    let o = Command::new("sh")
+        .args(["-c", "umask 027; exec \"$0\" \"$@\"", bin, "bench"])
+        .arg(&suite)
+        .args(["--planners", "phia", "--backend", "cpu", "--out"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let mode = |p: &Path| std::fs::metadata(p).unwrap().permissions().mode() & 0o777;
+    assert_eq!(mode(&out), 0o640, "0666 less the umask");
+    std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o604)).unwrap();
+    assert!(bench_on(&suite, &out, &["--resume"]).status.success());
+    assert_eq!(mode(&out), 0o604, "the resume kept the file's mode");
+    // A file its user may not write is not replaced (root may write anything).
+    std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o444)).unwrap();
+    let root = std::fs::OpenOptions::new().write(true).open(&out).is_ok();
+    if !root {
+        refused(&bench_on(&suite, &out, &["--resume"]), "ermission denied");
+    }
+}

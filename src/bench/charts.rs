@@ -4,7 +4,8 @@
 
 use std::path::Path;
 
-use crate::error::{Error, Result};
+use crate::error::Result;
+use crate::output::write_file;
 use crate::render::{BarChart, LineChart, bar_chart, line_chart};
 
 use super::summary::{Row, table_markdown};
@@ -19,7 +20,7 @@ type ChartSpec = (
 
 /// Writes DIR/report.md and the four bar charts of the paper's Figs. 10–12.
 pub fn write_report(dir: &Path, rows: &[Row], planners: &[String]) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    crate::output::make_folder(dir)?;
     let mut folders: Vec<String> = rows.iter().map(|r| r.folder.clone()).collect();
     folders.dedup();
     let series: Vec<String> = planners
@@ -67,16 +68,16 @@ pub fn write_report(dir: &Path, rows: &[Row], planners: &[String]) -> Result<()>
             values,
         };
         let path = dir.join(format!("{file}.svg"));
-        std::fs::write(&path, bar_chart(&chart)?).map_err(|e| Error::io(&path, e))?;
+        write_file(&path, bar_chart(&chart)?.as_bytes())?;
         md += &format!("\n![{title}]({file}.svg)\n");
     }
     if let Some(chart) = robustness_chart(rows, planners) {
         let path = dir.join("robustness.svg");
-        std::fs::write(&path, line_chart(&chart)?).map_err(|e| Error::io(&path, e))?;
+        write_file(&path, line_chart(&chart)?.as_bytes())?;
         md += "\n![Success against noise](robustness.svg)\n";
     }
     let path = dir.join("report.md");
-    std::fs::write(&path, md).map_err(|e| Error::io(&path, e))?;
+    write_file(&path, md.as_bytes())?;
     crate::log::note("bench", format!("report: {}", path.display()));
     Ok(())
 }

@@ -190,6 +190,8 @@ pub fn run(
     let Some(first) = settings.levels.first() else {
         return Ok(BenchOutcome::default());
     };
+    let inputs: Vec<&Path> = scenes.iter().map(|e| e.path.as_path()).collect();
+    crate::output::apart_from_inputs(out, &inputs, true)?;
     let _lock = ResultsLock::take(out)?;
     let mut lines = if settings.resume {
         let expected = first.fields(backend.info.kind).record();

@@ -10,6 +10,8 @@ use std::path::{Path, PathBuf};
 use super::discover::SceneEntry;
 use super::keys::{PairKey, key};
 use crate::error::{Error, Result};
+pub use crate::output::regular_or_absent;
+use crate::output::{existing_parent, write_file};
 use crate::report::SolveReport;
 
 /// Exclusive use of a results file for as long as this lives: an advisory
@@ -23,11 +25,9 @@ impl ResultsLock {
     /// Takes the lock, or refuses at once, naming the process that holds it.
     pub fn take(path: &Path) -> Result<Self> {
         regular_or_absent(path)?;
+        existing_parent(path)?;
         let lock_path = lock_path(path);
         regular_or_absent(&lock_path)?;
-        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-        }
         let mut file = OpenOptions::new()
             .read(true)
             .write(true)
@@ -70,42 +70,11 @@ fn lock_path(path: &Path) -> PathBuf {
     PathBuf::from(p)
 }
 
-/// `path` is a regular file or nothing: a directory, a device, a FIFO or a
-/// symbolic link is refused before any work, and never replaced.
-pub fn regular_or_absent(path: &Path) -> Result<()> {
-    match std::fs::symlink_metadata(path) {
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
-        Err(e) => Err(Error::io(path, e)),
-        Ok(m) if m.file_type().is_symlink() => Err(Error::invalid(
-            path,
-            "is a symbolic link; give the results file itself (phpush does not replace links)",
-        )),
-        Ok(m) if m.is_dir() => Err(Error::invalid(
-            path,
-            "is a directory; give a file name for the results, e.g. DIR/results.jsonl",
-        )),
-        Ok(m) if !m.is_file() => Err(Error::invalid(
-            path,
-            "is not a regular file (a device or a pipe); results go to regular files only",
-        )),
-        Ok(_) => Ok(()),
-    }
-}
-
-/// Writes `lines` to `path` through a fresh temporary file in the same
-/// directory and an atomic rename, so a kill never leaves it half-written.
+/// Writes `lines` to `path` whole ([`write_file`]), so a kill never leaves
+/// it half-written.
 pub fn rewrite(path: &Path, lines: &[SolveReport]) -> Result<()> {
-    let dir = match path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        Some(d) => d,
-        None => Path::new("."),
-    };
-    let mut tmp = tempfile::NamedTempFile::new_in(dir).map_err(|e| Error::io(dir, e))?;
-    for l in lines {
-        writeln!(tmp, "{}", l.to_json()).map_err(|e| Error::io(tmp.path(), e))?;
-    }
-    tmp.flush().map_err(|e| Error::io(tmp.path(), e))?;
-    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
-    Ok(())
+    let text: String = lines.iter().map(|l| l.to_json() + "\n").collect();
+    write_file(path, text.as_bytes())
 }
 
 /// The lines of a results file that read as reports, once per key (the

@@ -130,7 +130,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     settings.validate()?;
     if let Some(dir) = &a.report {
         // Made now, so a report path that cannot be written fails before the run.
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        phpush::output::make_folder(dir)?;
     }
     let scenes = discover(&a.scenes)?;
     // The run's pool has at least `jobs` threads; the global one is sized to
@@ -157,9 +157,9 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         write_report(dir, &table, &a.planners)?;
     }
     if a.json {
-        super::print_json(&table);
+        super::print_json(&table)?;
     } else {
-        print!("{}", table_markdown(&table));
+        super::out::print(&table_markdown(&table))?;
     }
     done.stages.backend = loaded;
     done.stages.total = started.elapsed();

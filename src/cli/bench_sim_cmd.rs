@@ -104,9 +104,9 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         );
     }
     if a.json {
-        super::print_json(&doc);
+        super::print_json(&doc)?;
     } else {
-        println!(
+        super::out::line(format_args!(
             "{} ({}): {} jobs, {} substeps ({} computed) in {:.4} s: {:.0} rollouts/s, {:.3e} substeps/s ({:.3e} computed)",
             backend.info.kind,
             backend.info.adapter,
@@ -117,7 +117,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
             a.batch as f64 / seconds,
             substeps as f64 / seconds,
             executed as f64 / seconds
-        );
+        ))?;
     }
     Ok(ExitCode::SUCCESS)
 }

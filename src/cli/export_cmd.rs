@@ -1,4 +1,3 @@
-use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -77,7 +76,8 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     };
     match &a.output {
         Some(path) => {
-            std::fs::write(path, text).map_err(|e| Error::io(path, e))?;
+            phpush::output::apart_from_inputs(path, &[a.plan.as_path()], false)?;
+            phpush::output::write_file(path, text.as_bytes())?;
             say!(
                 "export",
                 "wrote {} ({} samples, {:.3} s)",
@@ -86,11 +86,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
                 traj.duration_s
             );
         }
-        None => {
-            let mut out = std::io::stdout().lock();
-            // A closed pipe (`| head`) ends the output; nothing is lost.
-            let _ = out.write_all(text.as_bytes());
-        }
+        None => super::out::print(&text)?,
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -83,17 +83,17 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
             "already exists; gen does not overwrite scenes (give --force to replace them)",
         ));
     }
-    std::fs::create_dir_all(&a.out).map_err(|e| Error::io(&a.out, e))?;
+    phpush::output::make_folder(&a.out)?;
     let mut files = Vec::new();
     for (scene, path) in scenes.iter().zip(&paths) {
         let text = serde_json::to_string_pretty(scene)
             .map_err(|e| Error::Input(format!("could not encode scene: {e}")))?;
-        std::fs::write(path, text + "\n").map_err(|e| Error::io(path, e))?;
+        phpush::output::write_file(path, (text + "\n").as_bytes())?;
         say!("gen", "wrote {}", path.display());
         files.push(path.display().to_string());
     }
     if a.json {
-        super::print_json(&json!({ "files": files }));
+        super::print_json(&json!({ "files": files }))?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -25,11 +25,11 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
             .iter()
             .map(|b| json!([b.birth, b.death.is_finite().then_some(b.death)]))
             .collect();
-        super::print_json(&json!({ "bars": bars }));
+        super::print_json(&json!({ "bars": bars }))?;
     } else {
-        println!("{} points, {} bars", points.len(), bars.len());
+        super::out::line(format_args!("{} points, {} bars", points.len(), bars.len()))?;
         for b in &bars {
-            println!("[{}, {})", b.birth, b.death);
+            super::out::line(format_args!("[{}, {})", b.birth, b.death))?;
         }
     }
     Ok(ExitCode::SUCCESS)

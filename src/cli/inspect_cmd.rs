@@ -35,47 +35,54 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         if a.json {
             docs.push(inspection);
         } else {
-            print_summary(&inspection);
+            print_summary(&inspection)?;
         }
     }
     if a.json {
         let single = files.len() == 1 && a.scenes.len() == 1 && a.scenes[0].is_file();
         if single {
-            super::print_json(&docs[0]);
+            super::print_json(&docs[0])?;
         } else {
-            super::print_json(&docs);
+            super::print_json(&docs)?;
         }
     }
     Ok(ExitCode::SUCCESS)
 }
 
-fn print_summary(an: &Inspection) {
+fn print_summary(an: &Inspection) -> phpush::Result<()> {
     let fmt = |v: &[f64]| {
         v.iter()
             .map(|x| format!("{x:.4}"))
             .collect::<Vec<_>>()
             .join(", ")
     };
-    println!(
+    super::out::line(format_args!(
         "{}: {} blockers {:?} ({:?}, φ = {:.3} rad)",
         an.scene,
         an.path_region.obstacles.len(),
         an.path_region.obstacles,
         an.path_region.tilt,
         an.path_region.angle
-    );
-    println!("  H0 deaths:       [{}]", fmt(&an.h0_deaths));
-    println!("  R_ν:             [{}]", fmt(&an.persistent_radii));
-    println!("  R_ν,h:           [{}]", fmt(&an.candidate_radii));
+    ))?;
+    super::out::line(format_args!("  H0 deaths:       [{}]", fmt(&an.h0_deaths)))?;
+    super::out::line(format_args!(
+        "  R_ν:             [{}]",
+        fmt(&an.persistent_radii)
+    ))?;
+    super::out::line(format_args!(
+        "  R_ν,h:           [{}]",
+        fmt(&an.candidate_radii)
+    ))?;
     for p in &an.pushes {
         let r = p
             .radius
             .map_or("whole region".to_string(), |r| format!("r = {r:.4}"));
-        println!(
+        super::out::line(format_args!(
             "  push {r}: objects {:?}, {:?}, {} waypoints",
             p.objects,
             p.direction,
             p.waypoints.len()
-        );
+        ))?;
     }
+    Ok(())
 }

@@ -2,7 +2,6 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use phpush::bench::{merge, summarise, table_markdown, write_report};
-use phpush::error::Error;
 
 /// Combines the JSONL files of `bench --shard` runs (or any bench runs) into
 /// one results file and one table. A pair present in several files is taken
@@ -41,16 +40,18 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     }
     if let Some(out) = &a.out {
         let text: String = m.lines.iter().map(|l| l.to_json() + "\n").collect();
-        std::fs::write(out, text).map_err(|e| Error::io(out, e))?;
+        let inputs: Vec<&std::path::Path> = a.inputs.iter().map(|f| f.as_path()).collect();
+        phpush::output::apart_from_inputs(out, &inputs, false)?;
+        phpush::output::write_file(out, text.as_bytes())?;
     }
     let table = summarise(&m.lines, &m.planners);
     if let Some(dir) = &a.report {
         write_report(dir, &table, &m.planners)?;
     }
     if a.json {
-        super::print_json(&table);
+        super::print_json(&table)?;
     } else {
-        print!("{}", table_markdown(&table));
+        super::out::print(&table_markdown(&table))?;
     }
     Ok(ExitCode::SUCCESS)
 }

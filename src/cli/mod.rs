@@ -14,6 +14,7 @@ mod gen_cmd;
 mod h0_cmd;
 mod inspect_cmd;
 mod merge_cmd;
+mod out;
 mod render_cmd;
 mod solve_cmd;
 
@@ -69,9 +70,8 @@ pub fn run(cli: Cli) -> phpush::Result<ExitCode> {
 }
 
 /// Prints one JSON document on stdout.
-pub(crate) fn print_json(value: &impl serde::Serialize) {
-    match serde_json::to_string_pretty(value) {
-        Ok(s) => println!("{s}"),
-        Err(e) => phpush::log::note("json", format!("error: could not encode JSON: {e}")),
-    }
+pub(crate) fn print_json(value: &impl serde::Serialize) -> phpush::Result<()> {
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| phpush::Error::Input(format!("could not encode JSON: {e}")))?;
+    out::line(text)
 }

@@ -46,11 +46,13 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         None => None,
     };
     let svg = render_scene(&scene, a.radius, plan.as_ref())?;
-    std::fs::write(&a.output, svg).map_err(|e| Error::io(&a.output, e))?;
+    let inputs = [a.scene.as_path()].into_iter().chain(a.plan.as_deref());
+    phpush::output::apart_from_inputs(&a.output, &inputs.collect::<Vec<_>>(), false)?;
+    phpush::output::write_file(&a.output, svg.as_bytes())?;
     say!("render", "wrote {}", a.output.display());
     if a.json {
         let pushes = plan.as_ref().map_or(0, |p| p.pushes.len());
-        super::print_json(&json!({ "svg": a.output.display().to_string(), "pushes": pushes }));
+        super::print_json(&json!({ "svg": a.output.display().to_string(), "pushes": pushes }))?;
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -41,7 +41,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let path = a.scene.display().to_string();
     let r = solve(&scene, &path, planner.as_ref(), &ctx)?;
     if a.json {
-        super::print_json(&r);
+        super::print_json(&r)?;
     } else {
         let under_noise = r.trials.as_ref().map_or(String::new(), |t| {
             format!(
@@ -55,7 +55,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
             format!(" (at the goal on {:.0}% of its particles)", 100.0 * p)
         });
         let n = r.actions.len();
-        println!(
+        super::out::line(format_args!(
             "{}: {} {} in {n} push{}{believed}{under_noise}, planning {:.3} s, execution {:.1} s, {} nodes",
             a.scene.display(),
             a.planner,
@@ -64,7 +64,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
             r.planning_time_s,
             r.execution_time_s,
             r.nodes_expanded,
-        );
+        ))?;
     }
     Ok(if r.success {
         ExitCode::SUCCESS
