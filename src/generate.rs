@@ -112,13 +112,23 @@ pub fn generate_suite(kind: Kind, count: usize, seed: u64) -> Vec<Scene> {
     made.unwrap_or_default()
 }
 
-/// [`generate_suite`] with other knobs; an error when no scene meets them.
+/// Most scenes one suite holds: far past any benchmark, and a few hundred
+/// megabytes of JSON.
+pub const MAX_SUITE: usize = 100_000;
+
+/// [`generate_suite`] with other knobs; an error when no scene meets them,
+/// or for a count of 0 or past [`MAX_SUITE`].
 pub fn generate_suite_with(
     kind: Kind,
     count: usize,
     seed: u64,
     p: &GenParams,
 ) -> Result<Vec<Scene>> {
+    if count == 0 || count > MAX_SUITE {
+        return Err(Error::Input(format!(
+            "--count must be between 1 and {MAX_SUITE}, got {count}"
+        )));
+    }
     p.check()?;
     let knobs = knob_flags(p);
     (0..count)

@@ -161,7 +161,14 @@ fn gen_knobs_shape_the_scenes_and_gen_never_overwrites_silently() {
         (&["--obstacles", "9-3"], "--obstacles 9-3"),
         (&["--obstacles", "5000"], "--obstacles 5000-5000"),
         (&["--shelf", "0.1x0.1"], "too small"),
-        (&["--count", "0"], "--count must be at least 1"),
+        (
+            &["--count", "0"],
+            "--count must be between 1 and 100000, got 0",
+        ),
+        (
+            &["--count", "10000000"],
+            "--count must be between 1 and 100000, got 10000000",
+        ),
     ];
     for (extra, want) in bad {
         let mut a = vec!["gen", "--kind", "random", "--out", o, "--force"];
@@ -629,6 +636,12 @@ fn bench_sim_json_follows_the_design() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--batch"));
     let bad = phpush(&["bench-sim", "--backend", "cpu", "--workgroup-size", "32"]);
     assert_eq!(bad.status.code(), Some(2));
+    let bad = phpush(&["bench-sim", "--backend", "cpu", "--repeat", "1000000000"]);
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&bad.stderr)
+            .contains("--repeat must be at most 1000, got 1000000000")
+    );
     if gpu_there() {
         let run = |extra: &[&str]| {
             let mut args = vec![

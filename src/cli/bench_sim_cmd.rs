@@ -38,12 +38,20 @@ pub struct Args {
 /// Largest batch: about 4 GB of per-job state on the CPU side (0.9 kB a job,
 /// measured at 10⁵ jobs), which a 24 GiB machine holds; 10⁸ jobs would not.
 const MAX_BATCH: usize = 1 << 22;
+/// Most timed repetitions: the median settles long before.
+const MAX_REPEAT: usize = 1000;
 
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
     if a.batch == 0 || a.repeat == 0 {
         return Err(Error::Input(
             "--batch and --repeat must be at least 1".into(),
         ));
+    }
+    if a.repeat > MAX_REPEAT {
+        return Err(Error::Input(format!(
+            "--repeat must be at most {MAX_REPEAT}, got {}",
+            a.repeat
+        )));
     }
     if a.batch > MAX_BATCH {
         return Err(Error::Input(format!(

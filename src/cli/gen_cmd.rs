@@ -61,11 +61,6 @@ fn parse_shelf(s: &str) -> Result<Shelf, String> {
 }
 
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
-    if a.count == 0 {
-        return Err(Error::Input(
-            "--count must be at least 1 (gen would write nothing)".into(),
-        ));
-    }
     let d = GenParams::default();
     let params = GenParams {
         shelf: a.shelf.unwrap_or(d.shelf),
@@ -84,11 +79,15 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         ));
     }
     phpush::output::make_folder(&a.out)?;
+    let texts = scenes
+        .iter()
+        .map(|s| serde_json::to_string_pretty(s).map(|t| t + "\n"))
+        .collect::<Result<Vec<String>, _>>()
+        .map_err(|e| Error::Input(format!("could not encode scene: {e}")))?;
+    room_for(&a.out, texts.iter().map(String::len).sum())?;
     let mut files = Vec::new();
-    for (scene, path) in scenes.iter().zip(&paths) {
-        let text = serde_json::to_string_pretty(scene)
-            .map_err(|e| Error::Input(format!("could not encode scene: {e}")))?;
-        phpush::output::write_file(path, (text + "\n").as_bytes())?;
+    for (text, path) in texts.iter().zip(&paths) {
+        phpush::output::write_file(path, text.as_bytes())?;
         say!("gen", "wrote {}", path.display());
         files.push(path.display().to_string());
     }
@@ -96,4 +95,36 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         super::print_json(&json!({ "files": files }))?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// The disk holding `dir` has room for `bytes` more, so a large suite is
+/// refused before its first file rather than left half-written.
+#[cfg(unix)]
+fn room_for(dir: &std::path::Path, bytes: usize) -> phpush::Result<()> {
+    use std::os::unix::ffi::OsStrExt;
+    let Ok(c) = std::ffi::CString::new(dir.as_os_str().as_bytes()) else {
+        return Ok(());
+    };
+    // SAFETY: `c` is a NUL-terminated path and `st` a zeroed out-parameter.
+    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+    if unsafe { libc::statvfs(c.as_ptr(), &mut st) } != 0 {
+        return Ok(());
+    }
+    let free = st.f_bavail as u128 * st.f_frsize as u128;
+    if (bytes as u128) <= free {
+        return Ok(());
+    }
+    Err(Error::invalid(
+        dir,
+        format!(
+            "the scenes take {:.1} MB and the disk holding this folder has {:.1} MB free",
+            bytes as f64 / 1e6,
+            free as f64 / 1e6
+        ),
+    ))
+}
+
+#[cfg(not(unix))]
+fn room_for(_: &std::path::Path, _: usize) -> phpush::Result<()> {
+    Ok(())
 }
