@@ -81,7 +81,8 @@ impl GenParams {
         for (name, v) in [("shelf depth", d), ("shelf width", w), ("radius", r)] {
             if !(v.is_finite() && v > 0.0 && v <= 100.0) {
                 return Err(Error::Input(format!(
-                    "{name} must be a length in metres in (0, 100], got {v}"
+                    "{name} must be a length in metres in (0, 100], got {}",
+                    crate::error::readable(v)
                 )));
             }
         }

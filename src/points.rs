@@ -18,13 +18,20 @@ pub fn parse_points_csv(bytes: &[u8], path: &Path) -> Result<Vec<DVec2>> {
     let mut reader = csv::ReaderBuilder::new()
         .has_headers(false)
         .flexible(true)
-        .comment(Some(b'#'))
         .trim(csv::Trim::All)
         .from_reader(bytes);
     let mut points = Vec::new();
-    for (k, record) in reader.records().enumerate() {
+    // Comments are skipped here, not by the reader, which would leave them
+    // out of the byte offsets too.
+    let rows = reader.records().filter(|r| {
+        r.as_ref()
+            .map_or(true, |r| !r.get(0).is_some_and(|f| f.starts_with('#')))
+    });
+    for (k, record) in rows.enumerate() {
         let record = record.map_err(|e| Error::invalid(path, format!("not valid CSV: {e}")))?;
-        let line = record.position().map_or(k as u64 + 1, |p| p.line());
+        let line = record
+            .position()
+            .map_or(k + 1, |p| line_at(bytes, p.byte()));
         if k == 0 && record.len() == 2 && record[0].eq_ignore_ascii_case("x") {
             continue;
         }
@@ -55,4 +62,15 @@ pub fn parse_points_csv(bytes: &[u8], path: &Path) -> Result<Vec<DVec2>> {
         ));
     }
     Ok(points)
+}
+
+/// The line of the record the reader says starts at byte `at`: the reader's
+/// own line count leaves out blank lines, and its offset is where it began
+/// reading, before the line ends it skipped.
+fn line_at(bytes: &[u8], at: u64) -> usize {
+    let mut at = (at as usize).min(bytes.len());
+    while at < bytes.len() && matches!(bytes[at], b'\n' | b'\r') {
+        at += 1;
+    }
+    1 + bytes[..at].iter().filter(|&&b| b == b'\n').count()
 }

@@ -50,7 +50,8 @@ impl Uncertainty {
         for (name, v) in [("pose noise", pose), ("actuation noise", actuation)] {
             if !(v.is_finite() && (0.0..=MAX_SIGMA).contains(&v)) {
                 return Err(Error::Input(format!(
-                    "{name} must be a standard deviation in metres between 0 and {MAX_SIGMA}, got {v}"
+                    "{name} must be a standard deviation in metres between 0 and {MAX_SIGMA}, got {}",
+                    crate::error::readable(v)
                 )));
             }
         }
@@ -66,7 +67,8 @@ impl Uncertainty {
     pub fn with_model(self, f: f64) -> Result<Self> {
         if !(f.is_finite() && (0.0..=MAX_MODEL_NOISE).contains(&f)) {
             return Err(Error::Input(format!(
-                "model noise must be a relative spread between 0 and {MAX_MODEL_NOISE}, got {f}"
+                "model noise must be a relative spread between 0 and {MAX_MODEL_NOISE}, got {}",
+                crate::error::readable(f)
             )));
         }
         Ok(Uncertainty { model: f, ..self })

@@ -113,7 +113,7 @@ fn the_bench_engine_runs_resumes_and_merges_shards_from_rust() {
     );
     // The file holds what the run returned, in its fixed order.
     let on_disk = read_valid(&full).unwrap();
-    assert_eq!(on_disk.unreadable, 0);
+    assert!(on_disk.unreadable.is_empty());
     assert_eq!(on_disk.lines, done.lines);
     assert_eq!(done.lines[0].planner, "phia");
     assert_eq!(done.lines[1].planner, "ooa");
@@ -149,7 +149,7 @@ fn the_bench_engine_runs_resumes_and_merges_shards_from_rust() {
         assert!(d.lines.iter().all(|l| l.shard == Some(format!("{k}/2"))));
         parts.push(p);
     }
-    let m = merge(&parts).unwrap();
+    let m = merge(&parts, false).unwrap();
     assert!(m.missing_shards.is_empty());
     assert_eq!(m.duplicates, 0);
     let strip = |l: &SolveReport| {
@@ -167,7 +167,7 @@ fn the_bench_engine_runs_resumes_and_merges_shards_from_rust() {
     assert_eq!(a, b);
     assert!(m.lines.iter().all(|l| l.shard.is_none()));
     // One shard alone is named as missing its partner.
-    let half = merge(&parts[..1]).unwrap();
+    let half = merge(&parts[..1], false).unwrap();
     assert_eq!(half.missing_shards, vec!["2/2".to_string()]);
 
     // The table from the typed lines: one row per folder and planner.

@@ -664,3 +664,93 @@ fn results_files_take_the_umask_and_a_resume_keeps_their_mode() {
         refused(&bench_on(&suite, &out, &["--resume"]), "ermission denied");
     }
 }
+
+#[test]
+fn merge_and_resume_refuse_or_report_lines_they_cannot_take() {
+    let d = fresh_dir("merge-strict");
+    let full = d.join("full.jsonl");
+    assert!(bench(&full, &[]).status.success());
+    let text = std::fs::read_to_string(&full).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 20);
+    let s = |p: &Path| p.to_str().unwrap().to_string();
+    let write = |name: &str, body: String| {
+        let p = d.join(name);
+        std::fs::write(&p, body).unwrap();
+        p
+    };
+    let joined = |ls: &[String]| ls.iter().map(|l| format!("{l}\n")).collect::<String>();
+    let owned: Vec<String> = lines.iter().map(|l| l.to_string()).collect();
+    // A garbage line in the middle, and a last line cut short.
+    let mut garbage = owned.clone();
+    garbage.insert(1, "not a result".into());
+    let garbage = write("garbage.jsonl", joined(&garbage));
+    refused(
+        &phpush(&["merge", &s(&garbage)]),
+        "line 2: 1 lines are not result lines",
+    );
+    let o = phpush(&["merge", &s(&garbage), "--skip-bad-lines"]);
+    assert!(o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr).contains("skipped 1 bad lines (line 2)"));
+    let cut = write("cut.jsonl", joined(&owned) + &lines[0][..40]);
+    refused(&phpush(&["merge", &s(&cut)]), "line 21:");
+    // One pair with two results, in one file and across two.
+    let other = lines[0].replacen("\"nodes_expanded\":", "\"nodes_expanded\":1", 1);
+    assert_ne!(other, lines[0]);
+    let mut twice = owned.clone();
+    twice.push(other.clone());
+    let twice = write("twice.jsonl", joined(&twice));
+    refused(
+        &phpush(&["merge", &s(&twice)]),
+        "repeat a pair with another result",
+    );
+    let second = write("second.jsonl", joined(std::slice::from_ref(&other)));
+    refused(
+        &phpush(&["merge", &s(&full), &s(&second)]),
+        "has another result than in an earlier file",
+    );
+    // The same scene with another content, and a file of two shards.
+    let v: serde_json::Value = serde_json::from_str(lines[1]).unwrap();
+    let hash = v["scene_hash"].as_str().unwrap();
+    let rehashed = write(
+        "rehashed.jsonl",
+        joined(&[lines[1].replace(hash, "0123456789abcdef")]),
+    );
+    refused(
+        &phpush(&["merge", &s(&full), &s(&rehashed)]),
+        "the shards ran different scenes",
+    );
+    let sharded: Vec<String> = lines[..2]
+        .iter()
+        .zip(["1/2", "2/2"])
+        .map(|(l, k)| {
+            let mut v: serde_json::Value = serde_json::from_str(l).unwrap();
+            v["shard"] = k.into();
+            v.to_string()
+        })
+        .collect();
+    let sharded = write("sharded.jsonl", joined(&sharded));
+    refused(
+        &phpush(&["merge", &s(&sharded)]),
+        "holds lines of different shards",
+    );
+    // A resume says which lines it set apart and why, and keeps a copy.
+    let resumed = write("resumed.jsonl", std::fs::read_to_string(&twice).unwrap());
+    let o = bench(&resumed, &["--resume"]);
+    assert!(o.status.success());
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("1 repeat a pair with another result (line 21"),
+        "{err}"
+    );
+    assert!(!err.contains("other settings"), "{err}");
+    let copies = std::fs::read_dir(&d)
+        .unwrap()
+        .filter(|e| {
+            let n = e.as_ref().unwrap().file_name();
+            let n = n.to_string_lossy();
+            n.starts_with("resumed.jsonl.") && n.ends_with(".bak")
+        })
+        .count();
+    assert_eq!(copies, 1);
+}

@@ -1,7 +1,7 @@
 //! Merging results files: the shards of one run (or any runs of one set of
 //! settings) into one set of lines.
 
-use std::collections::HashSet;
+use std::collections::{HashMap, HashSet};
 use std::path::{Path, PathBuf};
 
 use crate::error::{Error, Result};
@@ -9,7 +9,7 @@ use crate::planner::planner_names;
 use crate::report::SolveReport;
 
 use super::keys::{condition, key};
-use super::store::{read_valid, regular_or_absent};
+use super::store::{read_valid, regular_or_absent, same_result};
 
 /// What merging gave.
 #[derive(Clone, Debug, Default)]
@@ -27,9 +27,14 @@ pub struct Merged {
 
 /// Reads every file and merges their lines. A file that is missing, not a
 /// regular file, holds no result lines, or was made with other settings
-/// than the first is refused, naming it.
-pub fn merge(inputs: &[PathBuf]) -> Result<Merged> {
-    let mut seen = HashSet::new();
+/// than the first is refused, naming it; so is, unless `skip_bad_lines`, a
+/// line that is not a report (a cut-short last line included) or that
+/// repeats a pair with another result, naming file and line. Across files,
+/// one scene with two contents, a pair with two results and a file whose
+/// lines name different shards are refused always.
+pub fn merge(inputs: &[PathBuf], skip_bad_lines: bool) -> Result<Merged> {
+    let mut seen = HashMap::new();
+    let mut hashes: HashMap<String, String> = HashMap::new();
     let mut m = Merged::default();
     // The first file's fingerprint, and which file set it.
     let mut settings: Option<(String, &Path)> = None;
@@ -37,13 +42,59 @@ pub fn merge(inputs: &[PathBuf]) -> Result<Merged> {
         if !f.exists() {
             return Err(Error::invalid(f, "No such file or directory"));
         }
+        if f.is_dir() {
+            return Err(Error::invalid(
+                f,
+                "is a directory; merge reads results files, give them (e.g. DIR/*.jsonl)",
+            ));
+        }
         regular_or_absent(f)?;
-        let valid = read_valid(f)?.lines;
-        if valid.is_empty() {
+        let read = read_valid(f)?;
+        if read.lines.is_empty() {
             return Err(Error::invalid(f, "holds no phpush bench result lines"));
+        }
+        let bad = read.unreadable.len() + read.conflicting.len();
+        if bad > 0 && !skip_bad_lines {
+            return Err(Error::invalid(
+                f,
+                format!(
+                    "{}: {bad} lines are not result lines or repeat a pair with another result \
+                     (give --skip-bad-lines to merge the rest)",
+                    read.bad_lines()
+                ),
+            ));
+        }
+        if bad > 0 {
+            crate::log::note(
+                "merge",
+                format!(
+                    "{}: skipped {bad} bad lines ({})",
+                    f.display(),
+                    read.bad_lines()
+                ),
+            );
+        }
+        m.duplicates += read.duplicates;
+        let valid = read.lines;
+        let shards: HashSet<Option<&str>> = valid.iter().map(|v| v.shard.as_deref()).collect();
+        if shards.len() > 1 {
+            return Err(Error::invalid(
+                f,
+                "holds lines of different shards; a shard's file holds its own lines only",
+            ));
         }
         crate::log::note("merge", format!("{}: {} results", f.display(), valid.len()));
         for v in valid {
+            if let Some(h) = hashes.get(&v.scene).filter(|&h| *h != v.scene_hash) {
+                return Err(Error::invalid(
+                    f,
+                    format!(
+                        "holds {} with content {} where an earlier file has {h}: the shards ran different scenes",
+                        v.scene, v.scene_hash
+                    ),
+                ));
+            }
+            hashes.insert(v.scene.clone(), v.scene_hash.clone());
             match &settings {
                 None => settings = Some((v.run.fingerprint.clone(), f)),
                 Some((first, from)) if *first != v.run.fingerprint => {
@@ -60,10 +111,21 @@ pub fn merge(inputs: &[PathBuf]) -> Result<Merged> {
                 }
                 Some(_) => {}
             }
-            if seen.insert(key(&v)) {
-                m.lines.push(v);
-            } else {
-                m.duplicates += 1;
+            match seen.get(&key(&v)) {
+                None => {
+                    seen.insert(key(&v), m.lines.len());
+                    m.lines.push(v);
+                }
+                Some(&i) if same_result(&m.lines[i], &v) => m.duplicates += 1,
+                Some(_) => {
+                    return Err(Error::invalid(
+                        f,
+                        format!(
+                            "{} × {} has another result than in an earlier file; merge one run's shards",
+                            v.scene, v.planner
+                        ),
+                    ));
+                }
             }
         }
     }

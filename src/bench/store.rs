@@ -77,46 +77,81 @@ pub fn rewrite(path: &Path, lines: &[SolveReport]) -> Result<()> {
     write_file(path, text.as_bytes())
 }
 
-/// The lines of a results file that read as reports, once per key (the
-/// first), and how many non-empty lines did not (a line cut short by a
-/// kill, or one from an older or foreign format).
+/// What a results file holds: the lines that read as reports, once per key
+/// (the first), and the lines that do not fit.
+#[derive(Debug, Default)]
 pub struct ValidLines {
     /// The reports.
     pub lines: Vec<SolveReport>,
-    /// Lines that are not reports; the last line of the file not counted.
-    pub unreadable: usize,
+    /// Numbers (from 1) of the non-empty lines that are not reports: a
+    /// line cut short by a kill, or one from an older or foreign format.
+    pub unreadable: Vec<usize>,
+    /// The last of `unreadable` is the file's last line, the one a kill
+    /// cuts short.
+    pub cut_last: bool,
+    /// Numbers of lines of a pair already read whose result differs from
+    /// the first line's (planning time and shard aside).
+    pub conflicting: Vec<usize>,
+    /// Lines of a pair already read with the same result.
+    pub duplicates: usize,
+}
+
+impl ValidLines {
+    /// The lines that are neither reports nor repeats of one, as "line N"
+    /// phrases for a message (the first few).
+    pub fn bad_lines(&self) -> String {
+        let mut bad: Vec<usize> = self
+            .unreadable
+            .iter()
+            .chain(&self.conflicting)
+            .copied()
+            .collect();
+        bad.sort_unstable();
+        valid_lines_phrase(&bad)
+    }
+}
+
+/// Whether two lines of one pair give the same result: everything but the
+/// planning time and the shard that ran it.
+pub(super) fn same_result(a: &SolveReport, b: &SolveReport) -> bool {
+    let mut a = a.clone();
+    a.planning_time_s = b.planning_time_s;
+    a.shard.clone_from(&b.shard);
+    a == *b
 }
 
 /// The reports in `path` (none when it does not exist).
 pub fn read_valid(path: &Path) -> Result<ValidLines> {
     let text = match std::fs::read_to_string(path) {
         Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
-            return Ok(ValidLines {
-                lines: Vec::new(),
-                unreadable: 0,
-            });
-        }
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(ValidLines::default()),
         Err(e) => return Err(Error::io(path, e)),
     };
-    let all: Vec<&str> = text.lines().filter(|l| !l.trim().is_empty()).collect();
-    let mut seen = HashSet::new();
-    let mut lines = Vec::new();
-    let mut unreadable = 0;
-    for (i, l) in all.iter().enumerate() {
+    let all: Vec<(usize, &str)> = text
+        .lines()
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| (i + 1, l))
+        .collect();
+    let mut first: HashMap<PairKey, usize> = HashMap::new();
+    let mut v = ValidLines::default();
+    for (k, &(n, l)) in all.iter().enumerate() {
         match serde_json::from_str::<SolveReport>(l) {
-            Ok(r) => {
-                if seen.insert(key(&r)) {
-                    lines.push(r);
+            Ok(r) => match first.get(&key(&r)) {
+                None => {
+                    first.insert(key(&r), v.lines.len());
+                    v.lines.push(r);
                 }
+                Some(&i) if same_result(&v.lines[i], &r) => v.duplicates += 1,
+                Some(_) => v.conflicting.push(n),
+            },
+            Err(_) => {
+                v.unreadable.push(n);
+                v.cut_last = k + 1 == all.len();
             }
-            // A kill leaves at most the last line half-written: that one is
-            // simply run again.
-            Err(_) if i + 1 == all.len() => {}
-            Err(_) => unreadable += 1,
         }
     }
-    Ok(ValidLines { lines, unreadable })
+    Ok(v)
 }
 
 /// The lines of `path` a resume keeps: made with this run's settings
@@ -136,21 +171,54 @@ pub fn resumable(
         l.run.fingerprint == fingerprint && hashes.get(&l.scene) == Some(&l.scene_hash)
     };
     let (keep, other): (Vec<_>, Vec<_>) = valid.lines.into_iter().partition(matches);
-    let dropped = other.len() + valid.unreadable;
-    if dropped > 0 {
+    // A kill cuts only the last line short; that one is simply run again.
+    let garbage = valid.unreadable.len() - usize::from(valid.cut_last);
+    let mut why = Vec::new();
+    if !other.is_empty() {
+        why.push(format!(
+            "{} came from other settings, another version or other (or changed) scenes",
+            other.len()
+        ));
+    }
+    if garbage > 0 {
+        why.push(format!(
+            "{garbage} are not result lines ({})",
+            valid_lines_phrase(&valid.unreadable)
+        ));
+    }
+    if !valid.conflicting.is_empty() {
+        why.push(format!(
+            "{} repeat a pair with another result ({}; the first is kept)",
+            valid.conflicting.len(),
+            valid_lines_phrase(&valid.conflicting)
+        ));
+    }
+    if !why.is_empty() {
         let backup = backup_name(path);
         std::fs::copy(path, &backup).map_err(|e| Error::io(&backup, e))?;
         crate::log::note(
             "bench",
             format!(
-                "{}: {dropped} lines came from other settings, another version or other (or changed) scenes; \
-                 they are not resumed (the whole file was copied to {} first)",
+                "{}: lines not resumed: {} (the whole file was copied to {} first)",
                 path.display(),
+                why.join("; "),
                 backup.display()
             ),
         );
     }
     Ok(keep)
+}
+
+/// "line 3, 7" for a message (the first few).
+fn valid_lines_phrase(lines: &[usize]) -> String {
+    let shown: Vec<String> = lines.iter().take(5).map(|n| n.to_string()).collect();
+    let more = lines.len().saturating_sub(5);
+    let tail = if more > 0 {
+        format!(" and {more} more")
+    } else {
+        String::new()
+    };
+    format!("line {}{tail}", shown.join(", "))
 }
 
 fn backup_name(path: &Path) -> PathBuf {

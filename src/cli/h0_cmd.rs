@@ -29,7 +29,11 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     } else {
         super::out::line(format_args!("{} points, {} bars", points.len(), bars.len()))?;
         for b in &bars {
-            super::out::line(format_args!("[{}, {})", b.birth, b.death))?;
+            super::out::line(format_args!(
+                "[{}, {})",
+                phpush::error::readable(b.birth),
+                phpush::error::readable(b.death)
+            ))?;
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -23,7 +23,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     if !(a.nu.is_finite() && a.nu >= 0.0 && a.nu <= 1.0) {
         return Err(phpush::Error::Input(format!(
             "--nu must be a length in metres between 0 and 1, got {}",
-            a.nu
+            phpush::error::readable(a.nu)
         )));
     }
     let params = TopologyParams { nu: a.nu };

@@ -4,8 +4,9 @@ use std::process::ExitCode;
 use phpush::bench::{merge, summarise, table_markdown, write_report};
 
 /// Combines the JSONL files of `bench --shard` runs (or any bench runs) into
-/// one results file and one table. A pair present in several files is taken
-/// from the first; half-written lines are skipped.
+/// one results file and one table. A pair present in several files with the
+/// same result is taken once; a line that is not a result is refused unless
+/// --skip-bad-lines.
 #[derive(clap::Args, Debug)]
 pub struct Args {
     /// JSONL files written by `phpush bench`.
@@ -20,10 +21,15 @@ pub struct Args {
     /// Print the table as JSON.
     #[arg(long)]
     json: bool,
+    /// Merge the readable lines of a file that also holds lines that are
+    /// not results (or repeat a pair with another result), saying how many
+    /// were skipped; without it such a file is refused.
+    #[arg(long)]
+    skip_bad_lines: bool,
 }
 
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
-    let m = merge(&a.inputs)?;
+    let m = merge(&a.inputs, a.skip_bad_lines)?;
     if !m.missing_shards.is_empty() {
         say!(
             "merge",

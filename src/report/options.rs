@@ -3,7 +3,7 @@ use std::time::Duration;
 use serde::Deserialize;
 
 use crate::backend::BackendChoice;
-use crate::error::{Error, Result};
+use crate::error::{Error, Result, readable};
 use crate::execute::TrialSettings;
 use crate::planner::{Budget, PhimParams, PlanSettings, RobustParams};
 use crate::rules::Rules;
@@ -113,14 +113,16 @@ impl RunOptions {
                 Ok(v)
             } else {
                 Err(Error::Input(format!(
-                    "--{name} must be a finite number ≥ 0, got {v}"
+                    "--{name} must be a finite number ≥ 0, got {}",
+                    readable(v)
                 )))
             }
         };
         let time = ok("time-limit", self.time_limit)?;
         if time > MAX_TIME_LIMIT {
             return Err(Error::Input(format!(
-                "--time-limit must be at most {MAX_TIME_LIMIT} s (a year), got {time}"
+                "--time-limit must be at most {MAX_TIME_LIMIT} s (a year), got {}",
+                readable(time)
             )));
         }
         ok("max-target-shift", self.max_target_shift)?;
@@ -134,7 +136,7 @@ impl RunOptions {
         if !(self.confidence > 0.0 && self.confidence <= 1.0) {
             return Err(Error::Input(format!(
                 "--confidence must be in (0, 1], got {}",
-                self.confidence
+                readable(self.confidence)
             )));
         }
         if self.batch > MAX_BATCH {
@@ -189,7 +191,7 @@ impl RunOptions {
             return Err(Error::Input(format!(
                 "--eval-dt must be between {MIN_EVAL_DT} s and 1/{:.0} s, got {}",
                 1.0 / MAX_EVAL_DT,
-                self.eval_dt
+                readable(self.eval_dt)
             )));
         }
         Ok(PhysicsParams {
@@ -268,7 +270,8 @@ fn clearance(v: f64) -> Result<f64> {
         Ok(v)
     } else {
         Err(Error::Input(format!(
-            "--clearance must be between 0 and {MAX_CLEARANCE} m, got {v}"
+            "--clearance must be between 0 and {MAX_CLEARANCE} m, got {}",
+            readable(v)
         )))
     }
 }

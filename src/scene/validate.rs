@@ -1,6 +1,7 @@
 use std::collections::HashMap;
 
 use super::Scene;
+use crate::error::readable;
 
 /// Centres closer than 2r by more than this overlap.
 pub(crate) const OVERLAP_TOL: f64 = 1e-6;
@@ -91,16 +92,6 @@ fn within(name: &str, v: f64, (lo, hi): (f64, f64), unit: &str) -> Check {
             "{name} must be between {lo} and {hi} {unit}, found {}",
             readable(v)
         ))
-    }
-}
-
-/// `v` as a person reads it: in exponent form when plain digits would run
-/// to dozens of them.
-fn readable(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() || (1e-4..1e6).contains(&v.abs()) {
-        format!("{v}")
-    } else {
-        format!("{v:e}")
     }
 }
 

@@ -50,11 +50,23 @@ pub fn h0_bars(points: &[DVec2]) -> Vec<Bar> {
         .collect()
 }
 
+/// The Euclidean distance, kept finite where its square is not (points
+/// 1e200 apart); the same bits as `DVec2::distance` wherever that is
+/// finite.
+fn distance(a: DVec2, b: DVec2) -> f64 {
+    let d = a.distance(b);
+    if d.is_finite() {
+        d
+    } else {
+        (a.x - b.x).hypot(a.y - b.y)
+    }
+}
+
 fn dense_edges(points: &[DVec2]) -> Vec<Edge> {
     let mut edges = Vec::with_capacity(points.len() * points.len().saturating_sub(1) / 2);
     for i in 0..points.len() {
         for j in i + 1..points.len() {
-            edges.push((i, j, points[i].distance(points[j])));
+            edges.push((i, j, distance(points[i], points[j])));
         }
     }
     edges
@@ -84,7 +96,7 @@ fn sparse_edges(points: &[DVec2]) -> Vec<Edge> {
         }
     }
     // A first copy is the smallest index of its duplicates (sorted ties by index).
-    let length = |i: usize, j: usize| (i.min(j), i.max(j), points[i].distance(points[j]));
+    let length = |i: usize, j: usize| (i.min(j), i.max(j), distance(points[i], points[j]));
     if let Some(line) = along_one_line(points, &unique) {
         edges.extend(line.windows(2).map(|w| length(w[0], w[1])));
         return edges;
