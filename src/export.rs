@@ -126,6 +126,16 @@ pub struct Trajectory {
 /// Most samples per second: past this a trajectory of a long episode runs
 /// to gigabytes and no arm controller reads it faster.
 pub const MAX_RATE_HZ: f64 = 10_000.0;
+/// Longest episode exported (s): a day of arm time.
+pub const MAX_DURATION_S: f64 = 86_400.0;
+/// Most samples in one trajectory: about 5 GB of CSV.
+pub const MAX_SAMPLES: u64 = 50_000_000;
+/// How far in front of the shelf (m) a waypoint of the approach lane may lie.
+pub const LANE_DEPTH: f64 = 1.0;
+/// Largest shelf yaw (rad) accepted: past it a turn is lost to rounding.
+pub const MAX_POSE_YAW: f64 = 1_000.0;
+/// Farthest the shelf frame may be from the base frame's origin (m).
+pub const MAX_POSE_OFFSET: f64 = 1_000.0;
 
 /// A sample rate is in (0, [`MAX_RATE_HZ`]] Hz.
 pub fn check_rate(rate_hz: f64) -> Result<()> {
@@ -133,14 +143,149 @@ pub fn check_rate(rate_hz: f64) -> Result<()> {
         Ok(())
     } else {
         Err(Error::Input(format!(
-            "the rate must be in (0, {MAX_RATE_HZ}] Hz, got {rate_hz}"
+            "the rate must be in (0, {MAX_RATE_HZ}] Hz, got {}",
+            crate::error::readable(rate_hz)
         )))
     }
 }
 
-/// Samples `legs` at `rate_hz` at the scene's arm speed and push height,
-/// in the base frame of `pose`. Every waypoint is a sample; between two
-/// waypoints the samples are 1/`rate_hz` apart.
+/// The shelf pose is finite and within [`MAX_POSE_OFFSET`] of the base.
+pub fn check_pose(pose: &ShelfPose) -> Result<()> {
+    let near = [pose.x, pose.y, pose.z]
+        .iter()
+        .all(|v| v.is_finite() && v.abs() <= MAX_POSE_OFFSET);
+    if near && pose.yaw.is_finite() && pose.yaw.abs() <= MAX_POSE_YAW {
+        Ok(())
+    } else {
+        Err(Error::Input(format!(
+            "the shelf pose must be finite, its origin within {MAX_POSE_OFFSET} m of the base's and its yaw within ±{MAX_POSE_YAW} rad"
+        )))
+    }
+}
+
+/// Every leg can be driven: its tip points inside the shelf or in the
+/// approach lane in front of it ([`LANE_DEPTH`]), its heading a unit
+/// vector; `what(i)` names leg `i` in the message.
+pub fn check_legs(scene: &Scene, legs: &[Leg], what: impl Fn(usize) -> String) -> Result<()> {
+    let (d, w) = (scene.shelf.depth, scene.shelf.width);
+    let tol = 1e-9;
+    for (i, leg) in legs.iter().enumerate() {
+        // Written so that a NaN heading fails too.
+        let unit = (leg.heading.length() - 1.0).abs() <= 1e-6;
+        if !unit {
+            return Err(Error::Input(format!(
+                "{}: the heading ({}, {}) is not a unit vector",
+                what(i),
+                crate::error::readable(leg.heading.x),
+                crate::error::readable(leg.heading.y)
+            )));
+        }
+        let outside = leg.points.iter().find(|p| {
+            !(p.x >= -LANE_DEPTH - tol && p.x <= d + tol && p.y >= -tol && p.y <= w + tol)
+        });
+        if let Some(p) = outside {
+            return Err(Error::Input(format!(
+                "{}: the waypoint ({}, {}) is outside the shelf ({d} × {w} m) and its approach lane \
+                 ({LANE_DEPTH} m in front): the arm would pass through a wall",
+                what(i),
+                crate::error::readable(p.x),
+                crate::error::readable(p.y)
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// The episode's duration (s) and sample count at `rate_hz`, refused past
+/// [`MAX_DURATION_S`] or [`MAX_SAMPLES`] before any sample is made.
+pub fn episode_size(scene: &Scene, legs: &[Leg], rate_hz: f64) -> Result<(f64, u64)> {
+    let mut duration = 0.0;
+    let mut samples = 1u64;
+    for leg in legs {
+        for seg in leg
+            .points
+            .windows(2)
+            .filter(|s| s[0].distance(s[1]) >= 1e-12)
+        {
+            let t = seg[0].distance(seg[1]) / scene.arm.speed;
+            duration += t;
+            samples = samples.saturating_add((t * rate_hz).ceil() as u64 + 1);
+        }
+    }
+    if duration > MAX_DURATION_S || samples > MAX_SAMPLES {
+        return Err(Error::Input(format!(
+            "the episode takes {} s of arm time and {} samples at {rate_hz} Hz; \
+             export takes at most {MAX_DURATION_S} s and {MAX_SAMPLES} samples",
+            crate::error::readable(duration),
+            samples
+        )));
+    }
+    Ok((duration, samples))
+}
+
+/// The samples of `legs` at `rate_hz`, made as they are read (constant
+/// memory), at the scene's arm speed and push height in the base frame of
+/// `pose`. Every waypoint is a sample; between two waypoints the samples
+/// are 1/`rate_hz` apart. The yaw is wrapped to (−π, π].
+pub fn samples<'a>(
+    scene: &Scene,
+    legs: &'a [Leg],
+    pose: ShelfPose,
+    rate_hz: f64,
+) -> impl Iterator<Item = Sample> + 'a {
+    let speed = scene.arm.speed;
+    let z = pose.z + scene.arm.push_height_for(scene.object_height);
+    let dt = 1.0 / rate_hz;
+    let put = move |t: f64, p: DVec2, heading: DVec2, waypoint: bool| {
+        let q = pose.to_base(p);
+        Sample {
+            t,
+            x: q.x,
+            y: q.y,
+            z,
+            yaw: wrap(pose.yaw + heading.y.atan2(heading.x)),
+            waypoint,
+        }
+    };
+    let home = legs
+        .first()
+        .and_then(|l| l.points.first().map(|&p| put(0.0, p, l.heading, true)));
+    let mut t = 0.0;
+    let segments = legs.iter().flat_map(|leg| {
+        leg.points
+            .windows(2)
+            .map(move |seg| (seg[0], seg[1], leg.heading))
+    });
+    home.into_iter().chain(
+        segments
+            .filter(|(a, b, _)| a.distance(*b) >= 1e-12)
+            .flat_map(move |(a, b, heading)| {
+                let duration = a.distance(b) / speed;
+                // Samples strictly inside the segment, then its end exactly; a
+                // sample within a millionth of a period of the end is the end.
+                let inside = ((duration / dt - 1e-6).ceil() as usize).saturating_sub(1);
+                let t0 = t;
+                t += duration;
+                let end = t;
+                (1..=inside)
+                    .map(move |k| {
+                        let s = k as f64 * dt / duration;
+                        put(t0 + k as f64 * dt, a.lerp(b, s), heading, false)
+                    })
+                    .chain(std::iter::once(put(end, b, heading, true)))
+            }),
+    )
+}
+
+/// An angle in (−π, π].
+fn wrap(a: f64) -> f64 {
+    use std::f64::consts::{PI, TAU};
+    let w = (a + PI).rem_euclid(TAU) - PI;
+    if w <= -PI { w + TAU } else { w }
+}
+
+/// The whole trajectory in memory ([`samples`] collected), after the
+/// checks of [`check_rate`], [`check_pose`] and [`episode_size`].
 pub fn trajectory(
     scene: &Scene,
     legs: &[Leg],
@@ -148,50 +293,14 @@ pub fn trajectory(
     rate_hz: f64,
 ) -> Result<Trajectory> {
     check_rate(rate_hz)?;
-    let speed = scene.arm.speed;
-    let z = pose.z + scene.arm.push_height_for(scene.object_height);
-    let mut samples: Vec<Sample> = Vec::new();
-    let mut t = 0.0;
-    let mut put = |t: f64, p: DVec2, heading: DVec2, waypoint: bool| {
-        let q = pose.to_base(p);
-        let yaw = pose.yaw + heading.y.atan2(heading.x);
-        samples.push(Sample {
-            t,
-            x: q.x,
-            y: q.y,
-            z,
-            yaw,
-            waypoint,
-        });
-    };
-    let dt = 1.0 / rate_hz;
-    for (i, leg) in legs.iter().enumerate() {
-        if let (0, Some(&home)) = (i, leg.points.first()) {
-            put(0.0, home, leg.heading, true);
-        }
-        for seg in leg.points.windows(2) {
-            let (a, b) = (seg[0], seg[1]);
-            let length = a.distance(b);
-            if length < 1e-12 {
-                continue;
-            }
-            let duration = length / speed;
-            // Samples strictly inside the segment, then its end exactly; a
-            // sample within a millionth of a period of the end is the end.
-            let inside = ((duration / dt - 1e-6).ceil() as usize).saturating_sub(1);
-            for k in 1..=inside {
-                let s = k as f64 * dt / duration;
-                put(t + k as f64 * dt, a.lerp(b, s), leg.heading, false);
-            }
-            t += duration;
-            put(t, b, leg.heading, true);
-        }
-    }
+    check_pose(&pose)?;
+    let (duration_s, _) = episode_size(scene, legs, rate_hz)?;
+    let samples: Vec<Sample> = samples(scene, legs, pose, rate_hz).collect();
     Ok(Trajectory {
         shelf_pose: pose,
-        speed,
+        speed: scene.arm.speed,
         rate_hz,
-        duration_s: t,
+        duration_s: samples.last().map_or(duration_s, |s| s.t),
         samples,
     })
 }

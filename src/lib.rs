@@ -43,6 +43,7 @@ pub mod export;
 pub mod generate;
 pub mod geometry;
 pub mod hash;
+pub mod input;
 pub mod log;
 pub mod output;
 pub mod plan_file;

@@ -53,6 +53,15 @@ pub fn existing_parent(path: &Path) -> Result<&Path> {
 
 /// Writes `bytes` to `path` whole, or leaves it as it was.
 pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    write_with(path, |w| w.write_all(bytes))
+}
+
+/// Writes what `fill` writes to `path` whole, or leaves it as it was: as
+/// [`write_file`], for output made as it is written.
+pub fn write_with(
+    path: &Path,
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> Result<()> {
     regular_or_absent(path)?;
     let dir = existing_parent(path)?;
     let mode = std::fs::metadata(path).ok().map(|m| m.permissions());
@@ -73,8 +82,13 @@ pub fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
     let mut tmp = builder.tempfile_in(dir).map_err(|e| Error::io(path, e))?;
-    tmp.write_all(bytes)
-        .and_then(|()| tmp.as_file().sync_all())
+    let mut buffered = std::io::BufWriter::new(tmp.as_file_mut());
+    fill(&mut buffered)
+        .and_then(|()| buffered.flush())
+        .map_err(|e| Error::io(path, e))?;
+    drop(buffered);
+    tmp.as_file()
+        .sync_all()
         .and_then(|()| match mode {
             Some(m) => tmp.as_file().set_permissions(m),
             None => Ok(()),

@@ -8,7 +8,9 @@ use glam::DVec2;
 use serde::Deserialize;
 
 use crate::error::{Error, Result};
-use crate::export::{PlannedPush, ShelfPose, Trajectory, episode_legs, trajectory};
+use crate::export::{
+    Leg, PlannedPush, ShelfPose, Trajectory, check_legs, episode_legs, trajectory,
+};
 use crate::report::record::point;
 use crate::scene::{Config, Scene};
 
@@ -21,6 +23,9 @@ pub struct SavedPlan {
     /// The content hash of that scene, when recorded.
     #[serde(default)]
     pub scene_hash: Option<String>,
+    /// Whether the plan succeeded when it was executed, when recorded.
+    #[serde(default)]
+    pub success: Option<bool>,
     /// The pushes, in order.
     pub actions: Vec<SavedAction>,
 }
@@ -84,7 +89,8 @@ impl SavedPlan {
 
     /// Reads a solve document from `path`.
     pub fn read(path: &Path) -> Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text =
+            crate::input::read_text_limited(path, crate::input::MAX_PLAN_BYTES, "plan file")?;
         Self::from_json(&text).map_err(|e| Error::invalid(path, e))
     }
 
@@ -115,15 +121,17 @@ impl SavedPlan {
             .collect()
     }
 
-    /// The whole episode as a timed tool-tip trajectory in the robot's base
-    /// frame (`docs/export.md`); the plan must have been executed (a state
-    /// after every push), or the error says so.
-    pub fn trajectory(
-        &self,
-        scene: &Scene,
-        pose: ShelfPose,
-        rate_hz: f64,
-    ) -> std::result::Result<Trajectory, String> {
+    /// The legs of the whole episode (`docs/export.md`), checked: the plan
+    /// must have been executed (a state after every push), have succeeded
+    /// unless `allow_failed`, and keep every waypoint in the shelf or its
+    /// approach lane with unit headings; the error says what is wrong.
+    pub fn legs(&self, scene: &Scene, allow_failed: bool) -> std::result::Result<Vec<Leg>, String> {
+        if self.success == Some(false) && !allow_failed {
+            return Err(
+                "is a plan that failed when it was executed; export it anyway with --allow-failed"
+                    .into(),
+            );
+        }
         let states = self.states();
         if states.len() < self.actions.len() {
             return Err(format!(
@@ -141,6 +149,28 @@ impl SavedPlan {
             })
             .collect();
         let legs = episode_legs(scene, &pushes, &states);
+        let n = self.actions.len();
+        let name = |i: usize| {
+            if i < n {
+                format!("action {i}")
+            } else {
+                "the final reach".to_string()
+            }
+        };
+        check_legs(scene, &legs, name).map_err(|e| e.to_string())?;
+        Ok(legs)
+    }
+
+    /// The whole episode as a timed tool-tip trajectory in the robot's base
+    /// frame, in memory ([`SavedPlan::legs`], then [`trajectory`]).
+    pub fn trajectory(
+        &self,
+        scene: &Scene,
+        pose: ShelfPose,
+        rate_hz: f64,
+        allow_failed: bool,
+    ) -> std::result::Result<Trajectory, String> {
+        let legs = self.legs(scene, allow_failed)?;
         trajectory(scene, &legs, pose, rate_hz).map_err(|e| e.to_string())
     }
 }

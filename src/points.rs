@@ -9,7 +9,7 @@ use crate::error::{Error, Result};
 /// Reads `x,y` rows. A first row of exactly `x,y` is a header; blank lines and
 /// lines starting with `#` are skipped.
 pub fn read_points_csv(path: &Path) -> Result<Vec<DVec2>> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::input::read_limited(path, crate::input::MAX_POINTS_BYTES, "points file")?;
     parse_points_csv(&bytes, path)
 }
 

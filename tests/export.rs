@@ -154,3 +154,109 @@ fn export_writes_csv_and_json_and_refuses_what_it_cannot_export() {
     std::fs::write(&bad, "{\"rows\": []}").unwrap();
     refuse(&["export", bad.to_str().unwrap(), pose], "bad.json");
 }
+
+/// The fig1 plan's document with `edit` applied, saved as `name`.
+fn edited_plan(dir: &std::path::Path, name: &str, edit: impl Fn(&mut serde_json::Value)) -> String {
+    let plan = dir.join("plan.json");
+    let mut doc: serde_json::Value =
+        serde_json::from_slice(&common::write_fig1_plan(&plan)).unwrap();
+    edit(&mut doc);
+    let p = dir.join(name);
+    std::fs::write(&p, doc.to_string()).unwrap();
+    p.to_str().unwrap().to_string()
+}
+
+#[cfg(feature = "cli")]
+#[test]
+fn export_refuses_plans_no_arm_can_drive_and_a_failed_one_unless_asked() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("export-checks");
+    std::fs::create_dir_all(&dir).unwrap();
+    let pose = "--shelf-pose=1,0,0.7,0";
+    let refuse = |plan: &str, extra: &[&str], want: &str| {
+        let mut args = vec!["export", plan, pose];
+        args.extend_from_slice(extra);
+        let o = phpush(&args);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(want), "wanted '{want}' in {err}");
+    };
+    let far = edited_plan(&dir, "far.json", |d| {
+        d["actions"][0]["waypoints"][1][0] = 1e308.into()
+    });
+    refuse(&far, &[], "(1e308, ");
+    let wall = edited_plan(&dir, "wall.json", |d| {
+        d["actions"][0]["waypoints"][1][1] = 0.7.into()
+    });
+    refuse(&wall, &[], "the arm would pass through a wall");
+    let flat = edited_plan(&dir, "flat.json", |d| {
+        d["actions"][0]["heading"] = serde_json::json!([0.0, 0.0])
+    });
+    refuse(
+        &flat,
+        &[],
+        "action 0: the heading (0, 0) is not a unit vector",
+    );
+    let o = phpush(&["export", &far, "--shelf-pose=1,0,0.7,1e300"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("its yaw within"));
+    let failed = edited_plan(&dir, "failed.json", |d| d["success"] = false.into());
+    refuse(&failed, &[], "--allow-failed");
+    let o = phpush(&["export", &failed, pose, "--allow-failed"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    // The yaw comes wrapped into (−π, π].
+    let turned = phpush(&[
+        "export",
+        &failed,
+        "--allow-failed",
+        "--shelf-pose=1,0,0.7,7",
+    ]);
+    let text = String::from_utf8(turned.stdout).unwrap();
+    for row in text.lines().skip(1) {
+        let yaw: f64 = row.split(',').nth(4).unwrap().parse().unwrap();
+        assert!(
+            yaw > -std::f64::consts::PI && yaw <= std::f64::consts::PI,
+            "{yaw}"
+        );
+    }
+}
+
+#[cfg(all(feature = "cli", target_os = "linux"))]
+#[test]
+fn no_input_takes_export_or_inspect_past_a_gigabyte() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("export-memory");
+    std::fs::create_dir_all(&dir).unwrap();
+    // 60 MB of obstacles, a plan with a waypoint at 1e308, and /dev/zero.
+    let big = dir.join("big.json");
+    let mut text = String::from(
+        "{\"shelf\": {\"depth\": 1, \"width\": 1}, \"object_radius\": 0.01, \"object_height\": 0.1, \"target\": [0.5, 0.5], \"obstacles\": [",
+    );
+    while text.len() < 60_000_000 {
+        text += "[0.1, 0.1], ";
+    }
+    text += "[0.1, 0.1]]}";
+    std::fs::write(&big, text).unwrap();
+    let far = edited_plan(&dir, "far.json", |d| {
+        d["actions"][0]["waypoints"][1][0] = 1e308.into()
+    });
+    let bin = env!("CARGO_BIN_EXE_phpush");
+    let cases: [&[&str]; 4] = [
+        &["inspect", "/dev/zero"],
+        &["inspect", big.to_str().unwrap()],
+        &["export", &far, "--shelf-pose=1,0,0.7,0", "--rate", "10000"],
+        &["h0", "/dev/zero"],
+    ];
+    for args in cases {
+        // Under a 1 GiB address-space limit an allocation past it aborts
+        // the process (not exit 2).
+        let o = std::process::Command::new("bash")
+            .arg("-c")
+            .arg("ulimit -v 1048576; exec \"$0\" \"$@\"")
+            .arg(bin)
+            .args(args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains("phpush: error:"), "{args:?}: {err}");
+    }
+}

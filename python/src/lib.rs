@@ -471,15 +471,17 @@ fn run_bench<'py>(
 /// The whole episode of an executed plan as a timed tool-tip trajectory in
 /// the robot's base frame (`docs/export.md`): an (n, 6) array of rows
 /// t (s), x, y, z (m), yaw (rad), waypoint (1.0 at a plan waypoint).
-/// `shelf_pose` is (x, y, z, yaw) of the shelf frame in the base frame.
+/// `shelf_pose` is (x, y, z, yaw) of the shelf frame in the base frame. A
+/// plan that failed is refused unless `allow_failed`.
 #[pyfunction]
-#[pyo3(signature = (report, scene, shelf_pose, rate = 100.0))]
+#[pyo3(signature = (report, scene, shelf_pose, rate = 100.0, allow_failed = false))]
 fn export<'py>(
     py: Python<'py>,
     report: &Report,
     scene: &Scene,
     shelf_pose: (f64, f64, f64, f64),
     rate: f64,
+    allow_failed: bool,
 ) -> PyResult<Bound<'py, PyArray2<f64>>> {
     let (x, y, z, yaw) = shelf_pose;
     if ![x, y, z, yaw].iter().all(|v| v.is_finite()) {
@@ -497,7 +499,7 @@ fn export<'py>(
         ));
     }
     let traj = plan
-        .trajectory(&scene.inner, ShelfPose { x, y, z, yaw }, rate)
+        .trajectory(&scene.inner, ShelfPose { x, y, z, yaw }, rate, allow_failed)
         .map_err(value_err)?;
     let rows: Vec<Vec<f64>> = traj
         .samples

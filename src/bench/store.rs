@@ -122,11 +122,11 @@ pub(super) fn same_result(a: &SolveReport, b: &SolveReport) -> bool {
 
 /// The reports in `path` (none when it does not exist).
 pub fn read_valid(path: &Path) -> Result<ValidLines> {
-    let text = match std::fs::read_to_string(path) {
-        Ok(t) => t,
-        Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(ValidLines::default()),
-        Err(e) => return Err(Error::io(path, e)),
-    };
+    if !path.exists() {
+        return Ok(ValidLines::default());
+    }
+    let text =
+        crate::input::read_text_limited(path, crate::input::MAX_RESULTS_BYTES, "results file")?;
     let all: Vec<(usize, &str)> = text
         .lines()
         .enumerate()

@@ -2,9 +2,12 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 use phpush::Error;
-use phpush::export::{ShelfPose, Trajectory, check_rate};
+use std::io::Write;
+
+use phpush::export::{Sample, ShelfPose, check_pose, check_rate, episode_size, samples};
 use phpush::plan_file::SavedPlan;
 use phpush::scene::load_scene;
+use serde::Serialize;
 
 /// Writes a plan's whole episode (approach, each push with its retreat,
 /// the final reach) as a timed tool-tip trajectory (t, x, y, z, yaw) in the
@@ -31,6 +34,9 @@ pub struct Args {
     /// Output file (default: stdout).
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Export a plan that failed when it was executed (refused without it).
+    #[arg(long)]
+    allow_failed: bool,
 }
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -66,38 +72,72 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     };
     let scene = load_scene(&scene_path)?;
     plan.check_scene(&a.plan, &scene, &scene_path)?;
-    let traj = plan
-        .trajectory(&scene, a.shelf_pose, a.rate)
-        .map_err(|e| Error::invalid(&a.plan, e))?;
-    let text = match a.format {
-        Format::Csv => csv(&traj),
-        Format::Json => serde_json::to_string_pretty(&traj)
-            .map_err(|e| Error::Input(format!("could not encode the trajectory: {e}")))?,
+    check_pose(&a.shelf_pose)?;
+    let bad_plan = |e: String| Error::invalid(&a.plan, e);
+    let legs = plan.legs(&scene, a.allow_failed).map_err(bad_plan)?;
+    let (duration, count) =
+        episode_size(&scene, &legs, a.rate).map_err(|e| bad_plan(e.to_string()))?;
+    let header = Header {
+        shelf_pose: a.shelf_pose,
+        speed: scene.arm.speed,
+        rate_hz: a.rate,
+        duration_s: duration,
+    };
+    let samples = || samples(&scene, &legs, a.shelf_pose, a.rate);
+    let fill = |w: &mut dyn Write| match a.format {
+        Format::Csv => write_csv(w, samples()),
+        Format::Json => write_json(w, &header, samples()),
     };
     match &a.output {
         Some(path) => {
             phpush::output::apart_from_inputs(path, &[a.plan.as_path()], false)?;
-            phpush::output::write_file(path, text.as_bytes())?;
+            phpush::output::write_with(path, fill)?;
             say!(
                 "export",
-                "wrote {} ({} samples, {:.3} s)",
-                path.display(),
-                traj.samples.len(),
-                traj.duration_s
+                "wrote {} ({count} samples, {duration:.3} s)",
+                path.display()
             );
         }
-        None => super::out::print(&text)?,
+        None => super::out::stream(fill)?,
     }
     Ok(ExitCode::SUCCESS)
 }
 
-fn csv(t: &Trajectory) -> String {
-    let mut out = String::from("t,x,y,z,yaw,waypoint\n");
-    for s in &t.samples {
-        out += &format!(
-            "{},{},{},{},{},{}\n",
+/// The trajectory's fields before its samples, as the JSON document has them.
+#[derive(Serialize)]
+struct Header {
+    shelf_pose: ShelfPose,
+    speed: f64,
+    rate_hz: f64,
+    duration_s: f64,
+}
+
+fn write_csv(w: &mut dyn Write, samples: impl Iterator<Item = Sample>) -> std::io::Result<()> {
+    writeln!(w, "t,x,y,z,yaw,waypoint")?;
+    for s in samples {
+        writeln!(
+            w,
+            "{},{},{},{},{},{}",
             s.t, s.x, s.y, s.z, s.yaw, s.waypoint as u8
-        );
+        )?;
     }
-    out
+    Ok(())
+}
+
+/// `{"shelf_pose": …, …, "samples": [ … ]}`, one sample a line, written as
+/// the samples come.
+fn write_json(
+    w: &mut dyn Write,
+    header: &Header,
+    samples: impl Iterator<Item = Sample>,
+) -> std::io::Result<()> {
+    let head = serde_json::to_string_pretty(header)?;
+    // The header object without its closing brace, then the samples.
+    let open = head.trim_end().trim_end_matches('}').trim_end();
+    write!(w, "{open},\n  \"samples\": [")?;
+    for (k, s) in samples.enumerate() {
+        let sep = if k == 0 { "\n    " } else { ",\n    " };
+        write!(w, "{sep}{}", serde_json::to_string(&s)?)?;
+    }
+    writeln!(w, "\n  ]\n}}")
 }

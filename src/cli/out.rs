@@ -22,3 +22,16 @@ pub(crate) fn print(text: &str) -> phpush::Result<()> {
 pub(crate) fn line(text: impl std::fmt::Display) -> phpush::Result<()> {
     print(&format!("{text}\n"))
 }
+
+/// Streams what `fill` writes on stdout, buffered, checked as [`print`].
+pub(crate) fn stream(
+    fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
+) -> phpush::Result<()> {
+    let mut out = std::io::BufWriter::new(std::io::stdout().lock());
+    fill(&mut out)
+        .and_then(|()| out.flush())
+        .map_err(|source| Error::Io {
+            path: "standard output".into(),
+            source,
+        })
+}

@@ -30,7 +30,7 @@ const ARM_KEYS: &[&str] = &[
 
 /// Reads, parses and validates the scene file at `path`.
 pub fn load_scene(path: &Path) -> Result<Scene> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::input::read_limited(path, crate::input::MAX_SCENE_BYTES, "scene file")?;
     parse_scene(&bytes, path)
 }
 
