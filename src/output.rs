@@ -64,7 +64,8 @@ pub fn write_with(
 ) -> Result<()> {
     regular_or_absent(path)?;
     let dir = existing_parent(path)?;
-    let mode = std::fs::metadata(path).ok().map(|m| m.permissions());
+    let old = std::fs::metadata(path).ok();
+    let mode = old.as_ref().map(|m| m.permissions());
     if mode.is_some() {
         // A file the user may not write is not replaced behind its back.
         std::fs::OpenOptions::new()
@@ -93,6 +94,7 @@ pub fn write_with(
             Some(m) => tmp.as_file().set_permissions(m),
             None => Ok(()),
         })
+        .and_then(|()| keep_owner(tmp.as_file(), old.as_ref()))
         .map_err(|e| Error::io(path, e))?;
     tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
     Ok(())
@@ -146,4 +148,24 @@ pub fn make_folder(dir: &Path) -> Result<()> {
     }
     existing_parent(dir)?;
     std::fs::create_dir(dir).map_err(|e| Error::io(dir, e))
+}
+
+/// Gives the replacement the replaced file's owner and group where the
+/// system lets us (root rewriting another user's file does not take it
+/// over); where it does not, the replacement stays ours, as any rewrite's.
+#[cfg(unix)]
+fn keep_owner(file: &std::fs::File, old: Option<&std::fs::Metadata>) -> std::io::Result<()> {
+    use std::os::unix::fs::MetadataExt;
+    let Some(m) = old else { return Ok(()) };
+    let mine = file.metadata()?;
+    if (mine.uid(), mine.gid()) == (m.uid(), m.gid()) {
+        return Ok(());
+    }
+    let _ = std::os::unix::fs::fchown(file, Some(m.uid()), Some(m.gid()));
+    Ok(())
+}
+
+#[cfg(not(unix))]
+fn keep_owner(_: &std::fs::File, _: Option<&std::fs::Metadata>) -> std::io::Result<()> {
+    Ok(())
 }

@@ -754,3 +754,24 @@ fn merge_and_resume_refuse_or_report_lines_they_cannot_take() {
         .count();
     assert_eq!(copies, 1);
 }
+
+#[test]
+fn messages_name_the_right_line_and_numbers_a_person_can_read() {
+    let d = fresh_dir("messages");
+    let csv = d.join("pts.csv");
+    std::fs::write(&csv, "x,y\n# a comment\n0,0\n\n\r\n1,oops\n").unwrap();
+    refused(&phpush(&["h0", csv.to_str().unwrap()]), "line 6: 'oops'");
+    std::fs::write(&csv, "0,0\n1e308,0\n-1e308,0\n").unwrap();
+    let o = phpush(&["h0", csv.to_str().unwrap()]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(text.matches("[0, 1e308)").count(), 2, "{text}");
+    assert_eq!(text.matches("inf)").count(), 1, "{text}");
+    refused(
+        &phpush(&["merge", d.to_str().unwrap()]),
+        "merge reads results files",
+    );
+    refused(
+        &phpush(&["solve", "scenes/fig1/fig1.json", "--time-limit", "1e308"]),
+        "got 1e308",
+    );
+}
