@@ -736,7 +736,16 @@ fn merge_and_resume_refuse_or_report_lines_they_cannot_take() {
     );
     // A resume says which lines it set apart and why, and keeps a copy.
     let resumed = write("resumed.jsonl", std::fs::read_to_string(&twice).unwrap());
-    let o = bench(&resumed, &["--resume"]);
+    refused(
+        &bench(&resumed, &["--resume"]),
+        "line 21: 1 lines are not result lines or repeat",
+    );
+    let with_garbage = write(
+        "with-garbage.jsonl",
+        std::fs::read_to_string(&garbage).unwrap(),
+    );
+    refused(&bench(&with_garbage, &["--resume"]), "line 2: 1 lines");
+    let o = bench(&resumed, &["--resume", "--skip-bad-lines"]);
     assert!(o.status.success());
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(

@@ -402,13 +402,14 @@ fn solve(
 
 /// Runs every scene × planner, as `phpush bench` does: one JSON line per
 /// pair appended to `out` at once (so a kill loses nothing finished), and
-/// `resume=True` runs only the missing pairs. The other keyword options
-/// are `solve`'s. Returns a dict: `reports`
+/// `resume=True` runs only the missing pairs (`skip_bad_lines=True` sets
+/// aside lines of `out` that are not results instead of refusing the
+/// file). The other keyword options are `solve`'s. Returns a dict: `reports`
 /// (a Report per pair, in the run's order), `table` (a dict per row of the
 /// paper's table) and `markdown` (the table as text).
 #[pyfunction]
 #[pyo3(signature = (scenes, out = "results.jsonl".into(), planners = None, jobs = None,
-    resume = false, shard = None, **options))]
+    resume = false, shard = None, skip_bad_lines = false, **options))]
 #[pyo3(name = "bench")]
 // Python's own arguments and the GIL token; the run's options are keywords.
 #[allow(clippy::too_many_arguments)]
@@ -420,6 +421,7 @@ fn run_bench<'py>(
     jobs: Option<usize>,
     resume: bool,
     shard: Option<String>,
+    skip_bad_lines: bool,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let paths: Vec<PathBuf> = match scenes.extract::<PathBuf>() {
@@ -431,6 +433,7 @@ fn run_bench<'py>(
     let settings = BenchSettings {
         levels: vec![opts.run_settings().map_err(py_err)?],
         resume,
+        skip_bad_lines,
         planners: planners.unwrap_or(defaults.planners),
         jobs: jobs.unwrap_or(defaults.jobs),
         shard: shard

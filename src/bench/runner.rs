@@ -31,6 +31,11 @@ pub struct BenchSettings {
     /// Keep the valid lines already in the results file that the same
     /// settings made on the same scenes, and run only the missing pairs.
     pub resume: bool,
+    /// On a resume, set apart the lines of the results file that are not
+    /// result lines (a cut-short last line aside) or that repeat a pair
+    /// with another result, with a copy of the file; without it such a
+    /// file is refused, naming its lines.
+    pub skip_bad_lines: bool,
     /// Pairs run at once.
     pub jobs: usize,
     /// Worker threads: the pairs in flight and the simulator batches inside
@@ -87,6 +92,7 @@ impl Default for BenchSettings {
             planners: default_planners().map(str::to_string).collect(),
             levels: vec![RunSettings::default()],
             resume: false,
+            skip_bad_lines: false,
             jobs: default_jobs(),
             threads: rayon::current_num_threads(),
             shard: None,
@@ -195,7 +201,7 @@ pub fn run(
     let _lock = ResultsLock::take(out)?;
     let mut lines = if settings.resume {
         let expected = first.fields(backend.info.kind).record();
-        resumable(out, scenes, &expected.fingerprint)?
+        resumable(out, scenes, &expected.fingerprint, settings.skip_bad_lines)?
     } else {
         keep_old_results(out)?;
         Vec::new()

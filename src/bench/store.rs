@@ -161,8 +161,28 @@ pub fn resumable(
     path: &Path,
     scenes: &[SceneEntry],
     fingerprint: &str,
+    skip_bad_lines: bool,
 ) -> Result<Vec<SolveReport>> {
     let valid = read_valid(path)?;
+    // A kill cuts only the last line short; that one is simply run again.
+    let garbage = valid.unreadable.len() - usize::from(valid.cut_last);
+    if (garbage > 0 || !valid.conflicting.is_empty()) && !skip_bad_lines {
+        let mut bad: Vec<usize> = valid.unreadable[..garbage]
+            .iter()
+            .chain(&valid.conflicting)
+            .copied()
+            .collect();
+        bad.sort_unstable();
+        return Err(Error::invalid(
+            path,
+            format!(
+                "{}: {} lines are not result lines or repeat a pair with another result; \
+                 give --skip-bad-lines to set them aside (the file is copied first) and resume",
+                valid_lines_phrase(&bad),
+                bad.len()
+            ),
+        ));
+    }
     let hashes: HashMap<String, String> = scenes
         .iter()
         .map(|e| (e.path.display().to_string(), e.scene.content_hash()))
@@ -171,8 +191,6 @@ pub fn resumable(
         l.run.fingerprint == fingerprint && hashes.get(&l.scene) == Some(&l.scene_hash)
     };
     let (keep, other): (Vec<_>, Vec<_>) = valid.lines.into_iter().partition(matches);
-    // A kill cuts only the last line short; that one is simply run again.
-    let garbage = valid.unreadable.len() - usize::from(valid.cut_last);
     let mut why = Vec::new();
     if !other.is_empty() {
         why.push(format!(
@@ -183,7 +201,7 @@ pub fn resumable(
     if garbage > 0 {
         why.push(format!(
             "{garbage} are not result lines ({})",
-            valid_lines_phrase(&valid.unreadable)
+            valid_lines_phrase(&valid.unreadable[..garbage])
         ));
     }
     if !valid.conflicting.is_empty() {

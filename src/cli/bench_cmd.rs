@@ -40,6 +40,11 @@ pub struct Args {
     /// a half-written last line is dropped and redone.
     #[arg(long)]
     resume: bool,
+    /// With --resume: set aside the lines of --out that are not results (a
+    /// cut-short last line aside) or repeat a pair with another result, with
+    /// a copy of the file first; without it such a file is refused.
+    #[arg(long, requires = "resume")]
+    skip_bad_lines: bool,
     /// Pairs run at once (default: the number of cores). The run starts as
     /// many worker threads as there are cores (or RAYON_NUM_THREADS), and at
     /// least this many; a pair's simulator batches use the threads no other
@@ -122,6 +127,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         planners: a.planners.clone(),
         levels: levels(&a)?,
         resume: a.resume,
+        skip_bad_lines: a.skip_bad_lines,
         jobs,
         threads: default_threads().max(jobs),
         shard: a.shard,
