@@ -70,8 +70,8 @@ fn a_scene_of_100000_obstacles_is_refused_clearly() {
         })
         .collect();
     let scene = serde_json::json!({
-        "units": "m", "shelf": {"depth": 600.0, "width": 600.0}, "object_radius": 0.03,
-        "target": [599.0, 300.0], "obstacles": obstacles,
+        "units": "m", "shelf": {"depth": 100.0, "width": 100.0}, "object_radius": 0.03,
+        "target": [99.0, 50.0], "obstacles": obstacles,
     });
     std::fs::write(&path, scene.to_string()).unwrap();
     assert_refused(

@@ -93,7 +93,14 @@ fn messages_name_the_file_and_the_problem() {
             with(r#""width": 0.6"#, r#""width": 0.1"#),
             "narrower than the arm's corridor",
         ),
-        (with(r#""depth": 0.6"#, r#""depth": 1e300"#), "out of range"),
+        (
+            with(r#""depth": 0.6"#, r#""depth": 1e300"#),
+            "shelf.depth = 1e300 m is out of range (1 mm to 100 m)",
+        ),
+        (
+            with(r#""object_radius": 0.03"#, r#""object_radius": 0.00001"#),
+            "object_radius = 1e-5 m is out of range (1 mm to 100 m)",
+        ),
         (
             with(
                 r#""units": "m","#,

@@ -5,8 +5,12 @@ use crate::error::readable;
 
 /// Centres closer than 2r by more than this overlap.
 pub(crate) const OVERLAP_TOL: f64 = 1e-6;
-/// Largest accepted magnitude of any length or coordinate, in metres.
+/// Largest accepted magnitude of any coordinate, in metres.
 const MAX_LENGTH: f64 = 1000.0;
+/// A size (the shelf's, a cylinder's, the arm's; m): every rollout's steps
+/// grow with the shelf over the smallest of them, so both ends are bounded.
+/// `phpush gen` makes shelves up to the same 100 m.
+const SIZE: (f64, f64) = (1e-3, 100.0);
 /// The arm's tip speed (m/s): below 1 cm/s a plan's simulated time, and so
 /// every rollout and replay, grows without a bound a planner's time limit
 /// can stop; above 10 m/s no shelf arm moves.
@@ -72,12 +76,16 @@ pub(super) fn validate(s: &Scene) -> Check {
 fn positive(name: &str, v: f64) -> Check {
     if !v.is_finite() || v <= 0.0 {
         return Err(format!(
-            "{name} must be a positive number of metres, found {v}"
+            "{name} must be a positive number of metres, found {}",
+            readable(v)
         ));
     }
-    if v > MAX_LENGTH {
+    if !(SIZE.0..=SIZE.1).contains(&v) {
         return Err(format!(
-            "{name} = {v} is out of range (at most {MAX_LENGTH})"
+            "{name} = {} m is out of range ({} mm to {} m)",
+            readable(v),
+            SIZE.0 * 1e3,
+            SIZE.1
         ));
     }
     Ok(())
