@@ -241,3 +241,12 @@ def test_export_replays_to_the_plans_waypoints_within_arm_speed():
     other = phpush.Scene.from_dict(dict(scene.to_dict(), target=[0.5, 0.3]))
     with pytest.raises(ValueError, match="another scene"):
         phpush.export(report, other, (0, 0, 0, 0))
+
+
+def test_model_noise_reaches_the_trials_and_the_particles():
+    scene = phpush.load_scene(str(FIG1))
+    r = phpush.solve(scene, planner="rphis", backend="cpu", model_noise=0.25,
+                     belief_model_noise=0.1, trials=2).to_dict()
+    assert r["noise"]["model"] == 0.25
+    assert r["run"]["settings"]["belief_model_noise"] == 0.1
+    assert r["trials"] == 2
