@@ -29,3 +29,4 @@ mod scene_errors;
 mod spin;
 mod suite;
 mod topology;
+mod verify;

@@ -300,6 +300,7 @@ impl Planner for Empty {
             probability: None,
             iterations: None,
             rollouts: None,
+            probability_3d: None,
         })
     }
 }

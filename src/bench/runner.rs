@@ -393,16 +393,13 @@ impl Runner<'_> {
             info: &self.backend.info,
             run: level,
         };
-        let planned;
         let plan = match plan {
-            Some(p) => p,
-            None => {
-                planned = planner.plan(&entry.scene, ctx.sim, &level.plan)?;
-                &planned
-            }
+            Some(p) => p.clone(),
+            None => planner.plan(&entry.scene, ctx.sim, &level.plan)?,
         };
+        let plan = crate::report::checked(&entry.scene, planner.as_ref(), plan, &ctx)?;
         let path = entry.path.display().to_string();
-        let mut report = judge(&entry.scene, &path, planner.as_ref(), plan, &ctx)?;
+        let mut report = judge(&entry.scene, &path, planner.as_ref(), &plan, &ctx)?;
         report.folder = Some(entry.folder.clone());
         self.sink.record(report)
     }

@@ -130,6 +130,7 @@ impl<'a, S: EpisodeState> Episode<'a, S> {
             probability: None,
             iterations: None,
             rollouts: None,
+            probability_3d: None,
         };
         (plan, self.state)
     }

@@ -21,6 +21,7 @@ mod rphia;
 mod shortcut;
 mod spec;
 mod transition;
+pub mod verify;
 
 pub use action::{Action, Primitive};
 pub use greedy::{Greedy, GreedyRule};
@@ -197,6 +198,9 @@ pub struct Plan {
     pub iterations: Option<usize>,
     /// Rollouts simulated (PHIM only).
     pub rollouts: Option<usize>,
+    /// The share of 3D worlds the plan succeeds on, where it was checked in
+    /// 3D before it was returned ([`verify::verified`]).
+    pub probability_3d: Option<f64>,
 }
 
 /// One planning algorithm.

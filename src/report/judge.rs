@@ -2,6 +2,7 @@ use crate::error::Result;
 use crate::execute::{
     ExecuteParams, Execution, Loop, Replanner, TrialSettings, execute, run_trials,
 };
+use crate::planner::verify::{VerifyParams, verified};
 use crate::planner::{Plan, PlanSettings, Planner};
 use crate::scene::Scene;
 use crate::sim::{BackendInfo, BackendKind, EvaluatorChoice, PhysicsParams, Simulator};
@@ -26,6 +27,8 @@ pub struct RunSettings {
     pub evaluator: EvaluatorChoice,
     /// The evaluators' physics.
     pub physics: PhysicsParams,
+    /// Check every plan in 3D before it is returned (`--verify 3d`).
+    pub verify: Option<VerifyParams>,
 }
 
 impl RunSettings {
@@ -47,6 +50,7 @@ impl RunSettings {
             closed_loop,
             evaluator,
             physics: PhysicsParams::default(),
+            verify: None,
         }
     }
 
@@ -87,6 +91,7 @@ impl RunSettings {
             eval_dt_s: Some(self.physics.eval_dt),
             belief_model_noise: (s.uncertainty.model != self.trials.noise.model)
                 .then_some(s.uncertainty.model),
+            verify: self.verify.map(|_| "3d".to_string()),
         }
     }
 }
@@ -193,6 +198,7 @@ pub fn judge(
             .map(|(k, v)| (k.to_string(), *v))
             .collect(),
         plan_probability: plan.probability,
+        plan_probability_3d: plan.probability_3d,
         backend: ctx.info.clone(),
         evaluator: exec.evaluator.to_string(),
         verdicts: Verdicts { three_d, two_d },
@@ -217,5 +223,24 @@ pub fn solve(
     ctx: &Context,
 ) -> Result<SolveReport> {
     let plan = planner.plan(scene, ctx.sim, &ctx.run.plan)?;
+    let plan = checked(scene, planner, plan, ctx)?;
     judge(scene, scene_file, planner, &plan, ctx)
+}
+
+/// `plan` as the run returns it: checked in 3D first under `--verify 3d`
+/// ([`verified`]), as planned otherwise.
+pub fn checked(scene: &Scene, planner: &dyn Planner, plan: Plan, ctx: &Context) -> Result<Plan> {
+    let Some(params) = &ctx.run.verify else {
+        return Ok(plan);
+    };
+    let evaluator = EvaluatorChoice::ThreeD.evaluator(ctx.run.physics);
+    verified(
+        planner,
+        scene,
+        ctx.sim,
+        &ctx.run.plan,
+        plan,
+        evaluator.as_ref(),
+        params,
+    )
 }

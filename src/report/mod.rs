@@ -6,7 +6,7 @@ mod judge;
 mod options;
 pub(crate) mod record;
 
-pub use judge::{Context, RunSettings, judge, solve};
+pub use judge::{Context, RunSettings, checked, judge, solve};
 pub use options::RunOptions;
 pub use record::{
     ActionReport, NoiseLevel, RunFields, RunRecord, SolveReport, StateReport, TrialReport, Verdict,

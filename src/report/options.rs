@@ -5,6 +5,7 @@ use serde::Deserialize;
 use crate::backend::BackendChoice;
 use crate::error::{Error, Result, readable};
 use crate::execute::TrialSettings;
+use crate::planner::verify::{Verify, VerifyParams};
 use crate::planner::{Budget, PhimParams, PlanSettings, RobustParams};
 use crate::rules::Rules;
 use crate::sim::{EvaluatorChoice, PhysicsParams};
@@ -99,6 +100,13 @@ pub struct RunOptions {
     /// model_gap` measures both against today's.
     #[cfg_attr(feature = "cli", arg(long))]
     pub disc_spin: bool,
+    /// Check each plan in 3D before it is returned: 3d executes it on 16
+    /// worlds drawn as a robust planner's particles are (the nominal world
+    /// for the others) and, where fewer succeed than --confidence asks (or
+    /// the nominal fails), plans again with twice the clearance, up to three
+    /// plans, returning the best by that share (`plan_probability_3d`).
+    #[cfg_attr(feature = "cli", arg(long, value_enum, default_value = "none"))]
+    pub verify: Verify,
     /// The 3D evaluator's time step (s), to check that a verdict has
     /// converged in the step (docs/physics.md, "The step").
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().eval_dt))]
@@ -180,6 +188,7 @@ impl RunOptions {
             self.evaluator,
         );
         run.physics = self.physics()?;
+        run.verify = (self.verify == Verify::ThreeD).then(VerifyParams::default);
         run.plan.uncertainty = self.belief_noise(run.plan.uncertainty)?;
         Ok(run)
     }
@@ -259,6 +268,7 @@ impl Default for RunOptions {
             batch: plan.phim.batch,
             disc_spin: PhysicsParams::default().disc_spin,
             eval_dt: PhysicsParams::default().eval_dt,
+            verify: Verify::None,
         }
     }
 }

@@ -36,6 +36,11 @@ pub struct SolveReport {
     pub rejected_pushes: BTreeMap<String, usize>,
     /// Robust planners: the share of their particles the plan brings to the goal.
     pub plan_probability: Option<f64>,
+    /// With `--verify 3d`: the share of 3D worlds (the planner's particles'
+    /// noise, or the nominal world) the plan succeeded on before it was
+    /// returned; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub plan_probability_3d: Option<f64>,
     /// The simulator the planner planned on.
     pub backend: BackendInfo,
     /// Which physics judged `success`: `"3d"` or `"2d"`.
@@ -196,6 +201,10 @@ pub struct RunFields {
     /// the trials' (`--belief-model-noise`); absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub belief_model_noise: Option<f64>,
+    /// `"3d"` when plans were checked in 3D before they were returned;
+    /// absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verify: Option<String>,
 }
 
 fn is_zero(v: &usize) -> bool {

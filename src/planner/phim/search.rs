@@ -291,6 +291,7 @@ impl Search for PhimSearch<'_> {
             probability: if noisy { self.probability } else { None },
             iterations: Some(self.iterations),
             rollouts: Some(self.rollouts),
+            probability_3d: None,
         }
     }
 }

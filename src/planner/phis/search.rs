@@ -341,6 +341,7 @@ impl Search for PhisSearch<'_> {
             probability: self.robust.then(|| answer.map_or(0.0, |f| f.rating.share)),
             iterations: None,
             rollouts: None,
+            probability_3d: None,
         };
         shortcut::adopt(&mut plan, shorter);
         plan

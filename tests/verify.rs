@@ -1,0 +1,120 @@
+//! `--verify 3d`: a plan is checked in the 3D evaluator before it is
+//! returned, and planned again with a wider clearance where it fails.
+use crate::common;
+
+use std::sync::Mutex;
+
+use phpush::planner::verify::{VerifyParams, verified};
+use phpush::planner::{Plan, PlanSettings, Planner, planner_by_name};
+use phpush::scene::{Scene, load_scene};
+use phpush::sim::{Rapier3dSim, RapierSim, Simulator};
+
+/// phis+ once its clearance is past `wide`; below it, a plan of no push,
+/// which fails in 3D (fig1's target is blocked). Records every clearance
+/// it was asked for.
+struct Picky {
+    wide: f64,
+    asked: Mutex<Vec<f64>>,
+}
+
+impl Planner for Picky {
+    fn name(&self) -> &'static str {
+        "picky"
+    }
+
+    fn plan(&self, scene: &Scene, sim: &dyn Simulator, s: &PlanSettings) -> phpush::Result<Plan> {
+        self.asked.lock().unwrap().push(s.clearance);
+        let mut plan = planner_by_name("phis+")?.plan(scene, sim, s)?;
+        if s.clearance <= self.wide {
+            plan.actions.clear();
+        }
+        Ok(plan)
+    }
+}
+
+fn fig1() -> Scene {
+    load_scene("scenes/fig1/fig1.json".as_ref()).unwrap()
+}
+
+#[test]
+fn a_plan_that_fails_in_3d_is_planned_again_wider_and_the_better_kept() {
+    let s = fig1();
+    let sim = RapierSim::default();
+    let settings = PlanSettings::default();
+    let eval = Rapier3dSim::default();
+    let picky = Picky {
+        wide: 0.015,
+        asked: Mutex::new(Vec::new()),
+    };
+    let first = picky.plan(&s, &sim, &settings).unwrap();
+    let first_time = first.planning_time;
+    let plan = verified(
+        &picky,
+        &s,
+        &sim,
+        &settings,
+        first,
+        &eval,
+        &VerifyParams::default(),
+    )
+    .unwrap();
+    assert_eq!(
+        *picky.asked.lock().unwrap(),
+        vec![0.01, 0.02],
+        "widened once, then good"
+    );
+    assert!(!plan.actions.is_empty());
+    assert_eq!(plan.probability_3d, Some(1.0));
+    assert!(plan.planning_time >= first_time, "the time of both plans");
+    // A planner that never gets there makes three plans and returns the
+    // first (the best on a tie), at share 0.
+    let hopeless = Picky {
+        wide: 10.0,
+        asked: Mutex::new(Vec::new()),
+    };
+    let first = hopeless.plan(&s, &sim, &settings).unwrap();
+    let plan = verified(
+        &hopeless,
+        &s,
+        &sim,
+        &settings,
+        first,
+        &eval,
+        &VerifyParams::default(),
+    )
+    .unwrap();
+    assert_eq!(hopeless.asked.lock().unwrap().len(), 3);
+    assert_eq!(plan.probability_3d, Some(0.0));
+    assert!(plan.actions.is_empty());
+}
+
+#[cfg(feature = "cli")]
+#[test]
+fn verify_3d_records_the_share_and_runs_in_the_fingerprint() {
+    let run = |extra: &[&str]| {
+        let mut args = vec![
+            "solve",
+            "scenes/fig1/fig1.json",
+            "--planner",
+            "rphis",
+            "--backend",
+            "cpu",
+            "--pose-noise",
+            "0.005",
+            "--actuation-noise",
+            "0.005",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let o = common::phpush(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
+    };
+    let plain = run(&[]);
+    assert!(plain.get("plan_probability_3d").is_none());
+    let checked = run(&["--verify", "3d"]);
+    let share = checked["plan_probability_3d"].as_f64().unwrap();
+    assert!((0.0..=1.0).contains(&share));
+    assert_eq!(checked["run"]["settings"]["verify"], "3d");
+    assert_ne!(plain["run"]["fingerprint"], checked["run"]["fingerprint"]);
+}
