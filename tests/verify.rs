@@ -118,3 +118,57 @@ fn verify_3d_records_the_share_and_runs_in_the_fingerprint() {
     assert_eq!(checked["run"]["settings"]["verify"], "3d");
     assert_ne!(plain["run"]["fingerprint"], checked["run"]["fingerprint"]);
 }
+
+#[cfg(feature = "cli")]
+#[test]
+fn the_calibration_is_computed_from_the_result_lines() {
+    let d = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("calibration");
+    let _ = std::fs::remove_dir_all(&d);
+    let suite = d.join("suite");
+    std::fs::create_dir_all(&suite).unwrap();
+    for f in ["simple-001.json", "simple-002.json", "simple-003.json"] {
+        std::fs::copy(std::path::Path::new("scenes/simple").join(f), suite.join(f)).unwrap();
+    }
+    let out = d.join("results.jsonl");
+    let o = common::phpush(&[
+        "bench",
+        suite.to_str().unwrap(),
+        "--planners",
+        "phis+,rphis",
+        "--backend",
+        "cpu",
+        "--verify",
+        "3d",
+        "--pose-noise",
+        "0.005",
+        "--actuation-noise",
+        "0.005",
+        "--trials",
+        "3",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let lines = phpush::bench::read_valid(&out).unwrap().lines;
+    assert_eq!(lines.len(), 6);
+    let c = phpush::bench::calibration(&lines, 5).expect("predictions and trials");
+    // By hand: the mean prediction and the pooled trial successes.
+    let predicted: f64 = lines
+        .iter()
+        .map(|l| l.plan_probability_3d.unwrap())
+        .sum::<f64>()
+        / 6.0;
+    let ok: usize = lines
+        .iter()
+        .map(|l| l.trials.as_ref().unwrap().successes)
+        .sum();
+    assert_eq!(c.overall.plans, 6);
+    assert!((c.overall.predicted - predicted).abs() < 1e-12);
+    assert!((c.overall.observed - ok as f64 / 18.0).abs() < 1e-12);
+    assert_eq!(c.bins.iter().map(|b| b.plans).sum::<usize>(), 6);
+    for b in &c.bins {
+        assert!(b.lo <= b.predicted && b.predicted <= b.hi, "{b:?}");
+    }
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("| all | 6 |"), "{table}");
+}

@@ -18,6 +18,7 @@
 //! ```
 
 #[cfg(feature = "render")]
+mod calibration;
 mod charts;
 mod discover;
 mod keys;
@@ -27,6 +28,7 @@ mod store;
 mod summary;
 
 #[cfg(feature = "render")]
+pub use calibration::{Bin, Calibration, calibration, calibration_markdown};
 pub use charts::write_report;
 pub use discover::{SceneEntry, discover, folders};
 pub use keys::{PairKey, Shard, condition, key};

@@ -166,6 +166,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         super::print_json(&table)?;
     } else {
         super::out::print(&table_markdown(&table))?;
+        super::print_calibration(&done.lines)?;
     }
     done.stages.backend = loaded;
     done.stages.total = started.elapsed();

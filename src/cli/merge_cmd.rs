@@ -58,6 +58,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         super::print_json(&table)?;
     } else {
         super::out::print(&table_markdown(&table))?;
+        super::print_calibration(&m.lines)?;
     }
     Ok(ExitCode::SUCCESS)
 }

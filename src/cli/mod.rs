@@ -69,6 +69,19 @@ pub fn run(cli: Cli) -> phpush::Result<ExitCode> {
     }
 }
 
+/// Bins of the calibration table: tenths of the predicted share would hold
+/// a handful of plans each on a suite folder.
+const CALIBRATION_BINS: usize = 5;
+
+/// Prints how well `plan_probability_3d` predicted the trials, after the
+/// table, where lines have both (`--verify 3d` with noise).
+pub(crate) fn print_calibration(lines: &[phpush::report::SolveReport]) -> phpush::Result<()> {
+    match phpush::bench::calibration(lines, CALIBRATION_BINS) {
+        Some(c) => out::print(&format!("\n{}", phpush::bench::calibration_markdown(&c))),
+        None => Ok(()),
+    }
+}
+
 /// Prints one JSON document on stdout.
 pub(crate) fn print_json(value: &impl serde::Serialize) -> phpush::Result<()> {
     let text = serde_json::to_string_pretty(value)
