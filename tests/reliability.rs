@@ -657,6 +657,18 @@ fn results_files_take_the_umask_and_a_resume_keeps_their_mode() {
     std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o604)).unwrap();
     assert!(bench_on(&suite, &out, &["--resume"]).status.success());
     assert_eq!(mode(&out), 0o604, "the resume kept the file's mode");
+    // As root, a file of another user is rewritten and stays theirs.
+    use std::os::unix::fs::MetadataExt;
+    if std::os::unix::fs::chown(&out, Some(4321), Some(4321)).is_ok() {
+        assert!(bench_on(&suite, &out, &["--resume"]).status.success());
+        let m = std::fs::metadata(&out).unwrap();
+        assert_eq!(
+            (m.uid(), m.gid()),
+            (4321, 4321),
+            "the resume kept the owner"
+        );
+        assert_eq!(mode(&out), 0o604);
+    }
     // A file its user may not write is not replaced (root may write anything).
     std::fs::set_permissions(&out, std::fs::Permissions::from_mode(0o444)).unwrap();
     let root = std::fs::OpenOptions::new().write(true).open(&out).is_ok();
@@ -783,4 +795,49 @@ fn messages_name_the_right_line_and_numbers_a_person_can_read() {
         &phpush(&["solve", "scenes/fig1/fig1.json", "--time-limit", "1e308"]),
         "got 1e308",
     );
+}
+
+/// `phpush args` with files limited to `kib` KiB (SIGXFSZ ignored, so a
+/// write past it fails as on a full disk).
+#[cfg(target_os = "linux")]
+fn with_file_limit(kib: u64, args: &[&str]) -> Output {
+    Command::new("bash")
+        .arg("-c")
+        .arg(format!("trap '' XFSZ; ulimit -f {kib}; exec \"$0\" \"$@\""))
+        .arg(env!("CARGO_BIN_EXE_phpush"))
+        .args(args)
+        .output()
+        .unwrap()
+}
+
+#[cfg(target_os = "linux")]
+#[test]
+fn a_write_that_fails_midway_leaves_the_old_file_whole_and_no_stray_one() {
+    let d = fresh_dir("write-fails");
+    let plan = d.join("plan.json");
+    common::write_fig1_plan(&plan);
+    let traj = d.join("traj.csv");
+    std::fs::write(&traj, "the old trajectory\n").unwrap();
+    let o = with_file_limit(
+        8,
+        &[
+            "export",
+            plan.to_str().unwrap(),
+            "--shelf-pose=1,0,0.7,0",
+            "--rate",
+            "10000",
+            "-o",
+            traj.to_str().unwrap(),
+        ],
+    );
+    refused(&o, "traj.csv");
+    assert_eq!(
+        std::fs::read_to_string(&traj).unwrap(),
+        "the old trajectory\n"
+    );
+    let names: Vec<String> = std::fs::read_dir(&d)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names.len(), 2, "a temporary file was left: {names:?}");
 }
