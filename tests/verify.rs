@@ -147,8 +147,17 @@ fn the_calibration_is_computed_from_the_result_lines() {
         "3",
         "--out",
         out.to_str().unwrap(),
+        "--report",
+        d.join("report").to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let md = std::fs::read_to_string(d.join("report/report.md")).unwrap();
+    assert!(
+        md.contains("(calibration.svg)") && md.contains("| all | 6 |"),
+        "{md}"
+    );
+    let svg = std::fs::read_to_string(d.join("report/calibration.svg")).unwrap();
+    assert!(svg.contains("<svg") && svg.contains("observed in trials"));
     let lines = phpush::bench::read_valid(&out).unwrap().lines;
     assert_eq!(lines.len(), 6);
     let c = phpush::bench::calibration(&lines, 5).expect("predictions and trials");

@@ -8,6 +8,7 @@ use crate::error::Result;
 use crate::output::write_file;
 use crate::render::{BarChart, LineChart, bar_chart, line_chart};
 
+use super::calibration::{Calibration, calibration_markdown};
 use super::summary::{Row, table_markdown};
 
 /// A chart's file stem, title, y label and the value it takes from a row.
@@ -18,8 +19,14 @@ type ChartSpec = (
     fn(&Row) -> Option<f64>,
 );
 
-/// Writes DIR/report.md and the four bar charts of the paper's Figs. 10–12.
-pub fn write_report(dir: &Path, rows: &[Row], planners: &[String]) -> Result<()> {
+/// Writes DIR/report.md and the four bar charts of the paper's Figs. 10–12,
+/// with the calibration of `plan_probability_3d` where there is one.
+pub fn write_report(
+    dir: &Path,
+    rows: &[Row],
+    planners: &[String],
+    calibration: Option<&Calibration>,
+) -> Result<()> {
     crate::output::make_folder(dir)?;
     let mut folders: Vec<String> = rows.iter().map(|r| r.folder.clone()).collect();
     folders.dedup();
@@ -76,10 +83,37 @@ pub fn write_report(dir: &Path, rows: &[Row], planners: &[String]) -> Result<()>
         write_file(&path, line_chart(&chart)?.as_bytes())?;
         md += "\n![Success against noise](robustness.svg)\n";
     }
+    if let Some(c) = calibration {
+        let path = dir.join("calibration.svg");
+        write_file(&path, line_chart(&calibration_chart(c))?.as_bytes())?;
+        md += &format!(
+            "\n![Predicted against observed success](calibration.svg)\n\n{}",
+            calibration_markdown(c)
+        );
+    }
     let path = dir.join("report.md");
     write_file(&path, md.as_bytes())?;
     crate::log::note("bench", format!("report: {}", path.display()));
     Ok(())
+}
+
+/// Each bin's observed trial success against its mean `plan_probability_3d`,
+/// beside the diagonal a calibrated prediction lies on.
+fn calibration_chart(c: &Calibration) -> LineChart {
+    let plans = c
+        .bins
+        .iter()
+        .map(|b| (100.0 * b.predicted, 100.0 * b.observed))
+        .collect();
+    LineChart {
+        title: "Predicted (plan_probability_3d) against observed success".into(),
+        x_label: "predicted (%)".into(),
+        y_label: "observed in trials (%)".into(),
+        series: vec![
+            ("calibrated".into(), vec![(0.0, 0.0), (100.0, 100.0)]),
+            ("plans, by bin".into(), plans),
+        ],
+    }
 }
 
 /// Success against σ per planner, open and closed loop, over every folder

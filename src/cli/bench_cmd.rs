@@ -160,7 +160,8 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let mut done = result?;
     let table = summarise(&done.lines, &a.planners);
     if let Some(dir) = &a.report {
-        write_report(dir, &table, &a.planners)?;
+        let c = phpush::bench::calibration(&done.lines, super::CALIBRATION_BINS);
+        write_report(dir, &table, &a.planners, c.as_ref())?;
     }
     if a.json {
         super::print_json(&table)?;

@@ -52,7 +52,8 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     }
     let table = summarise(&m.lines, &m.planners);
     if let Some(dir) = &a.report {
-        write_report(dir, &table, &m.planners)?;
+        let c = phpush::bench::calibration(&m.lines, super::CALIBRATION_BINS);
+        write_report(dir, &table, &m.planners, c.as_ref())?;
     }
     if a.json {
         super::print_json(&table)?;

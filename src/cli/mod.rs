@@ -71,7 +71,7 @@ pub fn run(cli: Cli) -> phpush::Result<ExitCode> {
 
 /// Bins of the calibration table: tenths of the predicted share would hold
 /// a handful of plans each on a suite folder.
-const CALIBRATION_BINS: usize = 5;
+pub(crate) const CALIBRATION_BINS: usize = 5;
 
 /// Prints how well `plan_probability_3d` predicted the trials, after the
 /// table, where lines have both (`--verify 3d` with noise).
