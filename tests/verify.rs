@@ -1,5 +1,8 @@
 //! `--verify 3d`: a plan is checked in the 3D evaluator before it is
 //! returned, and planned again with a wider clearance where it fails.
+// The tests that drive the binary need the `cli` feature; without it their
+// helper is unused.
+#![cfg_attr(not(feature = "cli"), allow(unused))]
 use crate::common;
 
 use std::sync::Mutex;

@@ -17,8 +17,8 @@
 //! # Ok::<(), phpush::Error>(())
 //! ```
 
-#[cfg(feature = "render")]
 mod calibration;
+#[cfg(feature = "render")]
 mod charts;
 mod discover;
 mod keys;
@@ -27,8 +27,8 @@ mod runner;
 mod store;
 mod summary;
 
-#[cfg(feature = "render")]
 pub use calibration::{Bin, Calibration, calibration, calibration_markdown};
+#[cfg(feature = "render")]
 pub use charts::write_report;
 pub use discover::{SceneEntry, discover, folders};
 pub use keys::{PairKey, Shard, condition, key};

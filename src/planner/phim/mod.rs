@@ -187,7 +187,7 @@ enum Phase {
 /// plan `phis+` makes, told of the same noise, is searched first on the
 /// same batches and replayed with them ([`PhimParams::seed_with_phis`]).
 ///
-/// PHIM plans against at least [`PhimParams::model_noise`] even when no
+/// PHIM plans against at least [`PhimParams::noise_floor`] even when no
 /// noise is given: its 2D model is not the world.
 ///
 /// The prior of a push at radius r is the persistence of the clustering it
