@@ -243,19 +243,9 @@ fn a_resume_keeps_only_lines_of_this_run_and_these_scenes() {
     let suite = two_scene_suite(&d);
     let out = d.join("r.jsonl");
     let run = |extra: &[&str]| {
-        let mut args = vec![
-            "bench",
-            suite.to_str().unwrap(),
-            "--planners",
-            "phia",
-            "--backend",
-            "cpu",
-            "--out",
-            out.to_str().unwrap(),
-            "--resume",
-        ];
+        let mut args = vec!["--resume"];
         args.extend_from_slice(extra);
-        let o = phpush(&args);
+        let o = bench_on(&suite, &out, &args);
         assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
         String::from_utf8_lossy(&o.stderr).to_string()
     };
