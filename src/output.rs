@@ -34,10 +34,7 @@ pub fn regular_or_absent(path: &Path) -> Result<()> {
 /// The folder `path` goes in, which must exist: phpush does not make
 /// folders for the files it is asked to write.
 pub fn existing_parent(path: &Path) -> Result<&Path> {
-    let dir = match path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        Some(d) => d,
-        None => Path::new("."),
-    };
+    let dir = parent(path);
     if dir.is_dir() {
         Ok(dir)
     } else {
@@ -133,11 +130,15 @@ pub fn apart_from_inputs(out: &Path, inputs: &[&Path], folders: bool) -> Result<
 
 /// Where `path` is or would be: its folder resolved, then its name.
 fn resolved(path: &Path) -> Option<std::path::PathBuf> {
-    let dir = match path.parent().filter(|d| !d.as_os_str().is_empty()) {
+    Some(parent(path).canonicalize().ok()?.join(path.file_name()?))
+}
+
+/// The folder `path` names its file in: "." for a bare file name.
+fn parent(path: &Path) -> &Path {
+    match path.parent().filter(|d| !d.as_os_str().is_empty()) {
         Some(d) => d,
         None => Path::new("."),
-    };
-    Some(dir.canonicalize().ok()?.join(path.file_name()?))
+    }
 }
 
 /// Makes the folder `dir` for a command's output files unless it is there;

@@ -126,26 +126,8 @@ fn model_draws_are_seeded_in_range_and_touch_nothing_without_noise() {
 #[cfg(feature = "cli")]
 #[test]
 fn the_line_records_the_model_noise_and_a_belief_that_differs() {
-    let run = |extra: &[&str]| {
-        let mut args = vec![
-            "solve",
-            "scenes/fig1/fig1.json",
-            "--planner",
-            "rphis",
-            "--backend",
-            "cpu",
-            "--model-noise",
-            "0.25",
-            "--trials",
-            "2",
-            "--json",
-        ];
-        args.extend_from_slice(extra);
-        let o = common::phpush(&args);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-        v
-    };
+    let noisy = ["--model-noise", "0.25", "--trials", "2"];
+    let run = |extra: &[&str]| common::solve_fig1_rphis(&[&noisy[..], extra].concat());
     let same = run(&[]);
     assert_eq!(same["noise"]["model"], 0.25);
     assert_eq!(same["trials"], 2);

@@ -31,12 +31,18 @@ fn refused(o: &Output, want: &str) {
     assert!(!err.contains("panicked"), "{err}");
 }
 
+/// `bench scenes/simple --planners phia,ooa --out OUT EXTRA...`.
 fn bench(out: &Path, extra: &[&str]) -> Output {
+    bench_with(Path::new("scenes/simple"), "phia,ooa", out, extra)
+}
+
+/// `bench SCENES --planners PLANNERS --backend cpu --out OUT EXTRA...`.
+fn bench_with(scenes: &Path, planners: &str, out: &Path, extra: &[&str]) -> Output {
     let mut args = vec![
         "bench",
-        "scenes/simple",
+        scenes.to_str().unwrap(),
         "--planners",
-        "phia,ooa",
+        planners,
         "--backend",
         "cpu",
         "--out",
@@ -612,18 +618,7 @@ fn no_command_writes_through_a_link_onto_an_input_or_into_a_missing_folder() {
 
 /// `bench SUITE --planners phia --out OUT EXTRA...`.
 fn bench_on(suite: &Path, out: &Path, extra: &[&str]) -> Output {
-    let mut args = vec![
-        "bench",
-        suite.to_str().unwrap(),
-        "--planners",
-        "phia",
-        "--backend",
-        "cpu",
-        "--out",
-        out.to_str().unwrap(),
-    ];
-    args.extend_from_slice(extra);
-    phpush(&args)
+    bench_with(suite, "phia", out, extra)
 }
 
 #[cfg(unix)]

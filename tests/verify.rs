@@ -94,25 +94,8 @@ fn a_plan_that_fails_in_3d_is_planned_again_wider_and_the_better_kept() {
 #[cfg(feature = "cli")]
 #[test]
 fn verify_3d_records_the_share_and_runs_in_the_fingerprint() {
-    let run = |extra: &[&str]| {
-        let mut args = vec![
-            "solve",
-            "scenes/fig1/fig1.json",
-            "--planner",
-            "rphis",
-            "--backend",
-            "cpu",
-            "--pose-noise",
-            "0.005",
-            "--actuation-noise",
-            "0.005",
-            "--json",
-        ];
-        args.extend_from_slice(extra);
-        let o = common::phpush(&args);
-        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-        serde_json::from_slice::<serde_json::Value>(&o.stdout).unwrap()
-    };
+    let noisy = ["--pose-noise", "0.005", "--actuation-noise", "0.005"];
+    let run = |extra: &[&str]| common::solve_fig1_rphis(&[&noisy[..], extra].concat());
     let plain = run(&[]);
     assert!(plain.get("plan_probability_3d").is_none());
     let checked = run(&["--verify", "3d"]);

@@ -9,7 +9,7 @@ use crate::planner::planner_names;
 use crate::report::SolveReport;
 
 use super::keys::{condition, key};
-use super::store::{read_valid, regular_or_absent, same_result};
+use super::store::{read_valid, regular_or_absent, same_result, valid_lines_phrase};
 
 /// What merging gave.
 #[derive(Clone, Debug, Default)]
@@ -53,25 +53,22 @@ pub fn merge(inputs: &[PathBuf], skip_bad_lines: bool) -> Result<Merged> {
         if read.lines.is_empty() {
             return Err(Error::invalid(f, "holds no phpush bench result lines"));
         }
-        let bad = read.unreadable.len() + read.conflicting.len();
-        if bad > 0 && !skip_bad_lines {
+        // A merge takes finished files: a cut-short last line is bad too.
+        let bad = read.bad_lines(true);
+        let (n, lines) = (bad.len(), valid_lines_phrase(&bad));
+        if n > 0 && !skip_bad_lines {
             return Err(Error::invalid(
                 f,
                 format!(
-                    "{}: {bad} lines are not result lines or repeat a pair with another result \
-                     (give --skip-bad-lines to merge the rest)",
-                    read.bad_lines()
+                    "{lines}: {n} lines are not result lines or repeat a pair with another result \
+                     (give --skip-bad-lines to merge the rest)"
                 ),
             ));
         }
-        if bad > 0 {
+        if n > 0 {
             crate::log::note(
                 "merge",
-                format!(
-                    "{}: skipped {bad} bad lines ({})",
-                    f.display(),
-                    read.bad_lines()
-                ),
+                format!("{}: skipped {n} bad lines ({lines})", f.display()),
             );
         }
         m.duplicates += read.duplicates;

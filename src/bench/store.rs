@@ -97,17 +97,24 @@ pub struct ValidLines {
 }
 
 impl ValidLines {
-    /// The lines that are neither reports nor repeats of one, as "line N"
-    /// phrases for a message (the first few).
-    pub fn bad_lines(&self) -> String {
+    /// The lines that are not reports, less a cut-short last line unless
+    /// `cut_last_too` (a kill leaves one, and a resume runs its pair again).
+    pub fn garbage(&self, cut_last_too: bool) -> &[usize] {
+        let cut = usize::from(self.cut_last && !cut_last_too);
+        &self.unreadable[..self.unreadable.len() - cut]
+    }
+
+    /// The numbers of the lines that are neither reports nor repeats of
+    /// one with the same result, in file order ([`ValidLines::garbage`]).
+    pub fn bad_lines(&self, cut_last_too: bool) -> Vec<usize> {
         let mut bad: Vec<usize> = self
-            .unreadable
+            .garbage(cut_last_too)
             .iter()
             .chain(&self.conflicting)
             .copied()
             .collect();
         bad.sort_unstable();
-        valid_lines_phrase(&bad)
+        bad
     }
 }
 
@@ -163,16 +170,9 @@ pub fn resumable(
     fingerprint: &str,
     skip_bad_lines: bool,
 ) -> Result<Vec<SolveReport>> {
-    let valid = read_valid(path)?;
-    // A kill cuts only the last line short; that one is simply run again.
-    let garbage = valid.unreadable.len() - usize::from(valid.cut_last);
-    if (garbage > 0 || !valid.conflicting.is_empty()) && !skip_bad_lines {
-        let mut bad: Vec<usize> = valid.unreadable[..garbage]
-            .iter()
-            .chain(&valid.conflicting)
-            .copied()
-            .collect();
-        bad.sort_unstable();
+    let mut valid = read_valid(path)?;
+    let bad = valid.bad_lines(false);
+    if !bad.is_empty() && !skip_bad_lines {
         return Err(Error::invalid(
             path,
             format!(
@@ -190,7 +190,9 @@ pub fn resumable(
     let matches = |l: &SolveReport| {
         l.run.fingerprint == fingerprint && hashes.get(&l.scene) == Some(&l.scene_hash)
     };
-    let (keep, other): (Vec<_>, Vec<_>) = valid.lines.into_iter().partition(matches);
+    let (keep, other): (Vec<_>, Vec<_>) = std::mem::take(&mut valid.lines)
+        .into_iter()
+        .partition(matches);
     let mut why = Vec::new();
     if !other.is_empty() {
         why.push(format!(
@@ -198,10 +200,12 @@ pub fn resumable(
             other.len()
         ));
     }
-    if garbage > 0 {
+    let garbage = valid.garbage(false);
+    if !garbage.is_empty() {
         why.push(format!(
-            "{garbage} are not result lines ({})",
-            valid_lines_phrase(&valid.unreadable[..garbage])
+            "{} are not result lines ({})",
+            garbage.len(),
+            valid_lines_phrase(garbage)
         ));
     }
     if !valid.conflicting.is_empty() {
@@ -228,7 +232,7 @@ pub fn resumable(
 }
 
 /// "line 3, 7" for a message (the first few).
-fn valid_lines_phrase(lines: &[usize]) -> String {
+pub(super) fn valid_lines_phrase(lines: &[usize]) -> String {
     let shown: Vec<String> = lines.iter().take(5).map(|n| n.to_string()).collect();
     let more = lines.len().saturating_sub(5);
     let tail = if more > 0 {

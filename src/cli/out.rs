@@ -9,13 +9,7 @@ use phpush::Error;
 
 /// Writes `text` on stdout and flushes it.
 pub(crate) fn print(text: &str) -> phpush::Result<()> {
-    let mut out = std::io::stdout().lock();
-    out.write_all(text.as_bytes())
-        .and_then(|()| out.flush())
-        .map_err(|source| Error::Io {
-            path: "standard output".into(),
-            source,
-        })
+    stream(|w| w.write_all(text.as_bytes()))
 }
 
 /// Writes `text` and a newline on stdout.
@@ -23,7 +17,8 @@ pub(crate) fn line(text: impl std::fmt::Display) -> phpush::Result<()> {
     print(&format!("{text}\n"))
 }
 
-/// Streams what `fill` writes on stdout, buffered, checked as [`print`].
+/// Streams what `fill` writes on stdout, buffered; a failed write is an
+/// error naming standard output.
 pub(crate) fn stream(
     fill: impl FnOnce(&mut dyn Write) -> std::io::Result<()>,
 ) -> phpush::Result<()> {

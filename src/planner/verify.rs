@@ -14,7 +14,7 @@ use crate::error::Result;
 use crate::execute::{ExecuteParams, execute};
 use crate::scene::Scene;
 use crate::sim::{Evaluator, Simulator};
-use crate::uncertainty::{NoiseSeeds, Stream, Uncertainty};
+use crate::uncertainty::{Stream, Uncertainty};
 
 /// Whether plans are checked before they are returned (`--verify`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
@@ -79,7 +79,7 @@ pub fn verified(
     evaluator: &dyn Evaluator,
     params: &VerifyParams,
 ) -> Result<Plan> {
-    let seeds = NoiseSeeds::new(settings.seed, &scene.name, planner.name());
+    let seeds = super::belief::particle_seeds(scene, settings, planner.name());
     let robust = first.probability.is_some();
     let (worlds, noise) = if robust {
         (params.particles.max(1), settings.uncertainty)

@@ -176,6 +176,24 @@ pub fn phpush(args: &[&str]) -> std::process::Output {
         .expect("binary runs")
 }
 
+/// `phpush solve scenes/fig1/fig1.json --planner rphis --backend cpu --json`
+/// with `extra` flags; its document, once the run succeeded.
+pub fn solve_fig1_rphis(extra: &[&str]) -> serde_json::Value {
+    let mut args = vec![
+        "solve",
+        "scenes/fig1/fig1.json",
+        "--planner",
+        "rphis",
+        "--backend",
+        "cpu",
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    let o = phpush(&args);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    serde_json::from_slice(&o.stdout).expect("a solve document")
+}
+
 /// Solves fig1 with `phia+` on rapier2d through the binary and writes its
 /// `solve --json` document to `path`; the document's bytes.
 pub fn write_fig1_plan(path: &std::path::Path) -> Vec<u8> {
