@@ -128,7 +128,8 @@ pub struct Trajectory {
 pub const MAX_RATE_HZ: f64 = 10_000.0;
 /// Longest episode exported (s): a day of arm time.
 pub const MAX_DURATION_S: f64 = 86_400.0;
-/// Most samples in one trajectory: about 5 GB of CSV.
+/// Most samples in one trajectory: gigabytes of CSV, more than any
+/// controller reads.
 pub const MAX_SAMPLES: u64 = 50_000_000;
 /// How far in front of the shelf (m) a waypoint of the approach lane may lie.
 pub const LANE_DEPTH: f64 = 1.0;

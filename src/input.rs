@@ -8,8 +8,8 @@ use std::path::Path;
 
 use crate::error::{Error, Result};
 
-/// Largest scene file: far past the 10,000 obstacles a scene may hold
-/// (about 0.6 MB of pretty-printed JSON).
+/// Largest scene file: far past what the 10,000 obstacles a scene may hold
+/// take as JSON.
 pub const MAX_SCENE_BYTES: u64 = 8 << 20;
 /// Largest plan file (a `solve --json` document).
 pub const MAX_PLAN_BYTES: u64 = 64 << 20;

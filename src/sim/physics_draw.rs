@@ -1,7 +1,5 @@
 //! One world's physics under model noise.
 
-use serde::{Deserialize, Serialize};
-
 use super::PhysicsParams;
 
 /// The physics of one world as factors on [`PhysicsParams`] and an offset
@@ -11,7 +9,7 @@ use super::PhysicsParams;
 /// job's world with its own.
 ///
 /// [`Job`]: super::Job
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhysicsDraw {
     /// Factor on `floor_friction`.
     pub floor_friction: f64,
