@@ -1,13 +1,15 @@
 //! The 3D evaluator against an engine that is not rapier: every plan of a
 //! results file judged twice by phpush's own rules, once on the 3D
 //! evaluator of this build and once on the end states another engine gave
-//! for the same pushes (`benches/crosscheck.sh` makes them in MuJoCo).
+//! for the same pushes (`benches/crosscheck.sh` makes them in MuJoCo and
+//! PyBullet).
 //! Prints, folder by folder, how often the verdicts agree and how far the
 //! engines' cylinders end apart.
-//! `cargo bench --bench crosscheck -- RESULTS.jsonl ENGINE.jsonl [NAME]`
-//! With `XC_VERDICTS=FILE` it also writes one line a plan (scene, planner,
-//! our verdict, the other engine's) so two engine runs can be compared plan
-//! by plan.
+//! `cargo bench --bench crosscheck -- RESULTS.jsonl ENGINE.jsonl [NAME [ENGINE2.jsonl NAME2 ...]]`
+//! With two engines or more it also prints how often each pair agrees, and
+//! how often ours agrees with the others where they agree with one another.
+//! With `XC_VERDICTS=FILE` it writes one line a plan (scene, planner, our
+//! verdict, each engine's) so runs can be compared plan by plan.
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicUsize, Ordering};
@@ -105,19 +107,23 @@ fn physics() -> PhysicsParams {
     p
 }
 
-/// One tab-separated line a plan: scene, planner, ours, theirs (1 or 0).
-fn write_verdicts(path: &str, runs: &[plans::SavedRun], judged: &[(Execution, Execution)]) {
+/// One tab-separated line a plan: scene, planner, ours, then each other
+/// engine's (1 or 0).
+fn write_verdicts(path: &str, runs: &[plans::SavedRun], ours: &[Execution], engines: &[Engine]) {
     let text: String = runs
         .iter()
-        .zip(judged)
-        .map(|(run, (ours, other))| {
-            format!(
-                "{}\t{}\t{}\t{}\n",
+        .enumerate()
+        .map(|(i, run)| {
+            let mut line = format!(
+                "{}\t{}\t{}",
                 run.scene_file,
                 run.planner,
-                u8::from(ours.success),
-                u8::from(other.success)
-            )
+                u8::from(ours[i].success)
+            );
+            for e in engines {
+                line.push_str(&format!("\t{}", u8::from(e.judged[i].success)));
+            }
+            line + "\n"
         })
         .collect();
     if let Err(e) = std::fs::write(path, text) {
@@ -140,20 +146,17 @@ struct Tally {
     reasons: BTreeMap<String, usize>,
 }
 
-fn main() {
-    let args: Vec<String> = std::env::args()
-        .skip(1)
-        .filter(|a| a != "--bench")
-        .collect();
-    if args.len() < 2 {
-        eprintln!("usage: cargo bench --bench crosscheck -- RESULTS.jsonl ENGINE.jsonl [NAME]");
-        std::process::exit(2);
-    }
-    let (results, engine) = (PathBuf::from(&args[0]), PathBuf::from(&args[1]));
-    let name = args.get(2).map_or("the other engine", String::as_str);
-    let runs = plans::read_runs(&results);
-    let text = std::fs::read_to_string(&engine).unwrap_or_else(|e| {
-        eprintln!("{}: {e}", engine.display());
+/// Another engine's replays of every plan, judged by phpush's rules.
+struct Engine {
+    name: String,
+    judged: Vec<Execution>,
+}
+
+/// Reads an engine's output (one line a result line, in order) and judges
+/// each of its plans.
+fn judge_engine(path: &str, name: &str, runs: &[plans::SavedRun]) -> Engine {
+    let text = std::fs::read_to_string(path).unwrap_or_else(|e| {
+        eprintln!("{path}: {e}");
         std::process::exit(2)
     });
     let theirs: Vec<EngineRun> = text
@@ -161,27 +164,45 @@ fn main() {
         .filter(|l| !l.trim().is_empty())
         .map(|l| serde_json::from_str(l).expect("a line of the engine's output"))
         .collect();
-    assert_eq!(runs.len(), theirs.len(), "one engine line per result line");
-    let sim = Rapier3dSim::new(physics());
-    let judged: Vec<(Execution, Execution)> = runs
+    assert_eq!(
+        runs.len(),
+        theirs.len(),
+        "{path}: one engine line per result line"
+    );
+    let judged = runs
         .par_iter()
         .zip(&theirs)
         .map(|(run, other)| {
             assert!(other.scene == run.scene_file && other.planner == run.planner);
-            let p = ExecuteParams::default();
-            let ours = execute(&run.scene, &run.actions, &sim, &p);
             let recorded = Recorded {
                 pushes: &other.pushes,
                 next: AtomicUsize::new(0),
             };
-            (ours, execute(&run.scene, &run.actions, &recorded, &p))
+            execute(
+                &run.scene,
+                &run.actions,
+                &recorded,
+                &ExecuteParams::default(),
+            )
         })
         .collect();
-    if let Ok(path) = std::env::var("XC_VERDICTS") {
-        write_verdicts(&path, &runs, &judged);
+    Engine {
+        name: name.to_string(),
+        judged,
     }
+}
+
+/// The table of one engine against ours, folder by folder.
+fn print_against_ours(
+    results: &str,
+    path: &str,
+    runs: &[plans::SavedRun],
+    ours: &[Execution],
+    e: &Engine,
+) {
+    let name = &e.name;
     let mut folders: BTreeMap<String, Tally> = BTreeMap::new();
-    for (run, (ours, other)) in runs.iter().zip(&judged) {
+    for ((run, ours), other) in runs.iter().zip(ours).zip(&e.judged) {
         for key in [run.folder.clone(), "all".to_string()] {
             let t = folders.entry(key).or_default();
             t.plans += 1;
@@ -202,10 +223,8 @@ fn main() {
         }
     }
     println!(
-        "{} plans of {}: the 3D evaluator against {name} ({})",
-        runs.len(),
-        results.display(),
-        engine.display()
+        "{} plans of {results}: the 3D evaluator against {name} ({path})",
+        runs.len()
     );
     println!(
         "| folder | plans | 3D evaluator | {name} | verdicts agree | only ours | only {name} | largest cylinder gap, median / p90 (mm) |"
@@ -215,11 +234,11 @@ fn main() {
         let med = plans::quantile(&mut t.deviations, 0.5);
         let p90 = plans::quantile(&mut t.deviations, 0.9);
         println!(
-            "| {folder} | {} | {} | {} | {:.1}% | {} | {} | {:.1} / {:.1} |",
+            "| {folder} | {} | {} | {} | {} | {} | {} | {:.1} / {:.1} |",
             t.plans,
             t.ours,
             t.theirs,
-            100.0 * t.agree as f64 / t.plans.max(1) as f64,
+            percent(t.agree, t.plans),
             t.ours_only,
             t.theirs_only,
             1000.0 * med,
@@ -231,5 +250,104 @@ fn main() {
         for (why, n) in &all.reasons {
             println!("- {why}: {n}");
         }
+    }
+}
+
+fn percent(n: usize, of: usize) -> String {
+    format!("{:.1}%", 100.0 * n as f64 / of.max(1) as f64)
+}
+
+/// With several engines: how often each pair of the three or more agrees,
+/// and, on the plans where all the other engines agree with one another,
+/// how often ours does too.
+fn print_pairs(runs: &[plans::SavedRun], ours: &[Execution], engines: &[Engine]) {
+    let mut verdicts: Vec<(&str, Vec<bool>)> =
+        vec![("ours", ours.iter().map(|x| x.success).collect())];
+    verdicts.extend(engines.iter().map(|e| {
+        (
+            e.name.as_str(),
+            e.judged.iter().map(|x| x.success).collect(),
+        )
+    }));
+    let pairs: Vec<(usize, usize)> = (0..verdicts.len())
+        .flat_map(|a| (a + 1..verdicts.len()).map(move |b| (a, b)))
+        .collect();
+    let mut folders: BTreeMap<String, Vec<usize>> = BTreeMap::new();
+    for i in 0..runs.len() {
+        let others: Vec<bool> = verdicts[1..].iter().map(|(_, v)| v[i]).collect();
+        let consensus = others.iter().all(|&v| v == others[0]);
+        for key in [runs[i].folder.clone(), "all".to_string()] {
+            let t = folders
+                .entry(key)
+                .or_insert_with(|| vec![0; pairs.len() + 3]);
+            t[0] += 1;
+            for (k, &(a, b)) in pairs.iter().enumerate() {
+                t[k + 1] += usize::from(verdicts[a].1[i] == verdicts[b].1[i]);
+            }
+            t[pairs.len() + 1] += usize::from(consensus);
+            t[pairs.len() + 2] += usize::from(consensus && verdicts[0].1[i] == others[0]);
+        }
+    }
+    let heads: Vec<String> = pairs
+        .iter()
+        .map(|&(a, b)| format!("{} – {}", verdicts[a].0, verdicts[b].0))
+        .collect();
+    println!("Verdicts agree, pair by pair:");
+    println!(
+        "| folder | plans | {} | the others agree | ours agrees with them there |",
+        heads.join(" | ")
+    );
+    println!("|---|---:|{}---:|---:|", "---:|".repeat(pairs.len()));
+    for (folder, t) in &folders {
+        let cells: Vec<String> = (1..=pairs.len()).map(|k| percent(t[k], t[0])).collect();
+        let (agree, with) = (t[pairs.len() + 1], t[pairs.len() + 2]);
+        println!(
+            "| {folder} | {} | {} | {agree} | {} |",
+            t[0],
+            cells.join(" | "),
+            percent(with, agree)
+        );
+    }
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args()
+        .skip(1)
+        .filter(|a| a != "--bench")
+        .collect();
+    if args.len() < 2 {
+        eprintln!(
+            "usage: cargo bench --bench crosscheck -- RESULTS.jsonl ENGINE.jsonl [NAME [ENGINE2.jsonl NAME2 ...]]"
+        );
+        std::process::exit(2);
+    }
+    let results = &args[0];
+    let runs = plans::read_runs(&PathBuf::from(results));
+    let sim = Rapier3dSim::new(physics());
+    let ours: Vec<Execution> = runs
+        .par_iter()
+        .map(|run| execute(&run.scene, &run.actions, &sim, &ExecuteParams::default()))
+        .collect();
+    let named: Vec<(&str, &str)> = args[1..]
+        .chunks(2)
+        .map(|c| {
+            (
+                c[0].as_str(),
+                c.get(1).map_or("the other engine", String::as_str),
+            )
+        })
+        .collect();
+    let engines: Vec<Engine> = named
+        .iter()
+        .map(|&(path, name)| judge_engine(path, name, &runs))
+        .collect();
+    if let Ok(path) = std::env::var("XC_VERDICTS") {
+        write_verdicts(&path, &runs, &ours, &engines);
+    }
+    for (e, &(path, _)) in engines.iter().zip(&named) {
+        print_against_ours(results, path, &runs, &ours, e);
+    }
+    if engines.len() > 1 {
+        print_pairs(&runs, &ours, &engines);
     }
 }
