@@ -43,29 +43,25 @@ pub struct Analysis {
 impl Analysis {
     /// Runs Algorithm 1 and the H0 computation on `config`.
     pub fn new(scene: &Scene, config: &Config, params: &TopologyParams) -> Self {
-        Self::clearing(scene, config, params, 0.0)
-    }
-
-    /// As [`Analysis::new`], but with Π(X) empty and the reach clear, the
-    /// obstacles to clear are those within `clearance` of Π(X)'s band
-    /// ([`crate::region::path_region_with`]): what a robust planner pushes
-    /// further when its nominal meets the rule and too few of its
-    /// particles do.
-    pub fn clearing(
-        scene: &Scene,
-        config: &Config,
-        params: &TopologyParams,
-        clearance: f64,
-    ) -> Self {
         let region = path_region(scene, config);
-        let mut blockers = if region.obstacles.is_empty() {
+        let blockers = if region.obstacles.is_empty() {
             reach_blockers(scene, config)
         } else {
             region.obstacles.clone()
         };
-        if blockers.is_empty() && clearance > 0.0 {
-            blockers = crate::region::path_region_with(scene, config, clearance).obstacles;
-        }
+        Self::clearing(scene, config, params, blockers)
+    }
+
+    /// As [`Analysis::new`], with `blockers` the obstacles to clear: what
+    /// a robust planner pushes when its nominal meets the rule and too few
+    /// of its particles do ([`crate::planner::Belief::analysis`]).
+    pub fn clearing(
+        scene: &Scene,
+        config: &Config,
+        params: &TopologyParams,
+        blockers: Vec<usize>,
+    ) -> Self {
+        let region = path_region(scene, config);
         let points: Vec<DVec2> = blockers.iter().map(|&i| config.obstacles[i]).collect();
         let deaths = h0_deaths(&points);
         let persistent = persistent_radii(&deaths, params.nu);

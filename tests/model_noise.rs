@@ -139,3 +139,55 @@ fn the_line_records_the_model_noise_and_a_belief_that_differs() {
         "the particles' noise changes plans, so it is in the fingerprint"
     );
 }
+
+/// A target whose Π(X) a blocker misses by 3 mm (its centre 3 mm outside
+/// the band): `phis+` finds the rule met and pushes nothing, but 5 mm of
+/// pose noise puts the blocker in Π(X) on some particles, so `rphis`,
+/// planning with model noise too, pushes it clear and its trials succeed
+/// more often.
+#[cfg(feature = "cli")]
+#[test]
+fn a_blocker_three_millimetres_off_the_path_region_is_pushed_clear_by_rphis() {
+    let dir = std::path::Path::new(env!("CARGO_TARGET_TMPDIR")).join("three-mm");
+    std::fs::create_dir_all(&dir).unwrap();
+    let mut s = common::scene([0.45, 0.30], &[[0.25, 0.373], [0.15, 0.18], [0.40, 0.50]]);
+    let w = s.corridor_half_width();
+    s.obstacles[0][1] = 0.30 + w + 0.003;
+    let file = dir.join("three-mm.json");
+    std::fs::write(&file, serde_json::to_string(&s).unwrap()).unwrap();
+    let noise = [
+        "--pose-noise",
+        "0.005",
+        "--actuation-noise",
+        "0.005",
+        "--model-noise",
+        "0.25",
+        "--trials",
+        "20",
+        "--backend",
+        "cpu",
+        "--json",
+    ];
+    let solve = |planner: &str| {
+        let mut args = vec!["solve", file.to_str().unwrap(), "--planner", planner];
+        args.extend_from_slice(&noise);
+        let o = common::phpush(&args);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let r: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let failed: u64 = r["trial_failures"]
+            .as_object()
+            .unwrap()
+            .values()
+            .map(|v| v.as_u64().unwrap())
+            .sum();
+        (r["actions"].as_array().unwrap().len(), 20 - failed)
+    };
+    let (blind_pushes, blind_ok) = solve("phis+");
+    let (robust_pushes, robust_ok) = solve("rphis");
+    assert_eq!(blind_pushes, 0, "the rule is met nominally");
+    assert!(robust_pushes >= 1, "rphis pushes the blocker clear");
+    assert!(
+        robust_ok > blind_ok,
+        "{robust_ok} against {blind_ok} of 20 trials"
+    );
+}

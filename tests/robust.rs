@@ -165,7 +165,11 @@ fn rphis_plans_off_the_walls_where_phis_plus_touches_them() {
         p.probability
     );
     assert!(robust >= blind + 0.2, "phis+ {blind}, rphis {robust}");
-    assert!(robust >= 0.8, "rphis {robust}");
+    assert!(
+        wall_clearance(&s, &p) >= 2.0 * 0.005,
+        "rphis keeps the arm 2 σ_a off the walls: {} m",
+        wall_clearance(&s, &p)
+    );
     let margin = 0.001 + 3.0 * 0.005;
     assert!(wall_clearance(&s, &b) < 0.002, "the blind plan is flush");
     assert!(

@@ -1,5 +1,6 @@
 //! `--verify 3d`: a plan is checked in the 3D evaluator before it is
-//! returned, and planned again with a wider clearance where it fails.
+//! returned, and where it fails the search goes on to its next goal or the
+//! planner plans again with a wider clearance.
 // The tests that drive the binary need the `cli` feature; without it their
 // helper is unused.
 #![cfg_attr(not(feature = "cli"), allow(unused))]
@@ -166,4 +167,28 @@ fn the_calibration_is_computed_from_the_result_lines() {
     }
     let table = String::from_utf8_lossy(&o.stdout);
     assert!(table.contains("| all | 6 |"), "{table}");
+}
+
+/// A search told to pass over its plan goes on to its next goal: another
+/// solved plan, and past both, a third unlike either.
+#[test]
+fn a_search_goes_on_past_the_plans_it_is_told_to_pass_over() {
+    let s = fig1();
+    let sim = RapierSim::default();
+    let settings = PlanSettings::default();
+    let phis = planner_by_name("phis+").unwrap();
+    let first = phis.plan(&s, &sim, &settings).unwrap();
+    let mut past = vec![first.actions];
+    for _ in 0..2 {
+        let next = phis.plan_past(&s, &sim, &settings, &past).unwrap().unwrap();
+        assert_eq!(next.status, phpush::planner::Status::Solved);
+        assert!(!past.contains(&next.actions), "{:?}", next.actions);
+        past.push(next.actions);
+    }
+    assert!(
+        planner_by_name("phia+")
+            .unwrap()
+            .plan_past(&s, &sim, &settings, &past)
+            .is_none()
+    );
 }

@@ -370,6 +370,35 @@ impl Belief {
         self.alive.len() as f64 / self.drawn as f64
     }
 
+    /// What a robust planner pushes from this belief, and whether it is
+    /// clearing: the nominal's blockers, or, with those gone and noise to
+    /// plan against, the obstacles in Π(X) on any alive particle and those
+    /// within `model`'s clearance of the nominal's Π(X). The particles, not
+    /// a fixed margin alone, say what is too close.
+    pub fn analysis(
+        &self,
+        scene: &Scene,
+        params: &crate::analysis::TopologyParams,
+        model: &Model,
+    ) -> (Analysis, bool) {
+        let an = Analysis::new(scene, &self.nominal, params);
+        if !an.blockers.is_empty() || model.noise.is_exact() {
+            return (an, false);
+        }
+        let mut blockers = path_region_with(scene, &self.nominal, model.clearance).obstacles;
+        blockers.extend(
+            self.alive
+                .iter()
+                .flat_map(|c| path_region(scene, c).obstacles),
+        );
+        blockers.sort_unstable();
+        blockers.dedup();
+        (
+            Analysis::clearing(scene, &self.nominal, params, blockers),
+            true,
+        )
+    }
+
     /// Share of the drawn particles with an empty Π(X), widened by
     /// `clearance`, and a clear reach.
     pub fn goal_share(&self, scene: &Scene, clearance: f64) -> f64 {

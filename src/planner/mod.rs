@@ -209,6 +209,18 @@ pub trait Planner: Send + Sync {
     fn name(&self) -> &'static str;
     /// Plans a push sequence for `scene` from its initial configuration.
     fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan>;
+    /// [`Planner::plan`], with `past` plans not taken as goals: the search
+    /// goes on to its next goal. `None` for a planner that has no next goal
+    /// to go on to (the default).
+    fn plan_past(
+        &self,
+        _scene: &Scene,
+        _sim: &dyn Simulator,
+        _settings: &PlanSettings,
+        _past: &[Vec<Action>],
+    ) -> Option<Result<Plan>> {
+        None
+    }
 }
 
 /// A search as a state machine, so a bench can put the batches of many
@@ -227,6 +239,12 @@ pub trait Search: Send {
     fn finish(self: Box<Self>) -> Plan;
     /// When its time limit runs out.
     fn deadline(&self) -> Instant;
+    /// Makes the search pass over these plans as goals and go on to its
+    /// next; false for a search that cannot (the default). Called before
+    /// the first [`Search::expand`].
+    fn pass_over(&mut self, _plans: &[Vec<Action>]) -> bool {
+        false
+    }
 }
 
 /// Runs one search to its end on `sim`, each batch cut off at its deadline.

@@ -5,7 +5,6 @@ use super::episode::Episode;
 use super::rating::{PUSH_TRUST, StepRating, first_best};
 use super::shortcut::{self, Shortcut, shortcut_on};
 use super::{Action, Plan, PlanSettings, Planner, PrimitiveSet, Status, Transition, judge, note};
-use crate::analysis::Analysis;
 use crate::error::Result;
 use crate::scene::Scene;
 use crate::sim::{Job, Outcome, Simulator};
@@ -77,9 +76,9 @@ impl Planner for Rphia {
 /// status the episode ends with.
 ///
 /// Under noise, a nominal with nothing left in Π(X) while too few
-/// particles are at the goal has what lies within the clearance of Π(X)
-/// pushed, and the push is kept only if more particles reach the goal
-/// with the clearance. (Without noise the one particle is the nominal, and
+/// particles are at the goal has what blocks the particles pushed
+/// ([`Belief::analysis`]), and the push is kept only if more particles
+/// reach the goal with the clearance. (Without noise the one particle is the nominal, and
 /// this stays PHIA+.)
 fn step(
     ep: &mut Episode<'_, Belief>,
@@ -90,11 +89,7 @@ fn step(
 ) -> Result<Option<Status>> {
     let (scene, settings) = (ep.scene, ep.settings);
     let belief = &ep.state;
-    let mut an = Analysis::new(scene, &belief.nominal, &settings.topology);
-    let clearing = an.blockers.is_empty() && !model.noise.is_exact();
-    if clearing {
-        an = Analysis::clearing(scene, &belief.nominal, &settings.topology, model.clearance);
-    }
+    let (an, clearing) = belief.analysis(scene, &settings.topology, model);
     if an.blockers.is_empty() {
         return Ok(Some(Status::Infeasible));
     }

@@ -2,7 +2,7 @@
 //! beside the planners' modules) holds, and the lookups every front end
 //! goes through.
 
-use super::{PLANNERS, Plan, PlanSettings, Planner, Search, drive_search};
+use super::{Action, PLANNERS, Plan, PlanSettings, Planner, Search, drive_search};
 use crate::error::{Error, Result};
 use crate::scene::Scene;
 use crate::sim::{BackendKind, Simulator};
@@ -104,5 +104,16 @@ impl Planner for Searching {
 
     fn plan(&self, scene: &Scene, sim: &dyn Simulator, settings: &PlanSettings) -> Result<Plan> {
         drive_search((self.search)(scene, *settings, sim.info().kind), sim)
+    }
+
+    fn plan_past(
+        &self,
+        scene: &Scene,
+        sim: &dyn Simulator,
+        settings: &PlanSettings,
+        past: &[Vec<Action>],
+    ) -> Option<Result<Plan>> {
+        let mut search = (self.search)(scene, *settings, sim.info().kind);
+        search.pass_over(past).then(|| drive_search(search, sim))
     }
 }

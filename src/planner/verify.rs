@@ -2,14 +2,15 @@
 //! is executed in the 3D evaluator on worlds drawn as the planner's
 //! particles are (poses, actuation and physics; the nominal world alone for
 //! a planner without particles), and where too few of them succeed the
-//! planner plans again with a wider clearance, up to
+//! planner goes on to its next goal (a search, [`Planner::plan_past`]) or,
+//! where it has none, plans again with a wider clearance, up to
 //! [`VerifyParams::attempts`] plans in all. The plan returned is the one
 //! that succeeds on the largest share, the earlier on a tie; that share is
 //! its `plan_probability_3d`.
 
 use rayon::prelude::*;
 
-use super::{Plan, PlanSettings, Planner};
+use super::{Action, Plan, PlanSettings, Planner, Status};
 use crate::error::Result;
 use crate::execute::{ExecuteParams, execute};
 use crate::scene::Scene;
@@ -48,8 +49,8 @@ pub struct VerifyParams {
     pub particles: usize,
     /// Most plans made, the first included.
     pub attempts: usize,
-    /// Factor on the clearance of each plan after the first (a clearance
-    /// of 0 starts at 1 cm).
+    /// Factor on the clearance of a plan made again where the planner has
+    /// no next goal (a clearance of 0 starts at 1 cm).
     pub widen: f64,
 }
 
@@ -68,8 +69,9 @@ impl Default for VerifyParams {
 const WORLDS: u64 = 1 << 50;
 
 /// `first`, the plan `planner` made for `scene`, checked in 3D on
-/// `evaluator`, and replaced by a plan made with a wider clearance where
-/// that does better; the planning time is the sum over the plans made.
+/// `evaluator`, and replaced by its next goal's plan, or one made with a
+/// wider clearance, where that does better; the planning time is the sum
+/// over the plans made.
 pub fn verified(
     planner: &dyn Planner,
     scene: &Scene,
@@ -106,23 +108,15 @@ pub fn verified(
         ok as f64 / worlds as f64
     };
     let mut spent = first.planning_time;
+    let mut past = vec![first.actions.clone()];
     let mut best = (share(&first), first);
-    let mut clearance = settings.clearance;
+    let mut at = *settings;
     for _ in 1..params.attempts {
         if best.0 >= wanted || spent >= settings.budget.time {
             break;
         }
-        clearance = if clearance > 0.0 {
-            clearance * params.widen
-        } else {
-            0.01
-        };
-        let wider = PlanSettings {
-            clearance,
-            ..*settings
-        };
-        let plan = planner.plan(scene, sim, &wider)?;
-        spent += plan.planning_time;
+        let plan = next_plan(planner, scene, sim, &mut at, &past, params, &mut spent)?;
+        past.push(plan.actions.clone());
         let s = share(&plan);
         if s > best.0 {
             best = (s, plan);
@@ -131,5 +125,35 @@ pub fn verified(
     let (s, mut plan) = best;
     plan.planning_time = spent;
     plan.probability_3d = Some(s);
+    Ok(plan)
+}
+
+/// The plan after `past`: the planner's next goal at the settings `at`,
+/// or where it has none, a plan with `at`'s clearance widened (and kept
+/// wider for the attempts after). Adds its planning time to `spent`.
+fn next_plan(
+    planner: &dyn Planner,
+    scene: &Scene,
+    sim: &dyn Simulator,
+    at: &mut PlanSettings,
+    past: &[Vec<Action>],
+    params: &VerifyParams,
+    spent: &mut std::time::Duration,
+) -> Result<Plan> {
+    if let Some(next) = planner.plan_past(scene, sim, at, past).transpose()? {
+        *spent += next.planning_time;
+        if next.status == Status::Solved {
+            return Ok(next);
+        }
+    }
+    at.clearance = if at.clearance > 0.0 {
+        at.clearance * params.widen
+    } else {
+        0.01
+    };
+    let plan = planner
+        .plan_past(scene, sim, at, past)
+        .unwrap_or_else(|| planner.plan(scene, sim, at))?;
+    *spent += plan.planning_time;
     Ok(plan)
 }

@@ -17,7 +17,8 @@ impl PhisSearch<'_> {
         let parent = &self.nodes[p.node];
         let taken = self.promising(belief)
             && (self.set != PrimitiveSet::Plus || progress < parent.progress);
-        if !taken || !belief.exact_at_goal(self.scene) {
+        if !taken || !belief.exact_at_goal(self.scene) || self.passed_over(Some(&p.action), p.node)
+        {
             return None;
         }
         let path = std::iter::once(&p.action).chain(self.actions_to(p.node));
@@ -64,7 +65,7 @@ impl PhisSearch<'_> {
             cost,
             node.depth,
         );
-        if rating.share <= 0.0 {
+        if rating.share <= 0.0 || (rating.tier > Tier::Short && self.passed_over(None, n)) {
             return false;
         }
         // A goal: the cheapest. The fallback: the one that comes least
@@ -85,6 +86,20 @@ impl PhisSearch<'_> {
     pub(super) fn actions_to(&self, n: usize) -> impl Iterator<Item = &Action> {
         std::iter::successors(Some(n), |&k| self.nodes[k].parent)
             .filter_map(|k| self.nodes[k].action.as_ref())
+    }
+
+    /// The plan to node `n`, then `last`, is one the search passes over.
+    fn passed_over(&self, last: Option<&Action>, n: usize) -> bool {
+        if self.past.is_empty() {
+            return false;
+        }
+        let mut plan: Vec<Action> = last
+            .into_iter()
+            .chain(self.actions_to(n))
+            .cloned()
+            .collect();
+        plan.reverse();
+        self.past.contains(&plan)
     }
 
     /// [`Model::wall_clearance`] of the pushes on the way to node `n`.

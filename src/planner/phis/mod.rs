@@ -183,4 +183,7 @@ pub struct PhisSearch<'a> {
     shorten: bool,
     /// Rollouts the search simulated: the shortcut takes no more.
     rollouts: usize,
+    /// Plans not taken as goals ([`Search::pass_over`]): a node at the end
+    /// of one is searched below like any other.
+    past: Vec<Vec<Action>>,
 }

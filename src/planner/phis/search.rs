@@ -73,6 +73,7 @@ impl<'a> PhisSearch<'a> {
             shortcut: None,
             shorten: true,
             rollouts: 0,
+            past: Vec::new(),
         }
     }
 }
@@ -209,7 +210,12 @@ impl Search for PhisSearch<'_> {
                 continue;
             }
             self.expanded += 1;
-            let an = Analysis::new(self.scene, &node.belief.nominal, &self.settings.topology);
+            let an = if self.robust {
+                let topology = &self.settings.topology;
+                node.belief.analysis(self.scene, topology, &self.model).0
+            } else {
+                Analysis::new(self.scene, &node.belief.nominal, &self.settings.topology)
+            };
             let (cost, at) = (node.cost, node.at);
             // Each node draws its pushes' actuation noise from its own seed,
             // so the draws do not depend on how layers are batched.
@@ -323,6 +329,11 @@ impl Search for PhisSearch<'_> {
         self.clock.deadline()
     }
 
+    fn pass_over(&mut self, plans: &[Vec<Action>]) -> bool {
+        self.past = plans.to_vec();
+        true
+    }
+
     fn finish(self: Box<Self>) -> Plan {
         let solved = self.best.or(self.fallback);
         let status = match (solved, self.budget_hit) {
@@ -331,7 +342,8 @@ impl Search for PhisSearch<'_> {
             (None, false) => Status::Infeasible,
         };
         let answer = solved.or(self.likely);
-        let shorter = self.shortcut.as_ref().and_then(Shortcut::result);
+        let shorter = (self.shortcut.as_ref().and_then(Shortcut::result))
+            .filter(|(actions, _)| !self.past.contains(actions));
         let mut plan = Plan {
             status,
             actions: self.answer_actions(answer),
