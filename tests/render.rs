@@ -228,5 +228,12 @@ fn bench_report_writes_the_table_and_four_labelled_charts() {
             assert_eq!(bars, 2 + 1, "{file}.svg: two bars and a legend swatch");
         }
         assert!(md.contains(&format!("({file}.svg)")));
+        if file == "success" {
+            // A share's axis ends at 100%, not above it.
+            assert!(
+                svg.has_text("100.0") && !svg.has_text("110.0"),
+                "success.svg's axis"
+            );
+        }
     }
 }

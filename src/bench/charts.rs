@@ -11,11 +11,13 @@ use crate::render::{BarChart, LineChart, bar_chart, line_chart};
 use super::calibration::{Calibration, calibration_markdown};
 use super::summary::{Row, table_markdown};
 
-/// A chart's file stem, title, y label and the value it takes from a row.
+/// A chart's file stem, title, y label, the axis' top where it has one,
+/// and the value it takes from a row.
 type ChartSpec = (
     &'static str,
     &'static str,
     &'static str,
+    Option<f64>,
     fn(&Row) -> Option<f64>,
 );
 
@@ -36,24 +38,33 @@ pub fn write_report(
         .cloned()
         .collect();
     let charts: [ChartSpec; 4] = [
-        ("success", "Success rate", "success (%)", |r| {
+        ("success", "Success rate", "success (%)", Some(100.0), |r| {
             Some(100.0 * r.success_rate)
         }),
-        ("actions", "Mean actions over successes", "pushes", |r| {
-            r.mean_actions
-        }),
-        ("planning", "Mean planning time", "planning time (s)", |r| {
-            Some(r.mean_planning_s)
-        }),
+        (
+            "actions",
+            "Mean actions over successes",
+            "pushes",
+            None,
+            |r| r.mean_actions,
+        ),
+        (
+            "planning",
+            "Mean planning time",
+            "planning time (s)",
+            None,
+            |r| Some(r.mean_planning_s),
+        ),
         (
             "execution",
             "Mean execution time over successes",
             "execution time (s)",
+            None,
             |r| r.mean_execution_s,
         ),
     ];
     let mut md = format!("# Benchmark report\n\n{}\n", table_markdown(rows));
-    for (file, title, y_label, value) in charts {
+    for (file, title, y_label, y_max, value) in charts {
         let values = folders
             .iter()
             .map(|f| {
@@ -73,6 +84,7 @@ pub fn write_report(
             groups: folders.clone(),
             series: series.clone(),
             values,
+            y_max,
         };
         let path = dir.join(format!("{file}.svg"));
         write_file(&path, bar_chart(&chart)?.as_bytes())?;

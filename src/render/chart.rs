@@ -16,7 +16,13 @@ pub struct BarChart {
     pub series: Vec<String>,
     /// `values[group][series]`; `None` draws no bar.
     pub values: Vec<Vec<Option<f64>>>,
+    /// The y axis' top, for values with one (a share's 100%); `None`: a
+    /// little above the tallest bar.
+    pub y_max: Option<f64>,
 }
+
+/// Height of the strip above a bar chart that holds its legend (px).
+const LEGEND_STRIP: u32 = 40;
 
 /// Draws `c` as an SVG document, planners side by side within each folder,
 /// like the paper's Figs. 10–12.
@@ -25,19 +31,26 @@ pub fn bar_chart(c: &BarChart) -> Result<String> {
     {
         let root = SVGBackend::with_string(&mut svg, (960, 520)).into_drawing_area();
         root.fill(&WHITE).map_err(draw_err)?;
+        let root = root
+            .titled(&c.title, ("sans-serif", 22))
+            .map_err(draw_err)?;
+        // The legend gets its own strip, so no bar runs under it and the
+        // axis can end where the values do.
+        let (strip, plot) = root.split_vertically(LEGEND_STRIP);
+        let colours: Vec<RGBColor> = (0..c.series.len())
+            .map(|s| {
+                let (r, g, b) = PALETTE[s % PALETTE.len()];
+                RGBColor(r, g, b)
+            })
+            .collect();
+        draw_legend(&strip, &c.series, &colours)?;
+        let tallest = c.values.iter().flatten().flatten().copied();
         let top = c
-            .values
-            .iter()
-            .flatten()
-            .flatten()
-            .copied()
-            .fold(0.0, f64::max)
-            .max(1e-9)
-            * 1.35;
+            .y_max
+            .unwrap_or_else(|| tallest.fold(0.0, f64::max).max(1e-9) * 1.1);
         let slots = c.series.len() as u32 + 1;
         let width = c.groups.len() as u32 * slots;
-        let mut chart = ChartBuilder::on(&root)
-            .caption(&c.title, ("sans-serif", 22))
+        let mut chart = ChartBuilder::on(&plot)
             .margin(14)
             .x_label_area_size(40)
             .y_label_area_size(64)
@@ -63,12 +76,7 @@ pub fn bar_chart(c: &BarChart) -> Result<String> {
             })
             .draw()
             .map_err(draw_err)?;
-        for (s, name) in c.series.iter().enumerate() {
-            let colour = RGBColor(
-                PALETTE[s % PALETTE.len()].0,
-                PALETTE[s % PALETTE.len()].1,
-                PALETTE[s % PALETTE.len()].2,
-            );
+        for (s, &colour) in colours.iter().enumerate() {
             let bars: Vec<Rectangle<(u32, f64)>> = c
                 .values
                 .iter()
@@ -79,24 +87,39 @@ pub fn bar_chart(c: &BarChart) -> Result<String> {
                     Some(Rectangle::new([(x, 0.0), (x + 1, v)], colour.filled()))
                 })
                 .collect();
-            chart
-                .draw_series(bars)
-                .map_err(draw_err)?
-                .label(name.as_str())
-                .legend(move |(x, y)| {
-                    Rectangle::new([(x, y - 5), (x + 14, y + 5)], colour.filled())
-                });
+            chart.draw_series(bars).map_err(draw_err)?;
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(draw_err)?;
         root.present().map_err(draw_err)?;
     }
     Ok(svg)
+}
+
+/// One row of swatches and names across `strip`.
+fn draw_legend<DB: DrawingBackend>(
+    strip: &DrawingArea<DB, plotters::coord::Shift>,
+    names: &[String],
+    colours: &[RGBColor],
+) -> Result<()> {
+    let (width, height) = strip.dim_in_pixel();
+    let step = (width as i32 - 80) / names.len().max(1) as i32;
+    let y = height as i32 / 2;
+    for (i, (name, colour)) in names.iter().zip(colours).enumerate() {
+        let x = 80 + i as i32 * step;
+        strip
+            .draw(&Rectangle::new(
+                [(x, y - 6), (x + 14, y + 6)],
+                colour.filled(),
+            ))
+            .map_err(draw_err)?;
+        strip
+            .draw(&Text::new(
+                name.clone(),
+                (x + 20, y - 8),
+                ("sans-serif", 16),
+            ))
+            .map_err(draw_err)?;
+    }
+    Ok(())
 }
 
 /// A line chart: one line of (x, y) points per series.
