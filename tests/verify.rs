@@ -19,6 +19,17 @@ use phpush::sim::{Rapier3dSim, RapierSim, Simulator};
 struct Picky {
     wide: f64,
     asked: Mutex<Vec<f64>>,
+    /// The node budget of every plan asked for.
+    nodes: Mutex<Vec<usize>>,
+}
+
+/// A [`Picky`] with nothing asked yet.
+fn new_picky(wide: f64) -> Picky {
+    Picky {
+        wide,
+        asked: Mutex::new(Vec::new()),
+        nodes: Mutex::new(Vec::new()),
+    }
 }
 
 impl Planner for Picky {
@@ -28,6 +39,7 @@ impl Planner for Picky {
 
     fn plan(&self, scene: &Scene, sim: &dyn Simulator, s: &PlanSettings) -> phpush::Result<Plan> {
         self.asked.lock().unwrap().push(s.clearance);
+        self.nodes.lock().unwrap().push(s.budget.max_nodes);
         let mut plan = planner_by_name("phis+")?.plan(scene, sim, s)?;
         if s.clearance <= self.wide {
             plan.actions.clear();
@@ -46,12 +58,9 @@ fn a_plan_that_fails_in_3d_is_planned_again_wider_and_the_better_kept() {
     let sim = RapierSim::default();
     let settings = PlanSettings::default();
     let eval = Rapier3dSim::default();
-    let picky = Picky {
-        wide: 0.015,
-        asked: Mutex::new(Vec::new()),
-    };
+    let picky = new_picky(0.015);
     let first = picky.plan(&s, &sim, &settings).unwrap();
-    let first_time = first.planning_time;
+    let (first_time, first_nodes) = (first.planning_time, first.nodes_expanded);
     let plan = verified(
         &picky,
         &s,
@@ -69,13 +78,18 @@ fn a_plan_that_fails_in_3d_is_planned_again_wider_and_the_better_kept() {
     );
     assert!(!plan.actions.is_empty());
     assert_eq!(plan.probability_3d, Some(1.0));
+    let nodes = picky.nodes.lock().unwrap().clone();
+    let p = VerifyParams::default();
+    let later = ((first_nodes as f64 * p.effort).ceil() as usize).max(p.least_nodes);
+    assert_eq!(
+        nodes,
+        vec![settings.budget.max_nodes, later],
+        "a later plan's node budget"
+    );
     assert!(plan.planning_time >= first_time, "the time of both plans");
     // A planner that never gets there makes three plans and returns the
     // first (the best on a tie), at share 0.
-    let hopeless = Picky {
-        wide: 10.0,
-        asked: Mutex::new(Vec::new()),
-    };
+    let hopeless = new_picky(10.0);
     let first = hopeless.plan(&s, &sim, &settings).unwrap();
     let plan = verified(
         &hopeless,
@@ -90,6 +104,23 @@ fn a_plan_that_fails_in_3d_is_planned_again_wider_and_the_better_kept() {
     assert_eq!(hopeless.asked.lock().unwrap().len(), 3);
     assert_eq!(plan.probability_3d, Some(0.0));
     assert!(plan.actions.is_empty());
+    // A plan its planner did not solve is returned as it is: no plan is
+    // made again.
+    let stuck = new_picky(10.0);
+    let mut first = stuck.plan(&s, &sim, &settings).unwrap();
+    first.status = phpush::planner::Status::Budget;
+    let plan = verified(
+        &stuck,
+        &s,
+        &sim,
+        &settings,
+        first,
+        &eval,
+        &VerifyParams::default(),
+    )
+    .unwrap();
+    assert_eq!(stuck.asked.lock().unwrap().len(), 1, "the first plan only");
+    assert_eq!(plan.status, phpush::planner::Status::Budget);
 }
 
 #[cfg(feature = "cli")]

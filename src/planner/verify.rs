@@ -52,6 +52,14 @@ pub struct VerifyParams {
     /// Factor on the clearance of a plan made again where the planner has
     /// no next goal (a clearance of 0 starts at 1 cm).
     pub widen: f64,
+    /// Each plan after the first may expand this many times the nodes the
+    /// first did (and at least [`VerifyParams::least_nodes`]): a search
+    /// that passes over its cheapest goals is no longer cut short by them,
+    /// and a node budget, unlike a time one, gives the same plans on any
+    /// machine.
+    pub effort: f64,
+    /// The fewest nodes a later plan may expand.
+    pub least_nodes: usize,
 }
 
 impl Default for VerifyParams {
@@ -60,6 +68,8 @@ impl Default for VerifyParams {
             particles: 16,
             attempts: 3,
             widen: 2.0,
+            effort: 4.0,
+            least_nodes: 20,
         }
     }
 }
@@ -109,12 +119,18 @@ pub fn verified(
     };
     let mut spent = first.planning_time;
     let mut past = vec![first.actions.clone()];
-    let mut best = (share(&first), first);
     let mut at = *settings;
+    let nodes = (first.nodes_expanded as f64 * params.effort).ceil() as usize;
+    at.budget.max_nodes = at.budget.max_nodes.min(nodes.max(params.least_nodes));
+    // A plan its planner did not solve on its own model is returned as it
+    // is: no other goal or wider clearance is within its reach either.
+    let solved = first.status == Status::Solved;
+    let mut best = (share(&first), first);
     for _ in 1..params.attempts {
-        if best.0 >= wanted || spent >= settings.budget.time {
+        if !solved || best.0 >= wanted || spent >= settings.budget.time {
             break;
         }
+        at.budget.time = settings.budget.time.saturating_sub(spent);
         let plan = next_plan(planner, scene, sim, &mut at, &past, params, &mut spent)?;
         past.push(plan.actions.clone());
         let s = share(&plan);
