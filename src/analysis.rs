@@ -54,7 +54,7 @@ impl Analysis {
 
     /// As [`Analysis::new`], with `blockers` the obstacles to clear: what
     /// a robust planner pushes when its nominal meets the rule and too few
-    /// of its particles do ([`crate::planner::Belief::analysis`]).
+    /// of its particles do (`Belief::analysis` in `src/planner/belief.rs`).
     pub fn clearing(
         scene: &Scene,
         config: &Config,

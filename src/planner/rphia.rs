@@ -23,10 +23,11 @@ use crate::uncertainty::{NoiseSeeds, Stream};
 /// poses pushed without noise (simulated beside the particles) over one
 /// that does not. It stops when the share of particles at the goal reaches
 /// the confidence and the plan works in those poses. Under noise, when the
-/// nominal has nothing left in Π(X) but the share falls short, the
-/// obstacles within [`PlanSettings::clearance`] of Π(X)'s band are pushed
-/// as its blockers, one push at a time while each raises the share at the
-/// goal with the clearance ([`Analysis::clearing`]). Under noise a plan of
+/// nominal has nothing left in Π(X) but the share falls short, what blocks
+/// the particles (the obstacles in Π(X) on any of them and those within
+/// [`PlanSettings::clearance`] of the nominal's band, `Belief::analysis` in `src/planner/belief.rs`)
+/// is pushed, one push at a time while each raises the share at the goal
+/// with the clearance. Under noise a plan of
 /// two pushes or more is then shortcut as `rphis`' are
 /// (`src/planner/shortcut.rs`). With one exact particle this is PHIA+.
 #[derive(Clone, Copy, Debug, Default)]
@@ -77,7 +78,7 @@ impl Planner for Rphia {
 ///
 /// Under noise, a nominal with nothing left in Π(X) while too few
 /// particles are at the goal has what blocks the particles pushed
-/// ([`Belief::analysis`]), and the push is kept only if more particles
+/// (`Belief::analysis` in `src/planner/belief.rs`), and the push is kept only if more particles
 /// reach the goal with the clearance. (Without noise the one particle is the nominal, and
 /// this stays PHIA+.)
 fn step(
