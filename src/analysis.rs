@@ -49,7 +49,7 @@ impl Analysis {
         } else {
             region.obstacles.clone()
         };
-        Self::clearing(scene, config, params, blockers)
+        Self::of(scene, config, params, region, blockers)
     }
 
     /// As [`Analysis::new`], with `blockers` the obstacles to clear: what
@@ -61,7 +61,17 @@ impl Analysis {
         params: &TopologyParams,
         blockers: Vec<usize>,
     ) -> Self {
-        let region = path_region(scene, config);
+        Self::of(scene, config, params, path_region(scene, config), blockers)
+    }
+
+    /// The H0 picture of `blockers`, with `region` the configuration's Π(X).
+    fn of(
+        scene: &Scene,
+        config: &Config,
+        params: &TopologyParams,
+        region: PathRegion,
+        blockers: Vec<usize>,
+    ) -> Self {
         let points: Vec<DVec2> = blockers.iter().map(|&i| config.obstacles[i]).collect();
         let deaths = h0_deaths(&points);
         let persistent = persistent_radii(&deaths, params.nu);

@@ -52,25 +52,32 @@ fn fig1() -> Scene {
     load_scene("scenes/fig1/fig1.json".as_ref()).unwrap()
 }
 
-#[test]
-fn a_plan_that_fails_in_3d_is_planned_again_wider_and_the_better_kept() {
-    let s = fig1();
-    let sim = RapierSim::default();
+/// `first`, `planner`'s plan of `s`, through [`verified`] with the default
+/// settings on rapier2d and the 3D evaluator.
+fn check(planner: &Picky, s: &Scene, first: Plan) -> Plan {
+    let (sim, eval) = (RapierSim::default(), Rapier3dSim::default());
     let settings = PlanSettings::default();
-    let eval = Rapier3dSim::default();
-    let picky = new_picky(0.015);
-    let first = picky.plan(&s, &sim, &settings).unwrap();
-    let (first_time, first_nodes) = (first.planning_time, first.nodes_expanded);
-    let plan = verified(
-        &picky,
-        &s,
+    verified(
+        planner,
+        s,
         &sim,
         &settings,
         first,
         &eval,
         &VerifyParams::default(),
     )
-    .unwrap();
+    .unwrap()
+}
+
+#[test]
+fn a_plan_that_fails_in_3d_is_planned_again_wider_and_the_better_kept() {
+    let s = fig1();
+    let sim = RapierSim::default();
+    let settings = PlanSettings::default();
+    let picky = new_picky(0.015);
+    let first = picky.plan(&s, &sim, &settings).unwrap();
+    let (first_time, first_nodes) = (first.planning_time, first.nodes_expanded);
+    let plan = check(&picky, &s, first);
     assert_eq!(
         *picky.asked.lock().unwrap(),
         vec![0.01, 0.02],
@@ -91,16 +98,7 @@ fn a_plan_that_fails_in_3d_is_planned_again_wider_and_the_better_kept() {
     // first (the best on a tie), at share 0.
     let hopeless = new_picky(10.0);
     let first = hopeless.plan(&s, &sim, &settings).unwrap();
-    let plan = verified(
-        &hopeless,
-        &s,
-        &sim,
-        &settings,
-        first,
-        &eval,
-        &VerifyParams::default(),
-    )
-    .unwrap();
+    let plan = check(&hopeless, &s, first);
     assert_eq!(hopeless.asked.lock().unwrap().len(), 3);
     assert_eq!(plan.probability_3d, Some(0.0));
     assert!(plan.actions.is_empty());
@@ -109,16 +107,7 @@ fn a_plan_that_fails_in_3d_is_planned_again_wider_and_the_better_kept() {
     let stuck = new_picky(10.0);
     let mut first = stuck.plan(&s, &sim, &settings).unwrap();
     first.status = phpush::planner::Status::Budget;
-    let plan = verified(
-        &stuck,
-        &s,
-        &sim,
-        &settings,
-        first,
-        &eval,
-        &VerifyParams::default(),
-    )
-    .unwrap();
+    let plan = check(&stuck, &s, first);
     assert_eq!(stuck.asked.lock().unwrap().len(), 1, "the first plan only");
     assert_eq!(plan.status, phpush::planner::Status::Budget);
 }

@@ -25,9 +25,9 @@ use crate::uncertainty::{NoiseSeeds, Stream};
 /// the confidence and the plan works in those poses. Under noise, when the
 /// nominal has nothing left in Π(X) but the share falls short, what blocks
 /// the particles (the obstacles in Π(X) on any of them and those within
-/// [`PlanSettings::clearance`] of the nominal's band, `Belief::analysis` in `src/planner/belief.rs`)
-/// is pushed, one push at a time while each raises the share at the goal
-/// with the clearance. Under noise a plan of
+/// [`PlanSettings::clearance`] of the nominal's band: `Belief::analysis`
+/// in `src/planner/belief.rs`) is pushed, one push at a time while each
+/// raises the share at the goal with the clearance. Under noise a plan of
 /// two pushes or more is then shortcut as `rphis`' are
 /// (`src/planner/shortcut.rs`). With one exact particle this is PHIA+.
 #[derive(Clone, Copy, Debug, Default)]
@@ -78,9 +78,9 @@ impl Planner for Rphia {
 ///
 /// Under noise, a nominal with nothing left in Π(X) while too few
 /// particles are at the goal has what blocks the particles pushed
-/// (`Belief::analysis` in `src/planner/belief.rs`), and the push is kept only if more particles
-/// reach the goal with the clearance. (Without noise the one particle is the nominal, and
-/// this stays PHIA+.)
+/// (`Belief::analysis` in `src/planner/belief.rs`), and the push is kept
+/// only if more particles reach the goal with the clearance. (Without
+/// noise the one particle is the nominal, and this stays PHIA+.)
 fn step(
     ep: &mut Episode<'_, Belief>,
     model: &Model,
