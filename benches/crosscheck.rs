@@ -63,10 +63,10 @@ impl Evaluator for Recorded<'_> {
         let Some(p) = self.pushes.get(k) else {
             return Outcome::from_states(job, job.start.clone(), 0);
         };
-        let end = Config {
-            target: DVec2::from(p.end.target),
-            obstacles: p.end.obstacles.iter().map(|&q| DVec2::from(q)).collect(),
-        };
+        let end = Config::new(
+            DVec2::from(p.end.target),
+            p.end.obstacles.iter().map(|&q| DVec2::from(q)).collect(),
+        );
         let mut out = Outcome::from_states(job, end, 0);
         out.stalled = p.stalled;
         out.toppled = p.toppled;

@@ -149,6 +149,7 @@ fn cause(scene: &Scene, actions: &[Action], params: &ExecuteParams, e: &Executio
                     path: &path[..n],
                     heading: a.heading,
                     physics: PhysicsDraw::NOMINAL,
+                    grasp: None,
                 };
                 sim.replay(&job).stalled
             };

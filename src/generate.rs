@@ -239,6 +239,7 @@ fn attempt(kind: Kind, seed: u64, p: &GenParams, rng: &mut ChaCha8Rng) -> Option
         arm: Arm::default(),
         seed: Some(seed),
         generator: None,
+        removed: Vec::new(),
     };
     let mut placed = vec![target];
     // Blockers first, sampled in the corridor in front of the target.

@@ -106,7 +106,9 @@ impl Uncertainty {
             return c;
         };
         for i in 0..c.obstacles.len() + 1 {
-            redraw(scene, &mut c, i, &normal, rng);
+            if on_shelf(&c, i) {
+                redraw(scene, &mut c, i, &normal, rng);
+            }
         }
         c
     }
@@ -154,7 +156,7 @@ pub fn model_error(
         return;
     };
     for i in 1..after.obstacles.len() + 1 {
-        if disc(after, i).distance(disc(before, i)) > PUSHED {
+        if on_shelf(after, i) && disc(after, i).distance(disc(before, i)) > PUSHED {
             redraw(scene, after, i, &normal, rng);
         }
     }
@@ -178,6 +180,11 @@ fn normal(sigma: f64) -> Option<Normal<f64>> {
     (sigma > 0.0)
         .then(|| Normal::new(0.0, sigma).ok())
         .flatten()
+}
+
+/// Whether disc `i` ([`disc`]'s numbering) is on the shelf: not picked off.
+fn on_shelf(c: &Config, i: usize) -> bool {
+    i == 0 || c.is_present(i - 1)
 }
 
 /// Disc `i` of a configuration: 0 is the target, `k + 1` obstacle `k`.
@@ -204,7 +211,7 @@ fn fits(scene: &Scene, c: &Config, i: usize, p: DVec2) -> bool {
     let min_d2 = (2.0 * r - OVERLAP_TOL).powi(2);
     inside
         && (0..c.obstacles.len() + 1)
-            .filter(|&j| j != i)
+            .filter(|&j| j != i && on_shelf(c, j))
             .all(|j| disc(c, j).distance_squared(p) >= min_d2)
 }
 

@@ -332,6 +332,7 @@ fn more_than_65535_jobs_use_a_2d_dispatch_and_keep_their_order() {
             path: &path,
             heading: DVec2::X,
             physics: PhysicsDraw::NOMINAL,
+            grasp: None,
         })
         .collect();
     let out = gpu.run(&jobs).unwrap();

@@ -30,6 +30,7 @@ fn both(s: &Scene, path: &[DVec2]) -> [bool; 2] {
         path,
         heading: DVec2::X,
         physics: PhysicsDraw::NOMINAL,
+        grasp: None,
     };
     [
         QuasiStaticSim::default().rollout(&job).jammed,

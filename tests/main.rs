@@ -18,6 +18,7 @@ mod options;
 mod phim;
 mod physics;
 mod physics3d;
+mod picks;
 mod planners;
 mod push;
 mod region;

@@ -38,6 +38,7 @@ impl Case<'_> {
             path: &self.path,
             heading: self.heading,
             physics: PhysicsDraw::NOMINAL,
+            grasp: None,
         }
     }
 }

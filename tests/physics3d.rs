@@ -17,6 +17,7 @@ fn x_job<'a>(s: &'a Scene, start: &'a Config, path: &'a [DVec2]) -> Job<'a> {
         path,
         heading: DVec2::X,
         physics: PhysicsDraw::NOMINAL,
+        grasp: None,
     }
 }
 
@@ -219,6 +220,7 @@ fn group_pushes_end_near_where_an_independent_engine_ends_them() {
                 path: &path,
                 heading: point(&a["heading"]),
                 physics: PhysicsDraw::NOMINAL,
+                grasp: None,
             };
             let out = sim.rollout(&job);
             let their_obstacles = theirs["obstacles"].as_array().unwrap();

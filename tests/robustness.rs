@@ -114,10 +114,7 @@ impl Simulator for Exploding {
         Ok(jobs
             .iter()
             .map(|j| {
-                let end = Config {
-                    obstacles: vec![DVec2::NAN; j.start.obstacles.len()],
-                    target: DVec2::NAN,
-                };
+                let end = Config::new(DVec2::NAN, vec![DVec2::NAN; j.start.obstacles.len()]);
                 Outcome::from_states(j, end, 1)
             })
             .collect())
@@ -236,6 +233,7 @@ fn exploding_states_fail_the_push_and_never_reach_the_planner() {
         path: &[DVec2::new(-0.05, 0.3)],
         heading: DVec2::X,
         physics: PhysicsDraw::NOMINAL,
+        grasp: None,
     };
     let out = Exploding.run(std::slice::from_ref(&job)).unwrap().remove(0);
     assert!(out.non_finite && out.broke_rule());

@@ -30,6 +30,7 @@ fn hit(sim: &dyn Simulator, offset: f64) -> (Scene, Outcome) {
         path: &path,
         heading: DVec2::X,
         physics: PhysicsDraw::NOMINAL,
+        grasp: None,
     };
     let out = sim.run(&[job]).unwrap().remove(0);
     (s, out)

@@ -393,7 +393,9 @@ fn solve(
             info: &backend.info,
             run: &run,
         };
-        core::report::solve(&scene.inner, &scene.source, planner.as_ref(), &ctx)
+        let mut s = scene.inner.clone();
+        opts.apply_to(&mut s);
+        core::report::solve(&s, &scene.source, planner.as_ref(), &ctx)
     });
     Ok(Report {
         inner: inner.map_err(py_err)?,
@@ -444,7 +446,10 @@ fn run_bench<'py>(
     };
     settings.validate().map_err(py_err)?;
     let done = py.detach(|| {
-        let entries = discover(&paths)?;
+        let mut entries = discover(&paths)?;
+        for e in &mut entries {
+            opts.apply_to(&mut e.scene);
+        }
         let backend = select(opts.backend, opts.physics()?)?;
         core::bench::run(&entries, &backend, &out, &settings, &core::bench::Quiet)
     });

@@ -138,7 +138,10 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         // Made now, so a report path that cannot be written fails before the run.
         phpush::output::make_folder(dir)?;
     }
-    let scenes = discover(&a.scenes)?;
+    let mut scenes = discover(&a.scenes)?;
+    for e in &mut scenes {
+        a.opts.apply_to(&mut e.scene);
+    }
     // The run's pool has at least `jobs` threads; the global one is sized to
     // match, so the backend's adapter line names the threads it runs on. An
     // already started global pool keeps its size.

@@ -24,7 +24,8 @@ pub struct Args {
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let settings = a.opts.run_settings()?;
     let planner = planner_by_name(&a.planner)?;
-    let scene = load_scene(&a.scene)?;
+    let mut scene = load_scene(&a.scene)?;
+    a.opts.apply_to(&mut scene);
     let backend = select(a.opts.backend, settings.physics)?;
     say!(
         "solve",

@@ -65,9 +65,10 @@ impl<'a> Run<'a> {
             path: &path,
             heading: a.heading,
             physics: self.physics,
+            grasp: a.grasp,
         };
         let out = self.sim.replay(&job);
-        self.length += a.path_length(self.at);
+        self.length += a.cost(self.at, &self.scene.arm);
         self.at = a.end(self.at);
         self.truth = out.end.clone();
         self.states.push(self.truth.clone());

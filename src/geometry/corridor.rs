@@ -54,12 +54,14 @@ impl<'a> Corridor<'a> {
             let f = |v: DVec2| Vec2::new(v.x as f32, v.y as f32);
             let arm = Capsule::new(f(a), f(b), scene.arm.radius as f32);
             let disc = Ball::new(scene.object_radius as f32);
-            (0..config.obstacles.len())
-                .filter(|&i| {
-                    let pose = Pose::from_translation(f(config.obstacles[i]));
+            config
+                .present()
+                .filter(|&(_, p)| {
+                    let pose = Pose::from_translation(f(p));
                     query::intersection_test(&Pose::IDENTITY, &arm, &pose, &disc)
                         .is_ok_and(|hit| hit.intersecting)
                 })
+                .map(|(i, _)| i)
                 .collect()
         })
     }

@@ -7,6 +7,7 @@
 
 mod corridor;
 pub mod frame;
+pub mod pick;
 pub mod push;
 pub mod reach;
 pub mod region;

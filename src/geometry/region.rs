@@ -116,8 +116,10 @@ pub fn path_region_with(scene: &Scene, config: &Config, clearance: f64) -> PathR
         target_local,
         obstacles: Vec::new(),
     };
-    region.obstacles = (0..config.obstacles.len())
-        .filter(|&i| region.contains(config.obstacles[i]))
+    region.obstacles = config
+        .present()
+        .filter(|&(_, p)| region.contains(p))
+        .map(|(i, _)| i)
         .collect();
     region
 }

@@ -59,9 +59,11 @@ pub fn path_clearance(scene: &Scene, waypoints: &[DVec2], heading: DVec2) -> f64
         .fold(f64::INFINITY, f64::min)
 }
 
-/// A tip past a wall's face: the arm went through it.
+/// A tip past a wall's face: the arm went through it. Before the open edge
+/// there are no walls, so a tip there beside the shelf (on its way to a
+/// pick's place) is not past one.
 fn beyond_walls(scene: &Scene, tip: DVec2) -> bool {
-    tip.y < 0.0 || tip.y > scene.shelf.width || tip.x > scene.shelf.depth
+    tip.x > scene.shelf.depth || (tip.x >= 0.0 && (tip.y < 0.0 || tip.y > scene.shelf.width))
 }
 
 /// The chance that the arm, its tip drawn around `tip` with σ = `sigma` on

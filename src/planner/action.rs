@@ -1,10 +1,10 @@
 use glam::DVec2;
 use serde::{Deserialize, Serialize};
 
+use crate::geometry::pick::Pick;
 use crate::push::{Direction, Push};
-use crate::scene::{Config, Scene};
-use crate::sim::PhysicsDraw;
-use crate::sim::{Job, polyline_length};
+use crate::scene::{Arm, Config, Scene};
+use crate::sim::{Grasp, Job, PhysicsDraw, polyline_length};
 
 /// Which primitive an action uses.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -28,6 +28,9 @@ pub enum Primitive {
     ShortSweep,
     /// A straight push of one object towards a sampled goal (GRTC).
     Straight,
+    /// Reach along a lane to one obstacle, close the tool on it, draw it
+    /// out and set it down outside the shelf.
+    Pick,
 }
 
 /// One push as planned: the arm's tip waypoints and what it aims to move.
@@ -45,6 +48,9 @@ pub struct Action {
     pub waypoints: Vec<DVec2>,
     /// Unit heading of the arm link during the push.
     pub heading: DVec2,
+    /// A pick's grasp: the waypoint where the tool closes and on what;
+    /// `None` for a push.
+    pub grasp: Option<Grasp>,
 }
 
 impl Action {
@@ -57,6 +63,20 @@ impl Action {
             direction: Some(push.direction),
             waypoints: push.waypoints,
             heading,
+            grasp: None,
+        }
+    }
+
+    /// A pick as an action.
+    pub fn from_pick(pick: Pick) -> Self {
+        Action {
+            primitive: Primitive::Pick,
+            radius: None,
+            objects: vec![pick.object],
+            direction: None,
+            waypoints: pick.waypoints,
+            heading: pick.heading,
+            grasp: Some(pick.grasp),
         }
     }
 
@@ -64,6 +84,19 @@ impl Action {
     pub fn path_length(&self, from: DVec2) -> f64 {
         let first = self.waypoints.first().copied().unwrap_or(from);
         from.distance(first) + polyline_length(&self.waypoints)
+    }
+
+    /// What this action costs from `from`, as arm travel (m): its path,
+    /// and for a pick the tool's closing and opening, each `arm.grasp_time`
+    /// of travel at `arm.speed`. The one cost pushes and picks are compared
+    /// by; over `arm.speed` it is execution time.
+    pub fn cost(&self, from: DVec2, arm: &Arm) -> f64 {
+        let tool = if self.grasp.is_some() {
+            2.0 * arm.grasp_time * arm.speed
+        } else {
+            0.0
+        };
+        self.path_length(from) + tool
     }
 
     /// Where the arm is after this action.
@@ -79,6 +112,7 @@ impl Action {
             path: &self.waypoints,
             heading: self.heading,
             physics: PhysicsDraw::NOMINAL,
+            grasp: self.grasp,
         }
     }
 }

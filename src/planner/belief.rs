@@ -34,6 +34,8 @@ pub(crate) struct Model {
     /// fallback, as one short of the clearance is. 0: no preference (the
     /// particles of a robust model judge the walls themselves).
     pub wall: f64,
+    /// Whether picks are among the candidates ([`PlanSettings::picks`]).
+    pub picks: bool,
 }
 
 /// How many standard deviations the robust planners' extra sweeps keep off
@@ -71,6 +73,7 @@ impl Model {
             clearance: 0.0,
             margins_for: Uncertainty::default(),
             wall: 0.0,
+            picks: false,
         }
     }
 
@@ -88,6 +91,7 @@ impl Model {
         Model {
             clearance: s.clearance,
             margins_for: n,
+            picks: s.picks,
             wall: if n.is_exact() {
                 0.0
             } else {
@@ -130,8 +134,24 @@ impl Model {
     /// deviations further past Π(X), and both; inserted [`LANE_SIGMAS`]
     /// deviations further from the group, alone and with both; and kept
     /// [`FALLBACK_WALL_SIGMAS`] off the walls, where the full margin leaves
-    /// a sweep no room.
+    /// a sweep no room. With [`Model::picks`], a pick of each obstacle to
+    /// clear that the tool can take besides.
     pub fn candidates(
+        &self,
+        scene: &Scene,
+        config: &Config,
+        an: &Analysis,
+        set: PrimitiveSet,
+    ) -> Vec<Action> {
+        let mut out = self.pushes(scene, config, an, set);
+        if self.picks {
+            out.extend(super::pick_actions(scene, config, an));
+        }
+        out
+    }
+
+    /// The pushes of [`Model::candidates`].
+    fn pushes(
         &self,
         scene: &Scene,
         config: &Config,
@@ -201,7 +221,11 @@ impl Model {
         set: PrimitiveSet,
     ) -> Vec<Action> {
         if self.wall > 0.0 && depth > 0 {
-            super::candidate_actions(scene, config, an, set)
+            let mut out = super::candidate_actions(scene, config, an, set);
+            if self.picks {
+                out.extend(super::pick_actions(scene, config, an));
+            }
+            out
         } else {
             self.candidates(scene, config, an, set)
         }
@@ -255,6 +279,7 @@ impl Model {
             clearance: s.clearance,
             margins_for: s.uncertainty,
             wall: 0.0,
+            picks: s.picks,
         }
     }
 }
@@ -459,6 +484,7 @@ impl Belief {
     ) -> impl Iterator<Item = Job<'a>> {
         debug_assert_eq!(self.alive.len(), self.physics.len());
         let heading = action.heading;
+        let grasp = action.grasp;
         let exact = self.exact_config();
         let starts = self.alive.iter().chain(exact);
         let physics = (self.physics.iter().copied()).chain(exact.map(|_| PhysicsDraw::NOMINAL));
@@ -471,6 +497,7 @@ impl Belief {
                 path,
                 heading,
                 physics,
+                grasp,
             })
     }
 
@@ -535,8 +562,9 @@ fn mean(cs: &[Config]) -> Config {
     let n = cs.len() as f64;
     let mut m = cs[0].clone();
     m.target = cs.iter().map(|c| c.target).sum::<DVec2>() / n;
-    for (i, p) in m.obstacles.iter_mut().enumerate() {
-        *p = cs.iter().map(|c| c.obstacles[i]).sum::<DVec2>() / n;
+    let present: Vec<usize> = cs[0].present().map(|(i, _)| i).collect();
+    for i in present {
+        m.obstacles[i] = cs.iter().map(|c| c.obstacles[i]).sum::<DVec2>() / n;
     }
     m
 }

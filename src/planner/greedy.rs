@@ -7,7 +7,7 @@ use super::rating::{StepRating, first_best};
 use super::{Action, Plan, PlanSettings, Planner, Primitive, PrimitiveSet, Status, judge};
 use crate::analysis::Analysis;
 use crate::error::Result;
-use crate::planner::candidate_actions;
+use crate::planner::{candidate_actions, pick_actions};
 use crate::push::{Direction, cluster_push, sweep};
 use crate::region::path_region_with;
 use crate::scene::{Config, Scene};
@@ -47,6 +47,7 @@ impl Greedy {
         scene: &Scene,
         cfg: &Config,
         an: &Analysis,
+        picks: bool,
         rng: &mut ChaCha8Rng,
     ) -> Vec<Action> {
         match (self.rule, self.set) {
@@ -54,7 +55,11 @@ impl Greedy {
                 .into_iter()
                 .collect(),
             (GreedyRule::MinRadius, PrimitiveSet::Plus) => {
-                candidate_actions(scene, cfg, an, self.set)
+                let mut out = candidate_actions(scene, cfg, an, self.set);
+                if picks {
+                    out.extend(pick_actions(scene, cfg, an));
+                }
+                out
             }
             (GreedyRule::OneObject, _) => sweep_at(scene, cfg, an, Some(OOA_RADIUS))
                 .into_iter()
@@ -106,7 +111,7 @@ impl Planner for Greedy {
                 // Nothing to push, yet the reach is not clear (a wall): no push helps.
                 return Ok(ep.finish(Status::Infeasible));
             }
-            let tries = self.choices(scene, &ep.state, &an, &mut ep.rng);
+            let tries = self.choices(scene, &ep.state, &an, settings.picks, &mut ep.rng);
             let jobs: Vec<_> = tries.iter().map(|a| a.job(scene, &ep.state)).collect();
             let Some(outcomes) = super::run_by(sim, &jobs, &ep.clock)? else {
                 return Ok(ep.finish(Status::Budget));

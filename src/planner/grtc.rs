@@ -97,13 +97,8 @@ fn straight_push(
     if (region.frame.to_local(goal).y - region.centre_y()).abs() <= half + r {
         return None;
     }
-    let others = std::iter::once(&cfg.target).chain(
-        cfg.obstacles
-            .iter()
-            .enumerate()
-            .filter(|(i, _)| *i != blocker)
-            .map(|(_, p)| p),
-    );
+    let others = std::iter::once(cfg.target)
+        .chain(cfg.present().filter(|&(i, _)| i != blocker).map(|(_, p)| p));
     if others.into_iter().any(|p| p.distance(goal) < 2.0 * r) {
         return None;
     }
@@ -120,6 +115,7 @@ fn straight_push(
     }
     let out = outside_x(scene);
     Some(Action {
+        grasp: None,
         primitive: Primitive::Straight,
         radius: None,
         objects: vec![blocker],

@@ -1,6 +1,6 @@
-//! Planners: the paper's PHIA and PHIS, the baselines OOA, GRTC and random,
-//! the improved-primitive searches PHIA+ and PHIS+, their robust versions,
-//! and PHIM's Monte-Carlo tree search.
+//! Planners: the paper's PHIA and PHIS, the baselines OOA, OOA-pick, GRTC
+//! and random, the improved-primitive searches PHIA+ and PHIS+, their
+//! robust versions, and PHIM's Monte-Carlo tree search.
 //!
 //! They share one small interface, [`Planner`], with [`Budget`]s that stop a
 //! solve and a [`Status`] for outcomes that are not errors.
@@ -10,6 +10,7 @@ mod belief;
 mod episode;
 mod greedy;
 mod grtc;
+mod ooa_pick;
 mod phim;
 mod phis;
 mod plans;
@@ -26,10 +27,11 @@ pub mod verify;
 pub use action::{Action, Primitive};
 pub use greedy::{Greedy, GreedyRule};
 pub use grtc::Grtc;
+pub use ooa_pick::OoaPick;
 pub use phim::{EdgeStats, EndState, PhimParams, PhimSearch, puct, reward};
 pub use phis::PhisSearch;
 pub use primitives::{
-    Candidate, PrimitiveSet, candidate_actions, robust_candidates, root_candidates,
+    Candidate, PrimitiveSet, candidate_actions, pick_actions, robust_candidates, root_candidates,
 };
 pub(crate) use rejection::note;
 pub use rejection::{Rejection, Rejections};
@@ -95,6 +97,7 @@ pub const PLANNERS: &[PlannerSpec] = &[
         true,
         Build::Planner(|| Box::new(Greedy::new(GreedyRule::OneObject, PrimitiveSet::Paper))),
     ),
+    spec("ooa-pick", false, Build::Planner(|| Box::new(OoaPick))),
     spec("grtc", true, Build::Planner(|| Box::new(Grtc::default()))),
     spec(
         "random",
@@ -149,6 +152,11 @@ pub struct PlanSettings {
     pub clearance: f64,
     /// PHIM's tunables.
     pub phim: PhimParams,
+    /// Whether the improved and robust planners (`phia+`, `phis+`, `rphia`,
+    /// `rphis`, `phim`) may pick obstacles off the shelf as well as push
+    /// them (`--primitives push,pick`), choosing by one cost
+    /// ([`Action::cost`]). The paper's planners only push.
+    pub picks: bool,
 }
 
 impl Default for PlanSettings {
@@ -162,6 +170,7 @@ impl Default for PlanSettings {
             robust: RobustParams::default(),
             clearance: 0.01,
             phim: PhimParams::default(),
+            picks: false,
         }
     }
 }

@@ -17,7 +17,7 @@ pub(crate) fn arm_path<'a>(
     let mut at = home(scene);
     let mut cost = 0.0;
     for a in actions {
-        cost += a.path_length(at);
+        cost += a.cost(at, &scene.arm);
         at = a.end(at);
     }
     (cost, at)

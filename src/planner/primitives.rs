@@ -134,6 +134,18 @@ fn plus_primitives(
     }
 }
 
+/// A pick of each obstacle to clear that the tool can take
+/// ([`crate::geometry::pick::plan_pick`]): what the mixed planners add to
+/// their pushes (`PlanSettings::picks`).
+pub fn pick_actions(scene: &Scene, config: &Config, analysis: &Analysis) -> Vec<Action> {
+    analysis
+        .blockers
+        .iter()
+        .filter_map(|&i| crate::geometry::pick::plan_pick(scene, config, i).ok())
+        .map(Action::from_pick)
+        .collect()
+}
+
 /// Two arm paths within a micrometre of each other, waypoint by waypoint.
 fn same_path(a: &[glam::DVec2], b: &[glam::DVec2]) -> bool {
     a.len() == b.len() && a.iter().zip(b).all(|(p, q)| p.distance(*q) < 1e-6)

@@ -230,7 +230,7 @@ impl<'a> Shortcut<'a> {
         let mut jobs = Vec::new();
         for r in self.replays.iter().filter(|r| r.unfinished()) {
             let push = r.keep[r.step()];
-            let heading = self.plan[push].heading;
+            let (heading, grasp) = (self.plan[push].heading, self.plan[push].grasp);
             for (w, world) in r.worlds().iter().enumerate() {
                 if let Some(start) = world {
                     jobs.push(Job {
@@ -241,6 +241,7 @@ impl<'a> Shortcut<'a> {
                         // The particles' own worlds, then the scene's
                         // (`Shortcut::new`).
                         physics: self.root.physics.get(w).copied().unwrap_or_default(),
+                        grasp,
                     });
                 }
             }

@@ -200,7 +200,8 @@ fn scene_panel(
         }
     }
     let r = scene.object_radius;
-    for (i, p) in cfg.obstacles.iter().enumerate() {
+    for (i, p) in cfg.present() {
+        let p = &p;
         chart
             .draw_series(std::iter::once(Polygon::new(
                 disc(*p, r, DISC_VERTICES),
@@ -425,9 +426,8 @@ fn thumb_panel(
     chart
         .draw_series(
             state
-                .obstacles
-                .iter()
-                .map(|p| Polygon::new(disc(*p, r, THUMB_VERTICES), grey)),
+                .present()
+                .map(|(_, p)| Polygon::new(disc(p, r, THUMB_VERTICES), grey)),
         )
         .map_err(draw_err)?;
     chart

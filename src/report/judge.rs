@@ -92,6 +92,7 @@ impl RunSettings {
             belief_model_noise: (s.uncertainty.model != self.trials.noise.model)
                 .then_some(s.uncertainty.model),
             verify: self.verify.map(|_| "3d".to_string()),
+            primitives: s.picks.then(|| "push,pick".to_string()),
         }
     }
 }

@@ -7,7 +7,7 @@ mod options;
 pub(crate) mod record;
 
 pub use judge::{Context, RunSettings, checked, judge, solve};
-pub use options::RunOptions;
+pub use options::{PrimitiveKind, RunOptions};
 pub use record::{
     ActionReport, NoiseLevel, RunFields, RunRecord, SolveReport, StateReport, TrialReport, Verdict,
     Verdicts,

@@ -8,6 +8,7 @@ use crate::execute::TrialSettings;
 use crate::planner::verify::{Verify, VerifyParams};
 use crate::planner::{Budget, PhimParams, PlanSettings, RobustParams};
 use crate::rules::Rules;
+use crate::scene::{Scene, Tool};
 use crate::sim::{EvaluatorChoice, PhysicsParams};
 use crate::uncertainty::Uncertainty;
 
@@ -111,6 +112,29 @@ pub struct RunOptions {
     /// converged in the step (docs/physics.md, "The step").
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().eval_dt))]
     pub eval_dt: f64,
+    /// What the improved and robust planners (phia+, phis+, rphia, rphis,
+    /// phim) may do: push, or push,pick to pick obstacles off the shelf as
+    /// well, choosing by one cost (arm time plus two grasp times a pick).
+    #[cfg_attr(
+        feature = "cli",
+        arg(long, value_enum, value_delimiter = ',', default_value = "push")
+    )]
+    pub primitives: Vec<PrimitiveKind>,
+    /// The tool every scene's arm picks with, over the scene's `arm.tool`
+    /// (default: the scene's, a gripper unless it says otherwise).
+    #[cfg_attr(feature = "cli", arg(long, value_enum))]
+    pub tool: Option<Tool>,
+}
+
+/// A kind of action a planner may take (`--primitives`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Deserialize)]
+#[serde(rename_all = "lowercase")]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+pub enum PrimitiveKind {
+    /// Sweeps and straight pushes.
+    Push,
+    /// Picking one obstacle off the shelf.
+    Pick,
 }
 
 impl RunOptions {
@@ -155,7 +179,19 @@ impl RunOptions {
         }
         clearance(self.clearance)?;
         self.physics()?;
+        if !self.primitives.contains(&PrimitiveKind::Push) {
+            return Err(Error::Input(
+                "--primitives must include push (push or push,pick): every planner pushes".into(),
+            ));
+        }
         Ok(())
+    }
+
+    /// `scene` as these options run it: with `--tool`, its arm's tool.
+    pub fn apply_to(&self, scene: &mut Scene) {
+        if let Some(t) = self.tool {
+            scene.arm.tool = t;
+        }
     }
 
     /// The run's settings from the options, once [`RunOptions::validate`]
@@ -179,6 +215,7 @@ impl RunOptions {
             },
             clearance: self.clearance,
             seed: self.seed,
+            picks: self.primitives.contains(&PrimitiveKind::Pick),
             ..PlanSettings::default()
         };
         let mut run = RunSettings::new(
@@ -269,6 +306,8 @@ impl Default for RunOptions {
             disc_spin: PhysicsParams::default().disc_spin,
             eval_dt: PhysicsParams::default().eval_dt,
             verify: Verify::None,
+            primitives: vec![PrimitiveKind::Push],
+            tool: None,
         }
     }
 }

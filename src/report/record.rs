@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use crate::planner::{Action, Primitive, Status};
 use crate::push::Direction;
 use crate::scene::Config;
-use crate::sim::{BackendInfo, Outcome};
+use crate::sim::{BackendInfo, Grasp, Outcome};
 
 /// One solve, judged: what `phpush solve --json` prints and what each line
 /// of a bench results file holds (every field, with units:
@@ -99,6 +99,13 @@ pub struct ActionReport {
     /// The rule this push broke on the evaluator.
     #[serde(default)]
     pub failure: Option<String>,
+    /// A pick's grasp: the tool closes on `object` with the tip at
+    /// waypoint `at` (the grasp pose, with `heading`); absent for a push.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub grasp: Option<Grasp>,
+    /// A pick whose tool closed on nothing on the evaluator.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub missed_grasp: bool,
 }
 
 /// A configuration in a report.
@@ -108,6 +115,10 @@ pub struct StateReport {
     pub obstacles: Vec<[f64; 2]>,
     /// Target centre (m).
     pub target: [f64; 2],
+    /// Obstacles picked off the shelf by then (their `obstacles` entry is
+    /// where they were set down).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub removed: Vec<usize>,
 }
 
 /// One evaluator's verdict on the nominal execution.
@@ -205,6 +216,10 @@ pub struct RunFields {
     /// absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verify: Option<String>,
+    /// `"push,pick"` when the improved planners could pick as well as
+    /// push; absent when they only push.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub primitives: Option<String>,
 }
 
 fn is_zero(v: &usize) -> bool {
@@ -257,6 +272,7 @@ impl StateReport {
         StateReport {
             obstacles: c.obstacles.iter().copied().map(pair).collect(),
             target: pair(c.target),
+            removed: c.removed.clone(),
         }
     }
 
@@ -265,6 +281,7 @@ impl StateReport {
         Config {
             obstacles: self.obstacles.iter().copied().map(point).collect(),
             target: point(self.target),
+            removed: self.removed.clone(),
         }
     }
 }
@@ -283,6 +300,8 @@ impl ActionReport {
             jammed: out.is_some_and(|o| o.jammed),
             stalled: out.is_some_and(|o| o.stalled),
             failure: out.and_then(Outcome::failure).map(|f| f.to_string()),
+            grasp: a.grasp,
+            missed_grasp: out.is_some_and(|o| o.missed_grasp),
         }
     }
 
@@ -295,6 +314,7 @@ impl ActionReport {
             direction: self.direction,
             waypoints: self.waypoints.iter().copied().map(point).collect(),
             heading: point(self.heading),
+            grasp: self.grasp,
         }
     }
 }

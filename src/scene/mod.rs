@@ -7,7 +7,7 @@ mod arm;
 mod load;
 mod validate;
 
-pub use arm::Arm;
+pub use arm::{Arm, DEFAULT_PLACE, Tool};
 pub use load::{load_scene, parse_scene, scene_files};
 
 use glam::DVec2;
@@ -56,30 +56,72 @@ pub struct Scene {
     /// The generator (and command) that made this scene, if any.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub generator: Option<String>,
+    /// Obstacles already picked off the shelf, for a scene made from an
+    /// observation mid-plan ([`Scene::with_config`]); never in a file.
+    #[serde(skip)]
+    pub removed: Vec<usize>,
 }
 
 fn default_height() -> f64 {
     0.1
 }
 
-/// The positions of every cylinder at one moment: what a push changes.
-#[derive(Clone, Debug, PartialEq)]
+/// The positions of every cylinder at one moment: what a push or a pick
+/// changes.
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Config {
-    /// Obstacle centres, in scene order.
+    /// Obstacle centres, in scene order. A removed obstacle keeps its slot
+    /// and the centre where it was set down.
     pub obstacles: Vec<DVec2>,
     /// Target centre.
     pub target: DVec2,
+    /// Scene indices of the obstacles picked off the shelf, ascending: H0,
+    /// Π(X), the rules, the physics and the pictures skip them.
+    pub removed: Vec<usize>,
 }
 
 impl Config {
-    /// The furthest any cylinder is from where it is in `other` (m).
+    /// A configuration with every obstacle on the shelf.
+    pub fn new(target: DVec2, obstacles: Vec<DVec2>) -> Self {
+        Config {
+            obstacles,
+            target,
+            removed: Vec::new(),
+        }
+    }
+
+    /// Whether obstacle `i` is still on the shelf.
+    pub fn is_present(&self, i: usize) -> bool {
+        self.removed.binary_search(&i).is_err()
+    }
+
+    /// The obstacles still on the shelf, with their scene indices.
+    pub fn present(&self) -> impl Iterator<Item = (usize, DVec2)> + '_ {
+        self.obstacles
+            .iter()
+            .copied()
+            .enumerate()
+            .filter(|&(i, _)| self.is_present(i))
+    }
+
+    /// Takes obstacle `i` off the shelf, set down at `at`.
+    pub fn remove(&mut self, i: usize, at: DVec2) {
+        if let Err(k) = self.removed.binary_search(&i) {
+            self.removed.insert(k, i);
+        }
+        if let Some(p) = self.obstacles.get_mut(i) {
+            *p = at;
+        }
+    }
+
+    /// The furthest any cylinder on the shelf in both is from where it is
+    /// in `other` (m).
     pub fn furthest_from(&self, other: &Config) -> f64 {
         std::iter::once((self.target, other.target))
             .chain(
-                self.obstacles
-                    .iter()
-                    .copied()
-                    .zip(other.obstacles.iter().copied()),
+                self.present()
+                    .filter(|&(i, _)| other.is_present(i))
+                    .map(|(i, p)| (p, other.obstacles[i])),
             )
             .map(|(a, b)| a.distance(b))
             .fold(0.0, f64::max)
@@ -92,6 +134,7 @@ impl Scene {
         Config {
             obstacles: self.obstacles.iter().map(|p| DVec2::from(*p)).collect(),
             target: DVec2::from(self.target),
+            removed: self.removed.clone(),
         }
     }
 
@@ -101,6 +144,7 @@ impl Scene {
         Scene {
             target: c.target.into(),
             obstacles: c.obstacles.iter().map(|&p| p.into()).collect(),
+            removed: c.removed.clone(),
             ..self.clone()
         }
     }
@@ -141,5 +185,6 @@ pub(crate) fn toy_scene(target: [f64; 2], obstacles: &[[f64; 2]]) -> Scene {
         arm: Arm::default(),
         seed: None,
         generator: None,
+        removed: Vec::new(),
     }
 }

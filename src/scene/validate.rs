@@ -17,6 +17,8 @@ const SIZE: (f64, f64) = (1e-3, 100.0);
 const SPEED: (f64, f64) = (0.01, 10.0);
 /// The arm's stall force (N), from a feather's touch to far past any push.
 const FORCE: (f64, f64) = (0.01, 10_000.0);
+/// The time to close or open the tool (s).
+const GRASP_TIME: (f64, f64) = (0.0, 600.0);
 /// Most obstacles a scene may hold. Every rollout simulates them all, so a
 /// larger scene would plan for hours; it is refused up front instead.
 pub const MAX_OBSTACLES: usize = 10_000;
@@ -39,6 +41,18 @@ pub(super) fn validate(s: &Scene) -> Check {
     positive("arm.gripper_width", s.arm.gripper_width)?;
     within("arm.speed", s.arm.speed, SPEED, "m/s")?;
     within("arm.max_force", s.arm.max_force, FORCE, "N")?;
+    positive("arm.gripper_aperture", s.arm.gripper_aperture)?;
+    within("arm.grasp_time", s.arm.grasp_time, GRASP_TIME, "s")?;
+    if let Some(p) = s.arm.place {
+        finite_point("arm.place", p)?;
+        let r = s.object_radius;
+        let beside = p[1] < -r || p[1] > s.shelf.width + r;
+        if p[0] > -r && !beside {
+            return Err(format!(
+                "arm.place {p:?} is on the shelf: a picked cylinder is set down outside it (x < -{r} m, or beyond a side wall)"
+            ));
+        }
+    }
     if let Some(z) = s.arm.push_height {
         positive("arm.push_height", z)?;
         if z > s.object_height {

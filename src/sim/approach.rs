@@ -54,7 +54,7 @@ impl<'a> Approach<'a> {
 
     fn discs(&self) -> impl Iterator<Item = DVec2> + '_ {
         let c = self.job.start;
-        std::iter::once(c.target).chain(c.obstacles.iter().copied())
+        std::iter::once(c.target).chain(c.present().map(|(_, p)| p))
     }
 
     /// No cylinder overlaps another or a wall, by any amount: with the

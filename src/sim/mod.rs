@@ -10,6 +10,7 @@ mod approach;
 mod arm_force;
 #[cfg(feature = "gpu")]
 pub mod gpu;
+mod hold;
 mod kind;
 mod path;
 mod physics_draw;
@@ -21,6 +22,7 @@ pub use approach::{APPROACH_MARGIN, Approach};
 pub use arm_force::ArmForce;
 #[cfg(feature = "gpu")]
 pub use gpu::GpuSim;
+pub use hold::{Grasp, PRESSED, config_from_discs, disc_slot, present_discs};
 pub use kind::BackendKind;
 pub use path::{PathSampler, polyline_length};
 pub use physics_draw::PhysicsDraw;
@@ -126,6 +128,9 @@ pub struct Job<'a> {
     pub heading: DVec2,
     /// This job's world: [`PhysicsDraw::NOMINAL`] but under model noise.
     pub physics: PhysicsDraw,
+    /// A pick's grasp: where the tool closes and on which obstacle; `None`
+    /// for a push.
+    pub grasp: Option<Grasp>,
 }
 
 /// What one rollout did.
@@ -160,26 +165,33 @@ pub struct Outcome {
     pub substeps: u64,
     /// Simulation steps computed: `substeps` less the skipped ones.
     pub executed_substeps: u64,
+    /// A pick whose tool closed on nothing: the cylinder was not within its
+    /// reach at the grasp ([`Grasp::captures`]), and stays on the shelf.
+    pub missed_grasp: bool,
 }
 
 impl Outcome {
     /// Builds the outcome of a rollout from its start and end states.
     /// Discs that moved less than [`MOVE_TOL`] keep their start position
     /// exactly, so float noise never reads as a change of configuration.
-    pub fn from_states(job: &Job, mut end: Config, substeps: u64) -> Outcome {
-        let finite = end.target.is_finite() && end.obstacles.iter().all(|p| p.is_finite());
+    pub fn from_states(job: &Job, end: Config, substeps: u64) -> Outcome {
+        Outcome::from_run(job, end, substeps, None)
+    }
+
+    /// [`Outcome::from_states`] of a pick whose tool held its cylinder at
+    /// `held` from the tip (`None`: it closed on nothing): the cylinder is
+    /// set down at `arm.place` and removed, and a wall it touched on the
+    /// way is the arm's.
+    pub fn from_run(job: &Job, mut end: Config, substeps: u64, held: Option<DVec2>) -> Outcome {
+        let finite = end.target.is_finite() && end.present().all(|(_, p)| p.is_finite());
         let mut moved = Vec::new();
         if finite {
-            for (i, (e, s)) in end
-                .obstacles
-                .iter_mut()
-                .zip(&job.start.obstacles)
-                .enumerate()
-            {
-                if e.distance(*s) > MOVE_TOL {
+            for (i, s) in job.start.present() {
+                let e = &mut end.obstacles[i];
+                if e.distance(s) > MOVE_TOL {
                     moved.push(i);
                 } else {
-                    *e = *s;
+                    *e = s;
                 }
             }
             if end.target.distance(job.start.target) <= MOVE_TOL {
@@ -188,15 +200,20 @@ impl Outcome {
         } else {
             end = job.start.clone();
         }
+        let hold = job.grasp.zip(held.filter(|_| finite));
+        if let Some((g, _)) = hold {
+            end.remove(g.object, DVec2::from(job.scene.arm.place_point()));
+        }
         let left_shelf = finite
-            && std::iter::once(&end.target)
-                .chain(&end.obstacles)
-                .any(|p| off_shelf(job.scene, *p));
+            && std::iter::once(end.target)
+                .chain(end.present().map(|(_, p)| p))
+                .any(|p| off_shelf(job.scene, p));
+        let held_hit_wall = hold.is_some_and(|(g, off)| held_hits_wall(job, g.at, off));
         Outcome {
             end,
             moved,
             left_shelf,
-            arm_hit_wall: arm_hits_wall(job),
+            arm_hit_wall: arm_hits_wall(job) || held_hit_wall,
             non_finite: !finite,
             jammed: false,
             stalled: false,
@@ -204,6 +221,7 @@ impl Outcome {
             fell: false,
             substeps,
             executed_substeps: substeps,
+            missed_grasp: job.grasp.is_some() && held.is_none(),
         }
     }
 
@@ -248,6 +266,25 @@ fn arm_hits_wall(job: &Job) -> bool {
         .iter()
         .any(|&p| arm_clearance(job.scene, p, job.heading) < 0.0)
 }
+
+/// Whether a held cylinder, `offset` from the tip from waypoint `from` on,
+/// cuts into a wall: exact at the waypoints, as the walls are convex and
+/// it moves in straight lines between them.
+fn held_hits_wall(job: &Job, from: usize, offset: DVec2) -> bool {
+    let s = job.scene;
+    let r = s.object_radius;
+    job.path.iter().skip(from).any(|&w| {
+        let c = w + offset;
+        c.x >= 0.0
+            && (c.y < r - WALL_TOL
+                || c.y > s.shelf.width - r + WALL_TOL
+                || c.x > s.shelf.depth - r + WALL_TOL)
+    })
+}
+
+/// How far a held cylinder may press into a wall before it has touched it
+/// (m): float noise on a cylinder carried along a wall.
+const WALL_TOL: f64 = 1e-6;
 
 /// The physics that replays a plan to judge it.
 pub trait Evaluator: Send + Sync {

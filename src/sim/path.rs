@@ -33,6 +33,12 @@ impl<'a> PathSampler<'a> {
     pub fn start(&self) -> Option<DVec2> {
         self.path.first().copied()
     }
+
+    /// The waypoint the last tip given is on or past: `k` once the tip
+    /// has reached waypoint `k`.
+    pub fn segment(&self) -> usize {
+        self.seg
+    }
 }
 
 impl Iterator for PathSampler<'_> {

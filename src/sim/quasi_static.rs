@@ -4,9 +4,10 @@
 use glam::Vec2;
 use rayon::prelude::*;
 
-use super::{BackendInfo, Job, Outcome, PhysicsParams};
+use super::{
+    BackendInfo, Job, Outcome, PRESSED, PhysicsParams, config_from_discs, disc_slot, present_discs,
+};
 use crate::error::Result;
-use crate::scene::Config;
 use crate::walls::{arm_length, outside_x};
 
 /// Relaxation stops once no disc moves more than this in a pass (m).
@@ -37,6 +38,8 @@ pub struct Resume {
     pub substeps: u64,
     /// Substeps computed so far.
     pub executed: u64,
+    /// A pick's held disc (its slot in `discs`) and its offset from the tip.
+    pub held: Option<(usize, Vec2)>,
 }
 
 struct Geometry {
@@ -93,36 +96,54 @@ impl QuasiStaticSim {
             friction: job.physics.apply(&self.params).contact_friction as f32,
         };
         let out_x = outside_x(s) as f32;
-        let (mut pos, segment, first_step, mut substeps, mut executed) = match from {
-            Some(r) => (r.discs, r.segment, r.step, r.substeps, r.executed),
+        let (mut pos, segment, first_step, mut substeps, mut executed, mut held) = match from {
+            Some(r) => (r.discs, r.segment, r.step, r.substeps, r.executed, r.held),
             None => {
-                let discs = std::iter::once(&job.start.target)
-                    .chain(&job.start.obstacles)
+                let discs = present_discs(job.start)
+                    .iter()
                     .map(|p| p.as_vec2())
                     .collect();
-                (discs, 0, 1, 0, 0)
+                (discs, 0, 1, 0, 0, None)
             }
         };
+        let grasp = job
+            .grasp
+            .and_then(|gr| Some((gr, disc_slot(job.start, gr.object)?)));
         let mut corr = vec![Vec2::ZERO; pos.len()];
         let mut start = pos.clone();
         let path: Vec<Vec2> = job.path.iter().map(|p| p.as_vec2()).collect();
         let mut jammed = false;
         'path: for (wi, w) in path.windows(2).enumerate().skip(segment) {
             let (a, b) = (w[0], w[1]);
+            let k0 = if wi == segment { first_step } else { 1 };
+            if let Some((gr, slot)) = grasp
+                && wi == gr.at
+                && k0 == 1
+                && captures(pos[slot] - a, gr.lateral as f32, gr.gap as f32, &g)
+            {
+                held = Some((slot, pos[slot] - a));
+            }
             let seg = b - a;
             let len = seg.length();
-            let outside = a.x <= out_x + 1e-6 && b.x <= out_x + 1e-6;
-            let backward = seg.dot(g.heading) <= -0.999_999 * len;
+            // A held disc leads the arm: it may be in the shelf, and sweeps
+            // new area backing out, so its substeps are all taken.
+            let outside = a.x <= out_x + 1e-6 && b.x <= out_x + 1e-6 && held.is_none();
+            let backward = seg.dot(g.heading) <= -0.999_999 * len && held.is_none();
             let mut steps = (len / self.params.max_step as f32).ceil() as u32;
             if outside || backward || steps == 0 {
                 steps = 1;
             }
             let step_len = len / steps as f32;
-            let mut k = if wi == segment { first_step } else { 1 };
+            let mut k = k0;
             while k <= steps {
                 let tip = a + seg * (k as f32 / steps as f32);
                 let tail = tip - g.heading * g.arm_len;
                 let motion = seg / steps as f32;
+                let arm = Arm {
+                    tail,
+                    tip,
+                    held: held.map(|(slot, off)| (slot, tip + off)),
+                };
                 substeps += 1;
                 executed += 1;
                 // A clock read is nothing beside a substep of a big scene.
@@ -132,10 +153,16 @@ impl QuasiStaticSim {
                 let mut changed = false;
                 let mut gap = f32::MAX;
                 start.copy_from_slice(&pos);
-                for p in pos.iter_mut() {
-                    let q = inside_walls(pushed_by_arm(*p, *p, tail, tip, motion, &g), &g);
+                if let Some((slot, at)) = arm.held {
+                    pos[slot] = at;
+                }
+                for (i, p) in pos.iter_mut().enumerate() {
+                    if arm.holds(i) {
+                        continue;
+                    }
+                    let q = inside_walls(arm.push(*p, *p, motion, &g), &g);
                     changed |= q != *p;
-                    gap = gap.min(arm_gap(q, tail, tip, &g).max(0.0));
+                    gap = gap.min(arm.gap(q, &g).max(0.0));
                     *p = q;
                 }
                 if !changed && gap > 0.0 {
@@ -149,11 +176,13 @@ impl QuasiStaticSim {
                 let mut it = 0;
                 let mut before = f32::MAX;
                 loop {
-                    relax(&pos, &start, &mut corr, g.r, g.friction);
+                    relax(&pos, &start, &mut corr, &arm, g.r, g.friction);
                     let mut moved = false;
-                    for ((p, c), s0) in pos.iter_mut().zip(&corr).zip(&start) {
-                        let q =
-                            inside_walls(pushed_by_arm(*p + *c, *s0, tail, tip, motion, &g), &g);
+                    for (i, ((p, c), s0)) in pos.iter_mut().zip(&corr).zip(&start).enumerate() {
+                        if arm.holds(i) {
+                            continue;
+                        }
+                        let q = inside_walls(arm.push(*p + *c, *s0, motion, &g), &g);
                         moved |= (q - *p).length() > RELAX_TOL;
                         *p = q;
                     }
@@ -162,7 +191,8 @@ impl QuasiStaticSim {
                         continue;
                     }
                     let deepest = (0..pos.len())
-                        .map(|i| residual(&pos, i, tail, tip, &g))
+                        .filter(|&i| !arm.holds(i))
+                        .map(|i| residual(&pos, i, &arm, &g))
                         .fold(0.0f32, f32::max);
                     if deepest <= self.params.jam_depth as f32 {
                         break;
@@ -176,28 +206,67 @@ impl QuasiStaticSim {
                 k += 1;
             }
         }
-        let to64 = |v: &Vec2| v.as_dvec2();
-        let end = Config {
-            target: to64(&pos[0]),
-            obstacles: pos[1..].iter().map(to64).collect(),
-        };
+        let discs: Vec<glam::DVec2> = pos.iter().map(|v| v.as_dvec2()).collect();
+        let end = config_from_discs(job.start, &discs);
+        let held = held.map(|(_, off)| off.as_dvec2());
         Some(Outcome {
             executed_substeps: executed,
             jammed,
-            ..Outcome::from_states(job, end, substeps)
+            ..Outcome::from_run(job, end, substeps, held)
         })
     }
 }
 
-/// Jacobi disc–disc corrections, in the kernel's summation order.
-fn relax(pos: &[Vec2], start: &[Vec2], corr: &mut [Vec2], r: f32, mu: f32) {
+/// The arm at one substep: its link, and the disc a pick holds (its slot
+/// and centre), which moves with it.
+struct Arm {
+    tail: Vec2,
+    tip: Vec2,
+    held: Option<(usize, Vec2)>,
+}
+
+impl Arm {
+    fn holds(&self, i: usize) -> bool {
+        self.held.is_some_and(|(slot, _)| slot == i)
+    }
+
+    /// Out of the link, then out of the held disc (the kernel's order).
+    fn push(&self, p: Vec2, start: Vec2, motion: Vec2, g: &Geometry) -> Vec2 {
+        let p = pushed_by(p, start, self.tail, self.tip, g.reach, motion, g);
+        match self.held {
+            Some((_, c)) => pushed_by(p, start, c, c, 2.0 * g.r, motion, g),
+            None => p,
+        }
+    }
+
+    /// The distance from a disc centre to the nearer of the arm's surfaces.
+    fn gap(&self, p: Vec2, g: &Geometry) -> f32 {
+        let arm = surface_gap(p, self.tail, self.tip, g.reach);
+        match self.held {
+            Some((_, c)) => arm.min(surface_gap(p, c, c, 2.0 * g.r)),
+            None => arm,
+        }
+    }
+}
+
+/// Whether the tool takes a disc `d` from the tip ([`super::Grasp::captures`]
+/// in f32).
+fn captures(d: Vec2, lateral: f32, gap: f32, g: &Geometry) -> bool {
+    let along = d.dot(g.heading) - g.reach;
+    let across = (d.x * g.heading.y - d.y * g.heading.x).abs();
+    across <= lateral && along >= -(PRESSED as f32) && along <= gap
+}
+
+/// Jacobi disc–disc corrections, in the kernel's summation order; a held
+/// disc is the arm's, and pushes in [`Arm::push`] instead.
+fn relax(pos: &[Vec2], start: &[Vec2], corr: &mut [Vec2], arm: &Arm, r: f32, mu: f32) {
     for (i, c) in corr.iter_mut().enumerate() {
         let p = pos[i];
         let mut acc = Vec2::ZERO;
         for (q, other) in pos.iter().enumerate() {
             let d = p - *other;
             let l2 = d.dot(d);
-            if q != i && l2 < 4.0 * r * r {
+            if q != i && !arm.holds(q) && l2 < 4.0 * r * r {
                 let l = l2.sqrt();
                 if l > 1e-7 {
                     let depth = 2.0 * r - l;
@@ -222,9 +291,9 @@ fn relax(pos: &[Vec2], start: &[Vec2], corr: &mut [Vec2], r: f32, mu: f32) {
 
 /// How deep disc `i` still is into the arm, a wall or another disc, in the
 /// kernel's order of operations.
-fn residual(pos: &[Vec2], i: usize, tail: Vec2, tip: Vec2, g: &Geometry) -> f32 {
+fn residual(pos: &[Vec2], i: usize, arm: &Arm, g: &Geometry) -> f32 {
     let p = pos[i];
-    let mut d = (-arm_gap(p, tail, tip, g)).max(0.0);
+    let mut d = (-surface_gap(p, arm.tail, arm.tip, g.reach)).max(0.0);
     if p.x >= 0.0 {
         d = d.max(
             (g.r - p.y)
@@ -251,28 +320,38 @@ fn closest_on_segment(p: Vec2, a: Vec2, b: Vec2) -> Vec2 {
     a + ab * t
 }
 
-fn arm_gap(p: Vec2, tail: Vec2, tip: Vec2, g: &Geometry) -> f32 {
-    (p - closest_on_segment(p, tail, tip)).length() - g.reach
+/// The distance from a disc centre to a capsule `tail`–`tip` whose
+/// surface lies `reach` from its axis (the arm, or a held disc).
+fn surface_gap(p: Vec2, tail: Vec2, tip: Vec2, reach: f32) -> f32 {
+    (p - closest_on_segment(p, tail, tip)).length() - reach
 }
 
-fn out_of_arm(p: Vec2, tail: Vec2, tip: Vec2, g: &Geometry) -> Vec2 {
+fn out_of(p: Vec2, tail: Vec2, tip: Vec2, reach: f32, g: &Geometry) -> Vec2 {
     let q = closest_on_segment(p, tail, tip);
     let d = p - q;
     let l = d.length();
-    if l >= g.reach {
+    if l >= reach {
         p
     } else if l > 1e-7 {
-        q + d * (g.reach / l)
+        q + d * (reach / l)
     } else {
-        q + Vec2::new(-g.heading.y, g.heading.x) * g.reach
+        q + Vec2::new(-g.heading.y, g.heading.x) * reach
     }
 }
 
-/// Out of the arm along the normal, then Coulomb friction: the disc's motion
-/// relative to the arm since the substep began (`start`) loses its tangential
-/// part, up to friction × depth.
-fn pushed_by_arm(p: Vec2, start: Vec2, tail: Vec2, tip: Vec2, motion: Vec2, g: &Geometry) -> Vec2 {
-    let out = out_of_arm(p, tail, tip, g);
+/// Out of a part of the arm along the normal, then Coulomb friction: the
+/// disc's motion relative to the arm since the substep began (`start`)
+/// loses its tangential part, up to friction × depth.
+fn pushed_by(
+    p: Vec2,
+    start: Vec2,
+    tail: Vec2,
+    tip: Vec2,
+    reach: f32,
+    motion: Vec2,
+    g: &Geometry,
+) -> Vec2 {
+    let out = out_of(p, tail, tip, reach, g);
     let depth = (out - p).length();
     if depth == 0.0 {
         return p;

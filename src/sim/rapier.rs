@@ -4,7 +4,10 @@ use glam::{DVec2, Vec2};
 use rapier2d::prelude::*;
 use rayon::prelude::*;
 
-use super::{Approach, BackendInfo, Job, Outcome, PathSampler, PhysicsParams};
+use super::{
+    Approach, BackendInfo, Job, Outcome, PathSampler, PhysicsParams, config_from_discs, disc_slot,
+    present_discs,
+};
 use crate::error::Result;
 use crate::scene::{Config, Scene};
 use crate::walls::{arm_length, outside_x};
@@ -71,7 +74,8 @@ impl RapierSim {
         // so after a long approach every cylinder meets the arm asleep: a
         // world that starts them asleep need not step that approach (two
         // steps to spare).
-        let skipped = if skip_approach {
+        // A pick's grasp is met on the way in; its steps are all taken.
+        let skipped = if skip_approach && job.grasp.is_none() {
             let asleep = RigidBodyActivation::default_time_until_sleep() as f64;
             let sleep_steps = (asleep / self.params.dt).ceil() as usize + 2;
             Approach::new(job, step).steps_to_skip(tips.clone(), sleep_steps)
@@ -89,7 +93,8 @@ impl RapierSim {
         let mut substeps = skipped as u64;
         let jam = self.params.jam_depth as f32;
         let mut jammed = false;
-        for tip in tips {
+        let mut grasp = job.grasp;
+        while let Some(tip) = tips.next() {
             world.step(tip);
             substeps += 1;
             if late() {
@@ -98,6 +103,10 @@ impl RapierSim {
             if world.deepest_contact() > jam {
                 jammed = true;
                 break;
+            }
+            if let Some(g) = grasp.filter(|g| tips.segment() >= g.at) {
+                grasp = None;
+                world.try_grasp(job, g, tip);
             }
         }
         let settle_steps = (self.params.settle_time / self.params.dt).ceil() as u64;
@@ -112,10 +121,11 @@ impl RapierSim {
                 return None;
             }
         }
+        let held = world.held.map(|(_, offset)| offset);
         Some(Outcome {
             jammed,
             executed_substeps: substeps - skipped as u64,
-            ..Outcome::from_states(job, world.config(), substeps)
+            ..Outcome::from_run(job, world.config(job.start), substeps, held)
         })
     }
 }
@@ -158,6 +168,8 @@ struct World {
     /// The floor's spin deceleration per step (rad/s), 0 for discs that
     /// cannot spin.
     spin_down: f32,
+    /// The disc a pick holds, and its offset from the tip.
+    held: Option<(usize, DVec2)>,
 }
 
 impl World {
@@ -175,9 +187,9 @@ impl World {
         let r = s.object_radius as f32;
         let density = p.disc_mass as f32 / (std::f32::consts::PI * r * r);
         let mut discs = Vec::with_capacity(job.start.obstacles.len() + 1);
-        for c in std::iter::once(&job.start.target).chain(&job.start.obstacles) {
+        for c in present_discs(job.start) {
             let body = RigidBodyBuilder::dynamic()
-                .translation(v2(*c))
+                .translation(v2(c))
                 .sleeping(asleep);
             let body = if p.disc_spin {
                 body
@@ -208,6 +220,25 @@ impl World {
             } else {
                 0.0
             },
+            held: None,
+        }
+    }
+
+    /// Closes a pick's tool with the tip at `tip`: the cylinder it takes
+    /// becomes a kinematic body that goes with the arm.
+    fn try_grasp(&mut self, job: &Job, g: super::Grasp, tip: DVec2) {
+        let Some(slot) = disc_slot(job.start, g.object) else {
+            return;
+        };
+        let Some(b) = self.world.bodies.get_mut(self.discs[slot]) else {
+            return;
+        };
+        let t = b.translation();
+        let c = DVec2::new(t.x as f64, t.y as f64);
+        if g.captures(job.scene, tip, job.heading, c) {
+            b.set_body_type(RigidBodyType::KinematicPositionBased, true);
+            b.set_linvel(Vector::ZERO, false);
+            self.held = Some((slot, c - tip));
         }
     }
 
@@ -236,6 +267,11 @@ impl World {
         if let Some(b) = self.world.bodies.get_mut(self.arm) {
             b.set_next_kinematic_translation(v2(tip));
         }
+        if let Some((slot, offset)) = self.held
+            && let Some(b) = self.world.bodies.get_mut(self.discs[slot])
+        {
+            b.set_next_kinematic_translation(v2(tip + offset));
+        }
         self.world.step();
     }
 
@@ -259,17 +295,15 @@ impl World {
             .fold(0.0, f32::max)
     }
 
-    fn config(&self) -> Config {
+    fn config(&self, start: &Config) -> Config {
         let pos = |h: &RigidBodyHandle| {
             self.world.bodies.get(*h).map_or(DVec2::NAN, |b| {
                 let t = b.translation();
                 DVec2::new(t.x as f64, t.y as f64)
             })
         };
-        Config {
-            target: pos(&self.discs[0]),
-            obstacles: self.discs[1..].iter().map(pos).collect(),
-        }
+        let discs: Vec<DVec2> = self.discs.iter().map(pos).collect();
+        config_from_discs(start, &discs)
     }
 }
 

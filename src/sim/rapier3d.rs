@@ -17,7 +17,10 @@ use glam::{DVec2, Vec3};
 use rapier3d::prelude::*;
 use rayon::prelude::*;
 
-use super::{ArmForce, BackendInfo, Job, Outcome, PathSampler, PhysicsParams};
+use super::{
+    ArmForce, BackendInfo, Grasp, Job, Outcome, PathSampler, PhysicsParams, config_from_discs,
+    disc_slot, present_discs,
+};
 use crate::error::Result;
 use crate::scene::{Config, Scene};
 use crate::walls::{arm_length, outside_x};
@@ -28,6 +31,8 @@ const SLAB: f32 = 0.05;
 pub const TOPPLE_ANGLE: f64 = std::f64::consts::PI / 6.0;
 /// How far a stalled arm backs off before it retracts (m).
 pub const BACK_OFF: f64 = 0.01;
+/// How far a pick lifts its cylinder off the floor (m).
+const LIFT: f32 = 0.002;
 /// Bodies slower than this are at rest (m/s, rad/s).
 const REST_SPEED: f32 = 1e-3;
 
@@ -52,11 +57,12 @@ impl Rapier3dSim {
         let max_force = job.scene.arm.max_force;
         let mut force = ArmForce::new(self.params.force_window, dt);
         let mut substeps = 0u64;
-        let sampler = PathSampler::new(job.path, step, outside_x(job.scene));
+        let mut sampler = PathSampler::new(job.path, step, outside_x(job.scene));
         let mut tip = sampler.start().unwrap_or(DVec2::ZERO);
         world.place_arm(tip);
         let mut stalled = false;
-        for next in sampler {
+        let mut grasp = job.grasp;
+        while let Some(next) = sampler.next() {
             let felt = force.push(world.step(next));
             substeps += 1;
             let moved = next - tip;
@@ -65,6 +71,10 @@ impl Rapier3dSim {
                 stalled = true;
                 substeps += world.back_off_and_retract(job, tip, moved, step);
                 break;
+            }
+            if let Some(g) = grasp.filter(|g| sampler.segment() >= g.at) {
+                grasp = None;
+                world.try_grasp(job, g, tip);
             }
         }
         let settle = (self.params.settle_time / dt).ceil() as u64;
@@ -76,7 +86,8 @@ impl Rapier3dSim {
             world.step(rest_tip);
             substeps += 1;
         }
-        let mut out = Outcome::from_states(job, world.config(), substeps);
+        let held = world.held.map(|(_, offset)| offset);
+        let mut out = Outcome::from_run(job, world.config(job.start), substeps, held);
         if !out.non_finite {
             out.fell = world.any_fell();
             out.toppled = world.any_toppled();
@@ -108,6 +119,11 @@ struct World3 {
     arm_collider: ColliderHandle,
     push_height: f32,
     heading: DVec2,
+    /// The cylinder a pick holds, its collider, and its offset from the tip.
+    held: Option<(usize, DVec2)>,
+    held_collider: Option<ColliderHandle>,
+    /// The height of a held cylinder's centre: just off the floor.
+    lift: f32,
 }
 
 fn w3(p: DVec2, z: f32) -> Vec3 {
@@ -132,8 +148,8 @@ impl World3 {
         let (r, h) = (s.object_radius as f32, s.object_height as f32);
         let density = p.disc_mass as f32 / (std::f32::consts::PI * r * r * h);
         let mut discs = Vec::with_capacity(job.start.obstacles.len() + 1);
-        for c in std::iter::once(&job.start.target).chain(&job.start.obstacles) {
-            let body = RigidBodyBuilder::dynamic().translation(w3(*c, h / 2.0));
+        for c in present_discs(job.start) {
+            let body = RigidBodyBuilder::dynamic().translation(w3(c, h / 2.0));
             let collider = ColliderBuilder::cylinder(h / 2.0, r)
                 .density(density)
                 .friction(p.contact_friction as f32)
@@ -157,6 +173,41 @@ impl World3 {
             arm_collider,
             push_height,
             heading: job.heading,
+            held: None,
+            held_collider: None,
+            lift: h / 2.0 + LIFT,
+        }
+    }
+
+    /// Closes a pick's tool with the tip at `tip`: the cylinder it takes is
+    /// lifted clear of the floor and goes with the arm as a kinematic body.
+    fn try_grasp(&mut self, job: &Job, g: Grasp, tip: DVec2) {
+        let Some(slot) = disc_slot(job.start, g.object) else {
+            return;
+        };
+        let Some(b) = self.world.bodies.get_mut(self.discs[slot]) else {
+            return;
+        };
+        let t = b.translation();
+        let c = DVec2::new(t.x as f64, t.z as f64);
+        if g.captures(job.scene, tip, job.heading, c) {
+            b.set_body_type(RigidBodyType::KinematicPositionBased, true);
+            b.set_linvel(Vec3::ZERO, false);
+            b.set_angvel(Vec3::ZERO, false);
+            self.held = Some((slot, c - tip));
+            self.held_collider = b.colliders().first().copied();
+        }
+    }
+
+    /// Where the held cylinder goes with the tip at `tip`: upright, just
+    /// off the floor.
+    fn move_held(&mut self, tip: DVec2) {
+        if let Some((slot, offset)) = self.held
+            && let Some(b) = self.world.bodies.get_mut(self.discs[slot])
+        {
+            let z = b.translation().y.max(self.lift);
+            let pose = Pose::from_parts(w3(tip + offset, z), Rotation::IDENTITY);
+            b.set_next_kinematic_position(pose);
         }
     }
 
@@ -181,10 +232,12 @@ impl World3 {
         if let Some(b) = self.world.bodies.get_mut(self.arm) {
             b.set_next_kinematic_translation(at);
         }
+        self.move_held(tip);
         self.world.step();
-        let impulse: f32 = self
-            .world
-            .contact_pairs_with(self.arm_collider)
+        // A held cylinder's contacts are the arm's: it is in the tool.
+        let impulse: f32 = std::iter::once(self.arm_collider)
+            .chain(self.held_collider)
+            .flat_map(|c| self.world.contact_pairs_with(c))
             .map(|pair| pair.total_impulse_magnitude())
             .sum();
         impulse as f64
@@ -198,7 +251,11 @@ impl World3 {
         } else {
             tip - self.heading * BACK_OFF
         };
-        let out_x = outside_x(job.scene);
+        // Holding a cylinder, the arm backs out until the cylinder is out.
+        let carried = self.held.map_or(0.0, |(_, off)| {
+            off.dot(self.heading).max(0.0) + job.scene.object_radius
+        });
+        let out_x = outside_x(job.scene) - carried;
         let along = if self.heading.x > 1e-9 {
             ((back.x - out_x) / self.heading.x).max(0.0)
         } else {
@@ -214,7 +271,7 @@ impl World3 {
     }
 
     fn at_rest(&self) -> bool {
-        self.discs.iter().all(|&h| {
+        self.loose().all(|h| {
             self.world.bodies.get(h).is_none_or(|b| {
                 b.is_sleeping()
                     || (b.linvel().length() < REST_SPEED && b.angvel().length() < REST_SPEED)
@@ -222,22 +279,30 @@ impl World3 {
         })
     }
 
-    fn config(&self) -> Config {
+    fn config(&self, start: &Config) -> Config {
         let pos = |h: &RigidBodyHandle| {
             self.world.bodies.get(*h).map_or(DVec2::NAN, |b| {
                 let t = b.translation();
                 DVec2::new(t.x as f64, t.z as f64)
             })
         };
-        Config {
-            target: pos(&self.discs[0]),
-            obstacles: self.discs[1..].iter().map(pos).collect(),
-        }
+        let discs: Vec<DVec2> = self.discs.iter().map(pos).collect();
+        config_from_discs(start, &discs)
+    }
+
+    /// The cylinders not in the tool.
+    fn loose(&self) -> impl Iterator<Item = RigidBodyHandle> + '_ {
+        let held = self.held.map(|(slot, _)| slot);
+        self.discs
+            .iter()
+            .enumerate()
+            .filter(move |&(k, _)| Some(k) != held)
+            .map(|(_, &h)| h)
     }
 
     /// A cylinder whose centre is below the floor's top has fallen off.
     fn any_fell(&self) -> bool {
-        self.discs.iter().any(|&h| {
+        self.loose().any(|h| {
             self.world
                 .bodies
                 .get(h)
@@ -247,7 +312,7 @@ impl World3 {
 
     fn any_toppled(&self) -> bool {
         let min_cos = TOPPLE_ANGLE.cos() as f32;
-        self.discs.iter().any(|&h| {
+        self.loose().any(|h| {
             self.world
                 .bodies
                 .get(h)

@@ -121,6 +121,7 @@ pub fn scene(target: [f64; 2], obstacles: &[[f64; 2]]) -> Scene {
         arm: Arm::default(),
         seed: None,
         generator: None,
+        removed: Vec::new(),
     }
 }
 

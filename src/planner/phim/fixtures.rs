@@ -42,6 +42,7 @@ pub(super) fn replayed(search: &mut PhimSearch, pushes: usize, off: f64) -> Vec<
     use rand::SeedableRng;
     let s = search.scene;
     let push = Action {
+        grasp: None,
         primitive: crate::planner::Primitive::Sweep,
         radius: None,
         objects: vec![0],

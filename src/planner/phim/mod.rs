@@ -23,7 +23,7 @@ use super::plans::{arm_path, leave_one_out, state_key, with_reach};
 use super::rating::NominalRating;
 use super::{
     Action, Clock, Plan, PlanSettings, PrimitiveSet, Rejections, Search, Status, Transition,
-    candidate_actions, judge, note,
+    candidate_actions, judge, note, pick_actions,
 };
 use crate::analysis::Analysis;
 use crate::reach::{home, is_goal_with, reach_blockers};
@@ -59,6 +59,7 @@ struct Work {
     start: usize,
     path: Vec<DVec2>,
     heading: DVec2,
+    grasp: Option<crate::sim::Grasp>,
 }
 
 /// A leaf being expanded this iteration: its candidates, in work order.

@@ -11,7 +11,7 @@ impl PhimSearch<'_> {
             if let Some(a) = r.replay.take() {
                 let path = self.model.noise.sample_path(&a.waypoints, &mut r.rng);
                 self.share_start(r.state.clone(), r.physics);
-                self.queue(path, a.heading);
+                self.queue(path, &a);
                 r.trying = vec![a];
                 continue;
             }
@@ -26,10 +26,13 @@ impl PhimSearch<'_> {
                 continue;
             }
             r.trying = candidate_actions(self.scene, &r.state, &an, PrimitiveSet::Plus);
+            if self.settings.picks {
+                r.trying.extend(pick_actions(self.scene, &r.state, &an));
+            }
             self.share_start(r.state.clone(), r.physics);
             for a in &r.trying {
                 let path = self.model.noise.sample_path(&a.waypoints, &mut r.rng);
-                self.queue(path, a.heading);
+                self.queue(path, a);
             }
             if r.trying.is_empty() {
                 r.done = true;
@@ -83,7 +86,7 @@ impl PhimSearch<'_> {
             }
             match best {
                 Some((a, c, _)) => {
-                    r.cost += a.path_length(r.at);
+                    r.cost += a.cost(r.at, &self.scene.arm);
                     r.at = a.end(r.at);
                     r.states.push(c.clone());
                     r.state = c;

@@ -247,6 +247,7 @@ impl Search for PhimSearch<'_> {
                     path: &w.path,
                     heading: w.heading,
                     physics: *physics,
+                    grasp: w.grasp,
                 }
             })
             .collect()

@@ -108,11 +108,12 @@ impl PhimSearch<'_> {
     }
 
     /// Queues a job from the last shared start.
-    pub(super) fn queue(&mut self, path: Vec<DVec2>, heading: DVec2) {
+    pub(super) fn queue(&mut self, path: Vec<DVec2>, a: &Action) {
         self.work.push(Work {
             start: self.starts.len() - 1,
             path,
-            heading,
+            heading: a.heading,
+            grasp: a.grasp,
         });
     }
 
@@ -152,7 +153,7 @@ impl PhimSearch<'_> {
             let pr = priors(&an, &actions);
             self.share_start(state, PhysicsDraw::NOMINAL);
             for a in &actions {
-                self.queue(a.waypoints.clone(), a.heading);
+                self.queue(a.waypoints.clone(), a);
             }
             expanding.push((Expanding { leaf, actions }, pr));
         }
@@ -183,7 +184,7 @@ impl PhimSearch<'_> {
                 if !self.reached.insert(state_key(&c)) {
                     continue;
                 }
-                let child_cost = cost + a.path_length(at);
+                let child_cost = cost + a.cost(at, &self.scene.arm);
                 let child_at = a.end(at);
                 let goal = is_goal_with(self.scene, &c, 0.0);
                 let node = Node {
@@ -315,6 +316,7 @@ mod tests {
         let mut an = Analysis::new(&s, &s.config(), &crate::analysis::TopologyParams::default());
         an.deaths = vec![0.05, 0.2];
         let at = |r: f64| Action {
+            grasp: None,
             primitive: crate::planner::Primitive::Sweep,
             radius: Some(r),
             objects: vec![0],

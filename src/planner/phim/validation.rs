@@ -73,9 +73,9 @@ impl PhimSearch<'_> {
                 } else {
                     self.model.noise.sample_path(&a.waypoints, &mut c.rng)
                 };
-                let heading = a.heading;
+                let a = a.clone();
                 self.share_start(c.state.clone(), c.physics);
-                self.queue(path, heading);
+                self.queue(path, &a);
             }
         }
         !self.work.is_empty()
@@ -417,6 +417,7 @@ mod tests {
                 path: &path,
                 heading: DVec2::X,
                 physics: crate::sim::PhysicsDraw::NOMINAL,
+                grasp: None,
             };
             let outs = checks
                 .iter()

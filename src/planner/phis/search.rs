@@ -225,7 +225,7 @@ impl Search for PhisSearch<'_> {
                 .model
                 .candidates_at(node.depth, self.scene, nominal, &an, self.set)
             {
-                let (child, end) = (cost + a.path_length(at), a.end(at));
+                let (child, end) = (cost + a.cost(at, &self.scene.arm), a.end(at));
                 if !self.hopeless(child, end) {
                     let paths = node.belief.paths(&a, &self.model.noise, &mut rng);
                     self.made += 1;

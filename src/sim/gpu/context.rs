@@ -9,7 +9,6 @@ use super::adapter::{AdapterChoice, best_adapter, workgroup_size};
 use super::buffers::{Buffers, Packed, bind_group_layout, read_back};
 use super::layout::{GpuJob, GpuParams, GpuResult, flags};
 use crate::error::{Error, Result};
-use crate::scene::Config;
 use crate::sim::quasi_static::MAX_DISCS;
 use crate::sim::{BackendInfo, Job, Outcome, PhysicsParams, Simulator};
 use crate::walls::{arm_length, outside_x};
@@ -147,11 +146,12 @@ impl GpuSim {
         self.device_type
     }
 
-    /// Whether the kernel is sent `job`: it must fit a workgroup. Other jobs
-    /// run on the CPU copy, as do those the kernel stops at llvmpipe's loop
-    /// limit ([`GpuSim::loop_limit_stops`]).
+    /// Whether the kernel is sent `job`: it must fit a workgroup, and be a
+    /// push (picks run on the CPU copy, which holds their disc; the shader
+    /// does not yet). Other jobs run on the CPU copy, as do those the
+    /// kernel stops at llvmpipe's loop limit ([`GpuSim::loop_limit_stops`]).
     pub fn runs_on_device(&self, job: &Job) -> bool {
-        job.start.obstacles.len() < MAX_DISCS
+        job.start.obstacles.len() < MAX_DISCS && job.grasp.is_none()
     }
 
     /// How many jobs so far the kernel stopped at llvmpipe's loop limit (their
@@ -180,7 +180,8 @@ impl GpuSim {
         };
         for j in jobs {
             let s = j.scene;
-            let n = j.start.obstacles.len() + 1;
+            let discs = crate::sim::present_discs(j.start);
+            let n = discs.len();
             p.jobs.push(GpuJob {
                 disc_offset: p.discs.len() as u32,
                 n_discs: n as u32,
@@ -197,11 +198,7 @@ impl GpuSim {
                 friction: j.physics.apply(&self.params).contact_friction as f32,
             });
             let f = |v: &DVec2| [v.x as f32, v.y as f32];
-            p.discs.extend(
-                std::iter::once(&j.start.target)
-                    .chain(&j.start.obstacles)
-                    .map(f),
-            );
+            p.discs.extend(discs.iter().map(f));
             p.waypoints.extend(j.path.iter().map(f));
         }
         p
@@ -321,6 +318,7 @@ impl GpuSim {
                         step: res.resume_step,
                         substeps: res.substeps as u64,
                         executed: res.executed as u64,
+                        held: None,
                     };
                     let out = cpu.resume(job, from);
                     self.on_device.fetch_add(res.executed as u64, Ordering::Relaxed);
@@ -331,11 +329,8 @@ impl GpuSim {
                     return out;
                 }
                 self.on_device.fetch_add(res.executed as u64, Ordering::Relaxed);
-                let v = |p: &[f32; 2]| DVec2::new(p[0] as f64, p[1] as f64);
-                let end = Config {
-                    target: v(&d[0]),
-                    obstacles: d[1..].iter().map(v).collect(),
-                };
+                let discs: Vec<DVec2> = d.iter().map(|p| DVec2::new(p[0] as f64, p[1] as f64)).collect();
+                let end = crate::sim::config_from_discs(job.start, &discs);
                 let mut out = Outcome::from_states(job, end, res.substeps as u64);
                 out.executed_substeps = res.executed as u64;
                 out.non_finite |= res.flags & flags::NON_FINITE != 0;

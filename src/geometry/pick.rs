@@ -1,0 +1,275 @@
+//! The pick primitive's geometry (docs/design.md, "Pick"): a straight lane
+//! from the open edge to one obstacle, the tool's room along it, and the
+//! arm path that reaches in, closes on the cylinder, draws it out and sets
+//! it down at `arm.place`.
+
+use glam::DVec2;
+
+use super::walls::{WALL_CLEARANCE, outside_x, segment_distance, wall_segments};
+use crate::scene::{Config, Scene, Tool};
+use crate::sim::Grasp;
+
+/// Room each finger needs beside the cylinder, beyond its own width (m).
+pub const FINGER_ROOM: f64 = 0.005;
+/// The gap a gripper's palm stops short of the cylinder's face (m): the
+/// fingers close around it from there.
+const GRIPPER_STANDOFF: f64 = 0.005;
+/// The gap a suction cup stops short of the face (m): the cup's lip
+/// reaches over it.
+const SUCTION_STANDOFF: f64 = 0.001;
+/// How far a suction cup's seal reaches across the face from the arm's
+/// axis, over the cylinder's radius.
+const SUCTION_ACROSS: f64 = 0.5;
+/// Widest gap between the tool and the face in which it still closes on
+/// the cylinder, over the standoff it plans (m): the fingers are longer
+/// than the cylinder is deep; a cup's bellows gives 1 cm.
+const GRIPPER_REACH: f64 = 0.02;
+const SUCTION_REACH: f64 = 0.01;
+/// The lanes tried, as angles off straight in (degrees), nearest first.
+const LANE_ANGLES: [f64; 13] = [
+    0.0, 5.0, -5.0, 10.0, -10.0, 15.0, -15.0, 20.0, -20.0, 25.0, -25.0, 30.0, -30.0,
+];
+/// How far past the open edge a carried cylinder's surface is before the
+/// arm turns for the place (m).
+const CARRY_CLEAR: f64 = 0.01;
+
+/// One pick as planned.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pick {
+    /// The obstacle picked.
+    pub object: usize,
+    /// Unit heading of the lane, into the shelf.
+    pub heading: DVec2,
+    /// Tip waypoints: into the lane outside the shelf, the grasp, out of
+    /// the shelf, the place.
+    pub waypoints: Vec<DVec2>,
+    /// Where the tool closes.
+    pub grasp: Grasp,
+}
+
+/// Why an obstacle cannot be picked.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum NoPick {
+    /// The gripper's fingers do not fit beside the cylinder on some lane:
+    /// the room on its two sides (m) on the straight lane.
+    NoRoom {
+        /// Room beside the cylinder towards the S wall (m).
+        south: f64,
+        /// Room towards the N wall (m).
+        north: f64,
+    },
+    /// Every lane is blocked by another cylinder or cuts into a wall.
+    NoLane,
+    /// The cylinder is wider than the gripper opens.
+    TooWide,
+}
+
+/// The tool's footprint on its way in: half its width across the lane,
+/// how far past the cylinder's centre it reaches along the lane (m; < 0
+/// short of it), and the gap it stops its palm at.
+fn tool_room(scene: &Scene) -> (f64, f64, f64) {
+    let (arm, r) = (scene.arm.radius, scene.object_radius);
+    match scene.arm.tool {
+        // The fingers slide in beside the cylinder to its widest part.
+        Tool::Gripper => (
+            arm.max(r + FINGER_ROOM + scene.arm.gripper_width),
+            0.0,
+            GRIPPER_STANDOFF,
+        ),
+        Tool::Suction => (arm, -r, SUCTION_STANDOFF),
+    }
+}
+
+/// The pick of obstacle `object` in `config` on the nearest lane to
+/// straight in that the tool fits, or why there is none.
+pub fn plan_pick(scene: &Scene, config: &Config, object: usize) -> Result<Pick, NoPick> {
+    let r = scene.object_radius;
+    if scene.arm.tool == Tool::Gripper && scene.arm.gripper_aperture < 2.0 * (r + FINGER_ROOM) {
+        return Err(NoPick::TooWide);
+    }
+    let c = config.obstacles[object];
+    LANE_ANGLES
+        .iter()
+        .find_map(|deg| {
+            let heading = DVec2::from_angle(deg.to_radians());
+            lane_is_free(scene, config, object, heading).then(|| pick_on(scene, c, object, heading))
+        })
+        .ok_or_else(|| match scene.arm.tool {
+            Tool::Gripper => {
+                let (south, north) = side_room(scene, config, object);
+                if south.min(north) < scene.arm.gripper_width + FINGER_ROOM {
+                    NoPick::NoRoom { south, north }
+                } else {
+                    NoPick::NoLane
+                }
+            }
+            Tool::Suction => NoPick::NoLane,
+        })
+}
+
+/// The tool's footprint along the lane, a strip of its width from outside
+/// the shelf to as far as it reaches ([`tool_room`]), clear of every other
+/// cylinder and of the walls.
+fn lane_is_free(scene: &Scene, config: &Config, object: usize, heading: DVec2) -> bool {
+    let r = scene.object_radius;
+    let (half, reach, _) = tool_room(scene);
+    let c = config.obstacles[object];
+    let front = c + heading * reach;
+    let back = on_x(front, heading, outside_x(scene) - half);
+    let side = heading.perp() * half;
+    let edges = [
+        (back + side, front + side),
+        (back - side, front - side),
+        (front + side, front - side),
+    ];
+    let inside = |p: DVec2| {
+        p.x <= scene.shelf.depth - WALL_CLEARANCE
+            && (WALL_CLEARANCE..=scene.shelf.width - WALL_CLEARANCE).contains(&p.y)
+    };
+    let walls_clear = inside(front + side)
+        && inside(front - side)
+        && edges.iter().all(|&(a, b)| {
+            wall_segments(scene)
+                .iter()
+                .all(|&(p, q)| segment_distance(a, b, p, q) >= WALL_CLEARANCE)
+        });
+    // Distance from a centre to the strip: across beyond its half-width,
+    // and along beyond its front.
+    let apart = |p: DVec2| {
+        let d = p - front;
+        let along = d.dot(heading).max(0.0);
+        let across = (d.perp_dot(heading).abs() - half).max(0.0);
+        along.hypot(across) >= r
+    };
+    let others_clear = std::iter::once(config.target)
+        .chain(
+            config
+                .present()
+                .filter(|&(i, _)| i != object)
+                .map(|(_, p)| p),
+        )
+        .all(apart);
+    walls_clear && others_clear
+}
+
+/// The room beside obstacle `object` across the straight lane (m): from
+/// its surface to the nearest wall or cylinder surface level with it, on
+/// its S and N sides.
+pub fn side_room(scene: &Scene, config: &Config, object: usize) -> (f64, f64) {
+    let r = scene.object_radius;
+    let c = config.obstacles[object];
+    let mut south = c.y - r;
+    let mut north = scene.shelf.width - c.y - r;
+    let others = std::iter::once(config.target).chain(
+        config
+            .present()
+            .filter(|&(i, _)| i != object)
+            .map(|(_, p)| p),
+    );
+    for p in others {
+        let along = (p.x - c.x).abs();
+        if along >= 2.0 * r {
+            continue;
+        }
+        // The gap between the surfaces across the lane, at the depth where
+        // they come closest.
+        let across = (p.y - c.y).abs() - (4.0 * r * r - along * along).sqrt();
+        let gap = across.max(0.0);
+        if p.y < c.y {
+            south = south.min(gap);
+        } else {
+            north = north.min(gap);
+        }
+    }
+    (south.max(0.0), north.max(0.0))
+}
+
+/// The point on the line through `p` along `heading` whose x is `x`.
+fn on_x(p: DVec2, heading: DVec2, x: f64) -> DVec2 {
+    p - heading * ((p.x - x) / heading.x)
+}
+
+/// The arm path of a pick of the cylinder at `c` along `heading`.
+fn pick_on(scene: &Scene, c: DVec2, object: usize, heading: DVec2) -> Pick {
+    let (arm, r) = (scene.arm.radius, scene.object_radius);
+    let (_, _, standoff) = tool_room(scene);
+    let grasp_tip = c - heading * (arm + r + standoff);
+    let entry = on_x(grasp_tip, heading, outside_x(scene));
+    let offset = c - grasp_tip;
+    // Out until the carried cylinder's surface is past the open edge.
+    let exit = on_x(grasp_tip, heading, -(r + CARRY_CLEAR) - offset.x);
+    let place = DVec2::from(scene.arm.place_point()) - offset;
+    let (lateral, gap) = match scene.arm.tool {
+        Tool::Gripper => (
+            (scene.arm.gripper_aperture / 2.0 - r).min(scene.arm.gripper_width + FINGER_ROOM),
+            standoff + GRIPPER_REACH,
+        ),
+        Tool::Suction => (SUCTION_ACROSS * r, standoff + SUCTION_REACH),
+    };
+    Pick {
+        object,
+        heading,
+        waypoints: vec![entry, grasp_tip, exit, place],
+        grasp: Grasp {
+            object,
+            at: 1,
+            lateral,
+            gap,
+        },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::toy_scene;
+
+    #[test]
+    fn a_free_cylinder_is_picked_straight_in_and_set_down_at_the_place() {
+        let s = toy_scene([0.5, 0.3], &[[0.3, 0.3]]);
+        let p = plan_pick(&s, &s.config(), 0).expect("a free cylinder");
+        assert_eq!(p.heading, DVec2::X);
+        let g = p.waypoints[1];
+        assert!((g.x - (0.3 - 0.075)).abs() < 1e-12, "{g}");
+        let held = s.config().obstacles[0] - g;
+        assert!(p.grasp.captures(&s, g, p.heading, g + held));
+        let set_down = *p.waypoints.last().unwrap() + held;
+        assert!(set_down.distance(DVec2::from(s.arm.place_point())) < 1e-12);
+        assert!(p.waypoints[2].x + held.x + s.object_radius < 0.0);
+    }
+
+    #[test]
+    fn a_gripper_needs_a_finger_and_5_mm_beside_the_cylinder() {
+        // 1 cm to the S wall: less than 1.8 cm + 5 mm, on any lane.
+        let s = toy_scene([0.5, 0.3], &[[0.3, 0.04]]);
+        let why = plan_pick(&s, &s.config(), 0).unwrap_err();
+        match why {
+            NoPick::NoRoom { south, north } => {
+                assert!((south - 0.01).abs() < 1e-9, "{south}");
+                assert!(north > 0.4, "{north}");
+            }
+            other => panic!("{other:?}"),
+        }
+        // Suction takes it by its face.
+        let mut s = s;
+        s.arm.tool = Tool::Suction;
+        assert!(plan_pick(&s, &s.config(), 0).is_ok());
+    }
+
+    #[test]
+    fn a_cylinder_behind_another_has_no_lane_until_that_one_is_gone() {
+        let s = toy_scene([0.55, 0.3], &[[0.35, 0.3], [0.2, 0.3]]);
+        let mut c = s.config();
+        let blocked = plan_pick(&s, &c, 0);
+        // A tilted lane may pass beside the front one; it must not cross it.
+        if let Ok(p) = &blocked {
+            let front = c.obstacles[1];
+            let d = crate::walls::point_segment_distance(front, p.waypoints[0], p.waypoints[1]);
+            assert!(d >= tool_room(&s).0 + s.object_radius - 1e-9, "{d}");
+            assert_ne!(p.heading, DVec2::X);
+        }
+        c.remove(1, DVec2::from(s.arm.place_point()));
+        let p = plan_pick(&s, &c, 0).expect("the lane is free");
+        assert_eq!(p.heading, DVec2::X);
+    }
+}

@@ -1,0 +1,60 @@
+//! `ooa-pick`: the baseline that pushes nothing and picks the blockers of
+//! Π(X) off the shelf one at a time, nearest the opening first, so the
+//! table shows what pushing saves.
+
+use super::episode::Episode;
+use super::{Action, Plan, PlanSettings, Planner, Status, judge};
+use crate::analysis::Analysis;
+use crate::error::Result;
+use crate::geometry::pick::plan_pick;
+use crate::sim::Simulator;
+
+/// Picks the blocker nearest the opening that the tool can take; where it
+/// cannot take that one, the next nearest.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct OoaPick;
+
+impl Planner for OoaPick {
+    fn name(&self) -> &'static str {
+        "ooa-pick"
+    }
+
+    fn plan(
+        &self,
+        scene: &crate::scene::Scene,
+        sim: &dyn Simulator,
+        settings: &PlanSettings,
+    ) -> Result<Plan> {
+        let mut ep = Episode::new(scene, settings, 0.0);
+        loop {
+            if let Some(status) = ep.stop() {
+                return Ok(ep.finish(status));
+            }
+            let an = Analysis::new(scene, &ep.state, &settings.topology);
+            let depth = |i: usize| an.region.frame.to_local(ep.state.obstacles[i]).x;
+            let mut order = an.blockers.clone();
+            order.sort_by(|&a, &b| depth(a).total_cmp(&depth(b)));
+            let mut next = None;
+            for i in order {
+                let Ok(pick) = plan_pick(scene, &ep.state, i) else {
+                    continue;
+                };
+                let a = Action::from_pick(pick);
+                let Some(out) = super::run_by(sim, &[a.job(scene, &ep.state)], &ep.clock)? else {
+                    return Ok(ep.finish(Status::Budget));
+                };
+                let out = &out[0];
+                if let Some(c) = super::note(&mut ep.rejected, judge(scene, settings, out))
+                    && !c.is_present(i)
+                {
+                    next = Some((a, c));
+                    break;
+                }
+            }
+            match next {
+                Some((a, c)) => ep.advance(a, c),
+                None => return Ok(ep.finish(Status::Infeasible)),
+            }
+        }
+    }
+}

@@ -1,0 +1,249 @@
+//! Picks: the geometry of the lane, the held cylinder in every physics,
+//! the removed obstacle everywhere after, and the planners that pick.
+use crate::common;
+
+use common::{phpush, scene};
+use glam::DVec2;
+use phpush::geometry::pick::{NoPick, plan_pick};
+use phpush::planner::{Action, PlanSettings, Primitive, Status, planner_by_name};
+use phpush::region::path_region;
+use phpush::scene::{Config, Scene, Tool};
+use phpush::sim::{Evaluator, Job, Outcome, QuasiStaticSim, Rapier3dSim, RapierSim};
+
+/// A cylinder whose surface is 1 cm off the S wall.
+fn wall_blocker(tool: Tool) -> Scene {
+    let mut s = scene([0.5, 0.3], &[[0.3, 0.04]]);
+    s.arm.tool = tool;
+    s
+}
+
+/// random-003: the target against the S wall behind a cylinder whose
+/// surface is 1.5 cm off it, which no planner here clears by pushing.
+fn unpushable(tool: Tool) -> Scene {
+    let mut s = phpush::scene::load_scene(std::path::Path::new("scenes/random/random-003.json"))
+        .expect("a bundled scene");
+    s.arm.tool = tool;
+    s
+}
+
+/// A free cylinder in the middle of the shelf, and its pick.
+fn free_pick() -> (Scene, Action) {
+    let s = scene([0.5, 0.3], &[[0.3, 0.3], [0.3, 0.5]]);
+    let pick = plan_pick(&s, &s.config(), 0).expect("a free cylinder");
+    (s, Action::from_pick(pick))
+}
+
+/// The three physics a pick runs on besides the kernel (which hands picks
+/// to its CPU copy).
+fn each_physics(job: &Job) -> Vec<(&'static str, Outcome)> {
+    vec![
+        ("rapier2d", RapierSim::default().rollout(job)),
+        ("kernel's CPU copy", QuasiStaticSim::default().rollout(job)),
+        ("rapier3d", Rapier3dSim::default().replay(job)),
+    ]
+}
+
+#[test]
+fn a_picked_cylinder_leaves_the_shelf_and_the_configuration_in_every_physics() {
+    let (s, a) = free_pick();
+    let start = s.config();
+    for (name, out) in each_physics(&a.job(&s, &start)) {
+        assert_eq!(out.end.removed, vec![0], "{name}: {out:?}");
+        assert!(
+            !out.missed_grasp && out.failure().is_none(),
+            "{name}: {out:?}"
+        );
+        assert_eq!(
+            out.end.obstacles[0],
+            DVec2::from(s.arm.place_point()),
+            "{name}"
+        );
+        let other = out.end.obstacles[1].distance(start.obstacles[1]);
+        assert!(other < 1e-3, "{name}: the other cylinder moved {other} m");
+        assert!(out.end.target.distance(start.target) < 1e-3, "{name}");
+    }
+}
+
+#[test]
+fn a_tool_that_closes_beside_the_cylinder_takes_nothing() {
+    let (s, a) = free_pick();
+    // The cylinder 2.5 cm across the lane from where the pick was planned:
+    // past the gripper's 2 cm of play, and clear of the arm's way in.
+    let mut start = s.config();
+    start.obstacles[0].y += 0.025;
+    for (name, out) in each_physics(&a.job(&s, &start)) {
+        assert!(out.missed_grasp, "{name}: {out:?}");
+        assert!(
+            out.end.removed.is_empty() && out.end.is_present(0),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn what_the_arm_meets_on_its_way_to_a_pick_is_pushed() {
+    let (s, a) = free_pick();
+    // A cylinder put in the lane after the pick was planned.
+    let mut start = s.config();
+    start.obstacles[1] = DVec2::new(0.15, 0.31);
+    for (name, out) in each_physics(&a.job(&s, &start)) {
+        assert!(out.moved.contains(&1), "{name}: {out:?}");
+    }
+}
+
+#[test]
+fn a_gripper_cannot_pick_a_cylinder_a_centimetre_off_the_wall_and_suction_can() {
+    let s = wall_blocker(Tool::Gripper);
+    match plan_pick(&s, &s.config(), 0) {
+        Err(NoPick::NoRoom { south, .. }) => assert!((south - 0.01).abs() < 1e-9, "{south}"),
+        other => panic!("{other:?}"),
+    }
+    let s = wall_blocker(Tool::Suction);
+    let a = Action::from_pick(plan_pick(&s, &s.config(), 0).expect("by its face"));
+    let out = Rapier3dSim::default().replay(&a.job(&s, &s.config()));
+    assert_eq!(out.end.removed, vec![0], "{out:?}");
+    assert!(out.failure().is_none(), "{out:?}");
+}
+
+#[test]
+fn a_removed_obstacle_is_out_of_the_path_region_and_the_physics() {
+    let s = scene([0.5, 0.3], &[[0.3, 0.3]]);
+    let mut c = s.config();
+    assert_eq!(path_region(&s, &c).obstacles, vec![0]);
+    c.remove(0, DVec2::new(0.3, 0.3));
+    assert!(
+        path_region(&s, &c).obstacles.is_empty(),
+        "skipped where it stands"
+    );
+    assert!(phpush::reach::is_goal(&s, &c));
+    // The arm sweeps through where it stood: nothing is there to push.
+    let path = [
+        DVec2::new(-0.05, 0.3),
+        DVec2::new(0.35, 0.3),
+        DVec2::new(-0.05, 0.3),
+    ];
+    let job = Job {
+        scene: &s,
+        start: &c,
+        path: &path,
+        heading: DVec2::X,
+        physics: phpush::sim::PhysicsDraw::NOMINAL,
+        grasp: None,
+    };
+    for (name, out) in each_physics(&job) {
+        assert!(
+            out.moved.is_empty() && out.failure().is_none(),
+            "{name}: {out:?}"
+        );
+        assert_eq!(out.end.removed, vec![0], "{name}");
+    }
+}
+
+#[test]
+fn ooa_pick_picks_what_no_sweep_clears_and_phis_plus_mixes_picks_in_where_they_pay() {
+    let s = unpushable(Tool::Suction);
+    let sim = RapierSim::default();
+    let mixed = PlanSettings {
+        picks: true,
+        ..PlanSettings::default()
+    };
+    let pushes = planner_by_name("phis+")
+        .unwrap()
+        .plan(&s, &sim, &PlanSettings::default())
+        .unwrap();
+    let ooa = planner_by_name("ooa-pick")
+        .unwrap()
+        .plan(&s, &sim, &mixed)
+        .unwrap();
+    assert_eq!(ooa.status, Status::Solved);
+    assert!(ooa.actions.iter().all(|a| a.primitive == Primitive::Pick));
+    let plus = planner_by_name("phis+")
+        .unwrap()
+        .plan(&s, &sim, &mixed)
+        .unwrap();
+    assert_ne!(pushes.status, Status::Solved);
+    assert_eq!(plus.status, Status::Solved);
+    assert!(plus.actions.iter().any(|a| a.primitive == Primitive::Pick));
+    // Where a sweep clears the way, a pick's two grasp times do not pay.
+    let easy = scene([0.5, 0.3], &[[0.3, 0.3]]);
+    let with = planner_by_name("phis+")
+        .unwrap()
+        .plan(&easy, &sim, &mixed)
+        .unwrap();
+    let without = planner_by_name("phis+")
+        .unwrap()
+        .plan(&easy, &sim, &PlanSettings::default())
+        .unwrap();
+    assert_eq!(with.actions, without.actions);
+}
+
+#[test]
+fn a_pick_costs_its_path_and_two_grasp_times() {
+    let (s, a) = free_pick();
+    let home = phpush::reach::home(&s);
+    let path = a.path_length(home);
+    let cost = a.cost(home, &s.arm);
+    let extra = (cost - path) / s.arm.speed;
+    assert!((extra - 2.0 * s.arm.grasp_time).abs() < 1e-9, "{extra} s");
+}
+
+/// `phpush solve` of random-003 with `ooa-pick` on rapier2d and `extra`.
+fn solve_unpushable(extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "solve",
+        "scenes/random/random-003.json",
+        "--planner",
+        "ooa-pick",
+        "--backend",
+        "cpu",
+        "--json",
+    ];
+    args.extend_from_slice(extra);
+    phpush(&args)
+}
+
+#[test]
+fn the_cli_picks_with_the_tool_asked_for_and_records_the_removal() {
+    let o = solve_unpushable(&["--tool", "suction"]);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let d: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let pick = &d["actions"][0];
+    assert_eq!(pick["primitive"], "pick");
+    let object = &pick["grasp"]["object"];
+    assert_eq!(pick["objects"], serde_json::json!([object]));
+    assert_eq!(pick["state_after"]["removed"], serde_json::json!([object]));
+    assert!(d["success"].as_bool().unwrap(), "{d}");
+    // The gripper has no room: the baseline finds nothing to pick.
+    assert_eq!(solve_unpushable(&[]).status.code(), Some(1));
+    // Picks only, without pushes, is not a planner here.
+    let o = solve_unpushable(&["--primitives", "pick"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--primitives"));
+}
+
+#[test]
+fn a_place_on_the_shelf_is_refused_with_the_file_named() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("bad_place.json");
+    let mut v = serde_json::to_value(scene([0.5, 0.3], &[[0.3, 0.3]])).unwrap();
+    v["arm"] = serde_json::json!({"place": [0.2, 0.2]});
+    std::fs::write(&file, v.to_string()).unwrap();
+    let o = phpush(&["inspect", file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains("bad_place.json") && err.contains("arm.place"),
+        "{err}"
+    );
+}
+
+/// The configuration type keeps removed obstacles out of its comparisons.
+#[test]
+fn removed_obstacles_are_not_compared() {
+    let mut a = Config::new(DVec2::new(0.5, 0.3), vec![DVec2::new(0.3, 0.3)]);
+    let mut b = a.clone();
+    a.remove(0, DVec2::new(-0.15, -0.1));
+    b.remove(0, DVec2::new(-0.3, -0.3));
+    assert_eq!(a.furthest_from(&b), 0.0);
+    assert!(a.present().next().is_none());
+}
