@@ -20,6 +20,12 @@
 // iterations each invocation has run, and a job that would pass `loop_limit`
 // stops with FLAG_LOOP_LIMIT at the start of a substep, for the host to go on
 // from there on the CPU copy. Keep the tally in step with the loops.
+//
+// A pick's job names the disc its tool closes on and the waypoint where it
+// closes. From there, if the disc is within the tool's reach, it is held: a
+// second contact shape of the arm at a fixed offset from the tip, which the
+// other discs are pushed out of like the link, and which no pair relaxation
+// moves. (src/sim/hold.rs has the model.)
 
 override WG: u32 = 32u;
 const MAX_DISCS: u32 = 256u;
@@ -42,6 +48,11 @@ const STALE: f32 = 0.5 * SKIN - 1e-5;
 const LIST_MAX: u32 = 12u;
 const LIST_WORDS: u32 = 3u;
 const LIST_FULL: u32 = 0xffffffffu;
+// `held` of a job that holds nothing.
+const NO_DISC: u32 = 0xffffffffu;
+// The tool takes a disc pressed this far into its face (m): PRESSED in
+// src/sim/hold.rs.
+const PRESSED: f32 = 0.002;
 
 struct Params {
     n_jobs: u32,
@@ -71,6 +82,12 @@ struct JobDesc {
     outside_x: f32,
     // Cylinder–cylinder and arm–cylinder friction of this job's world.
     friction: f32,
+    // A pick's disc (NO_DISC for a push), the waypoint where the tool
+    // closes, and the tool's reach: across the arm's axis, and from its face.
+    held: u32,
+    grasp_wp: u32,
+    lateral: f32,
+    grasp_gap: f32,
 }
 
 struct JobResult {
@@ -81,6 +98,10 @@ struct JobResult {
     // the discs as they were when that substep began.
     resume_wp: u32,
     resume_step: u32,
+    // 1 when the tool holds its disc, at this offset from the tip.
+    holding: u32,
+    held_x: f32,
+    held_y: f32,
 }
 
 @group(0) @binding(0) var<uniform> params: Params;
@@ -120,6 +141,9 @@ struct Sync {
     longest: u32,
 }
 var<workgroup> sync_state: Sync;
+// The hold, as invocation 0 finds it at the grasp: the disc's offset from
+// the tip in xy, and 1 in z when the tool took it.
+var<workgroup> hold_state: vec4<f32>;
 
 // Bits of the largest finite f32: the identity of the gap minimum. Positive
 // floats order like their bit patterns, so atomicMin on the bits is a float min.
@@ -173,6 +197,34 @@ fn pushed_by_arm(p: vec2<f32>, origin: vec2<f32>, tail: vec2<f32>, tip: vec2<f32
         return out;
     }
     return out - t * (min(friction * depth, tl) / tl);
+}
+
+// Out of the arm's link, then out of the disc it holds (if any), which is a
+// second contact shape of the arm, 2r from its centre.
+fn pushed_by_tool(p: vec2<f32>, origin: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, job: JobDesc, hold: vec4<f32>) -> vec2<f32> {
+    let q = pushed_by_arm(p, origin, tail, tip, reach, heading, motion, job.friction);
+    if (hold.z == 0.0) {
+        return q;
+    }
+    let c = tip + hold.xy;
+    return pushed_by_arm(q, origin, c, c, 2.0 * job.radius, heading, motion, job.friction);
+}
+
+// The distance from a disc centre to the nearer of the arm's surfaces.
+fn tool_gap(p: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, job: JobDesc, hold: vec4<f32>) -> f32 {
+    let g = arm_gap(p, tail, tip, reach);
+    if (hold.z == 0.0) {
+        return g;
+    }
+    let c = tip + hold.xy;
+    return min(g, arm_gap(p, c, c, 2.0 * job.radius));
+}
+
+// Whether the tool takes a disc `d` from the tip (Grasp::captures, in f32).
+fn captures(d: vec2<f32>, heading: vec2<f32>, reach: f32, job: JobDesc) -> bool {
+    let along = dot(d, heading) - reach;
+    let across = abs(d.x * heading.y - d.y * heading.x);
+    return across <= job.lateral && along >= -PRESSED && along <= job.grasp_gap;
 }
 
 // Keeps a disc inside the S, N and back walls; past the open edge there are none.
@@ -263,7 +315,7 @@ fn partner(i: u32, t: u32, full: bool, word: ptr<function, u32>) -> u32 {
 // The Jacobi correction of disc i: half of every overlap, away from the
 // other disc, and half of the pair's tangential slip this substep, up to
 // friction × depth.
-fn correction(i: u32, n: u32, r: f32, friction: f32) -> vec2<f32> {
+fn correction(i: u32, n: u32, r: f32, friction: f32, held: u32) -> vec2<f32> {
     let p = pos[i];
     // llvmpipe loads workgroup memory one lane at a time, so each value is
     // loaded once.
@@ -279,7 +331,7 @@ fn correction(i: u32, n: u32, r: f32, friction: f32) -> vec2<f32> {
         let pq = pos[q];
         let d = p - pq;
         let l2 = dot(d, d);
-        if (q != i && l2 < 4.0 * r * r) {
+        if (q != i && q != held && l2 < 4.0 * r * r) {
             let l = sqrt(l2);
             if (l > 1e-7) {
                 let depth = 2.0 * r - l;
@@ -309,9 +361,9 @@ fn left_anchor(i: u32, p: vec2<f32>) -> bool {
 
 // Applies disc i's correction, then the arm and the walls. x: 1 if it
 // moved past the relaxation's tolerance; y: 1 if it left its anchor.
-fn apply(i: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, job: JobDesc) -> vec2<u32> {
+fn apply(i: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, job: JobDesc, hold: vec4<f32>) -> vec2<u32> {
     let old = pos[i];
-    let p = inside_walls(pushed_by_arm(old + corr[i], start[i], tail, tip, reach, heading, motion, job.friction), job);
+    let p = inside_walls(pushed_by_tool(old + corr[i], start[i], tail, tip, reach, heading, motion, job, hold), job);
     pos[i] = p;
     return vec2<u32>(u32(length(p - old) > RELAX_TOL), u32(left_anchor(i, p)));
 }
@@ -378,7 +430,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     let job = jobs[j];
     if (job.n_discs > MAX_DISCS) {
         if (lid == 0u) {
-            results[j] = JobResult(FLAG_TOO_MANY, 0u, 0u, 0u, 0u);
+            results[j] = JobResult(FLAG_TOO_MANY, 0u, 0u, 0u, 0u, 0u, 0.0, 0.0);
         }
         return;
     }
@@ -396,6 +448,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     workgroupBarrier();
     // The pair loops' length while the lists last.
     var len = rebuild_lists(lid, n, r);
+    // The hold (hold_state), uniform once the grasp is past; and the disc
+    // held, NO_DISC until then.
+    var hold = vec4<f32>(0.0, 0.0, 0.0, 0.0);
+    var held = NO_DISC;
 
     var flags = 0u;
     var substeps = 0u;
@@ -433,10 +489,19 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
         if (arm_hits_wall(b - heading * job.arm_len, b, job) || (k == 0u && arm_hits_wall(a - heading * job.arm_len, a, job))) {
             flags |= FLAG_ARM_WALL;
         }
+        if (k == job.grasp_wp && job.held != NO_DISC) {
+            if (lid == 0u) {
+                let d = pos[job.held] - a;
+                hold_state = vec4<f32>(d, select(0.0, 1.0, captures(d, heading, reach, job)), 0.0);
+            }
+            hold = workgroupUniformLoad(&hold_state);
+            held = select(NO_DISC, job.held, hold.z != 0.0);
+        }
         // Outside the shelf the arm touches nothing; backing out along its own
-        // link sweeps no new area. Both take one step.
-        let outside = a.x <= job.outside_x + 1e-6 && b.x <= job.outside_x + 1e-6;
-        let backward = dot(seg, heading) <= -0.999999 * seg_len;
+        // link sweeps no new area. Both take one step. A held disc leads the
+        // arm: it may be in the shelf, and sweeps new area backing out.
+        let outside = a.x <= job.outside_x + 1e-6 && b.x <= job.outside_x + 1e-6 && held == NO_DISC;
+        let backward = dot(seg, heading) <= -0.999999 * seg_len && held == NO_DISC;
         var steps = u32(ceil(seg_len / params.max_step));
         if (outside || backward || steps == 0u) {
             steps = 1u;
@@ -465,12 +530,18 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             var gap = bitcast<f32>(FAR_BITS);
             for (var i = lid; i < n; i += WG) {
                 start[i] = pos[i];
-                let p = inside_walls(pushed_by_arm(pos[i], pos[i], tail, tip, reach, heading, motion, job.friction), job);
+                if (i == held) {
+                    let c = tip + hold.xy;
+                    away = away || left_anchor(i, c);
+                    pos[i] = c;
+                    continue;
+                }
+                let p = inside_walls(pushed_by_tool(pos[i], pos[i], tail, tip, reach, heading, motion, job, hold), job);
                 if (any(p != pos[i])) {
                     moved = true;
                     away = away || left_anchor(i, p);
                 }
-                gap = min(gap, max(arm_gap(p, tail, tip, reach), 0.0));
+                gap = min(gap, max(tool_gap(p, tail, tip, reach, job, hold), 0.0));
                 pos[i] = p;
             }
             if (moved) {
@@ -525,13 +596,16 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 }
                 loops += pass_base + pair_loops(per_lane, len);
                 for (var i = lid; i < n; i += WG) {
-                    corr[i] = correction(i, n, r, job.friction);
+                    corr[i] = correction(i, n, r, job.friction, held);
                 }
                 workgroupBarrier();
                 var relaxed = 0u;
                 var away = 0u;
                 for (var i = lid; i < n; i += WG) {
-                    let a = apply(i, tail, tip, reach, heading, motion, job);
+                    if (i == held) {
+                        continue;
+                    }
+                    let a = apply(i, tail, tip, reach, heading, motion, job, hold);
                     relaxed |= a.x;
                     away |= a.y;
                 }
@@ -561,7 +635,9 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 loops += pair_loops(per_lane, len);
                 var deep = 0.0;
                 for (var i = lid; i < n; i += WG) {
-                    deep = max(deep, residual(i, n, tail, tip, reach, job));
+                    if (i != held) {
+                        deep = max(deep, residual(i, n, tail, tip, reach, job));
+                    }
                 }
                 atomicMax(&depth_bits, bitcast<u32>(deep));
                 workgroupBarrier();
@@ -596,7 +672,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     }
     workgroupBarrier();
     if (lid == 0u) {
-        results[j] = JobResult(flags | halt | atomicLoad(&changed), substeps, executed, resume_wp, resume_step);
+        results[j] = JobResult(flags | halt | atomicLoad(&changed), substeps, executed, resume_wp, resume_step, u32(held != NO_DISC), hold.x, hold.y);
         atomicStore(&changed, 0u);
     }
 }

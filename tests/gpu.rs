@@ -726,3 +726,98 @@ fn a_batch_of_mixed_physics_on_the_kernel_matches_its_copy_job_by_job() {
         "the job's friction changed nothing on the kernel"
     );
 }
+
+/// Every pick the gripper and suction can make at the root of the random
+/// and dense scenes, each again from a start with its cylinder 2.5 cm across
+/// the lane (the tool closes on nothing) and with a cylinder set in its lane
+/// (the arm pushes it on the way in), and every root push again once the
+/// first blocker is picked (a removed obstacle).
+fn pick_jobs() -> Vec<(Scene, phpush::scene::Config, phpush::planner::Action)> {
+    use phpush::analysis::{Analysis, TopologyParams};
+    use phpush::planner::{Action, PrimitiveSet, candidate_actions, pick_actions};
+    let files = phpush::scene::scene_files(&[
+        std::path::PathBuf::from("scenes/random"),
+        std::path::PathBuf::from("scenes/dense"),
+    ])
+    .unwrap();
+    let mut out = Vec::new();
+    for (k, f) in files.iter().enumerate().filter(|(k, _)| k % 5 == 0) {
+        let mut s = phpush::scene::load_scene(f).unwrap();
+        if k % 2 == 1 {
+            s.arm.tool = phpush::scene::Tool::Suction;
+        }
+        let c = s.config();
+        let an = Analysis::new(&s, &c, &TopologyParams::default());
+        for a in pick_actions(&s, &c, &an) {
+            let object = a.objects[0];
+            let mut aside = c.clone();
+            aside.obstacles[object].y += 0.025;
+            let mut in_lane = c.clone();
+            let other = (0..c.obstacles.len()).find(|&i| i != object);
+            if let Some(i) = other {
+                in_lane.obstacles[i] = a.waypoints[1] - a.heading * 0.12;
+            }
+            let mut picked = c.clone();
+            picked.remove(object, glam::DVec2::from(s.arm.place_point()));
+            let pan = Analysis::new(&s, &picked, &TopologyParams::default());
+            let pushes: Vec<Action> = candidate_actions(&s, &picked, &pan, PrimitiveSet::Plus)
+                .into_iter()
+                .take(3)
+                .collect();
+            out.push((s.clone(), c.clone(), a.clone()));
+            out.push((s.clone(), aside, a.clone()));
+            out.push((s.clone(), in_lane, a));
+            out.extend(pushes.into_iter().map(|p| (s.clone(), picked.clone(), p)));
+        }
+    }
+    out
+}
+
+#[test]
+fn picks_on_the_kernel_match_its_copy_held_disc_and_all() {
+    let _serial = serial();
+    let Some(gpu) = gpu() else { return };
+    let cases = pick_jobs();
+    let jobs: Vec<Job> = cases.iter().map(|(s, c, a)| a.job(s, c)).collect();
+    assert!(jobs.iter().all(|j| gpu.runs_on_device(j)));
+    let want = QuasiStaticSim::default().run(&jobs).unwrap();
+    let (picks, held, missed, pushed) = want.iter().zip(&jobs).fold((0, 0, 0, 0), |n, (o, j)| {
+        let pick = j.grasp.is_some();
+        (
+            n.0 + usize::from(pick),
+            n.1 + usize::from(pick && !o.missed_grasp),
+            n.2 + usize::from(o.missed_grasp),
+            n.3 + usize::from(pick && o.moved.len() > 1),
+        )
+    });
+    println!(
+        "{} jobs, {picks} picks: {held} held, {missed} closed on nothing, {pushed} pushed another",
+        jobs.len()
+    );
+    assert!(held > 20 && missed > 20 && pushed > 10);
+    let software = gpu.device_type() == wgpu::DeviceType::Cpu;
+    // Each run whole, then each stopped every few hundred loops and gone on
+    // with on the CPU copy, held disc and all.
+    for cap in [0, 400] {
+        gpu.limit_loops(cap);
+        let before = gpu.loop_limit_stops();
+        let got = gpu.run(&jobs).unwrap();
+        let stops = gpu.loop_limit_stops() - before;
+        gpu.limit_loops(0);
+        assert!(cap == 0 || stops > 0, "no job stopped at {cap} loops");
+        for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+            assert_eq!(g.end.removed, w.end.removed, "job {k}");
+            assert_eq!(g.missed_grasp, w.missed_grasp, "job {k}");
+            assert_eq!(g.failure(), w.failure(), "job {k}");
+            if software {
+                assert_eq!(g.end, w.end, "job {k}");
+                assert_eq!(
+                    (g.substeps, g.executed_substeps),
+                    (w.substeps, w.executed_substeps)
+                );
+            } else {
+                assert!(end_difference(g, w) <= copy_tolerance(&gpu), "job {k}");
+            }
+        }
+    }
+}

@@ -7,7 +7,7 @@ use rayon::prelude::*;
 
 use super::adapter::{AdapterChoice, best_adapter, workgroup_size};
 use super::buffers::{Buffers, Packed, bind_group_layout, read_back};
-use super::layout::{GpuJob, GpuParams, GpuResult, flags};
+use super::layout::{GpuJob, GpuParams, GpuResult, NO_DISC, flags};
 use crate::error::{Error, Result};
 use crate::sim::quasi_static::MAX_DISCS;
 use crate::sim::{BackendInfo, Job, Outcome, PhysicsParams, Simulator};
@@ -44,6 +44,9 @@ pub struct GpuSim {
     timing: Mutex<(f64, u64)>,
     /// Caps the jobs per dispatch below what the device allows (tests of the split).
     max_jobs: std::sync::atomic::AtomicUsize,
+    /// A loop limit below the adapter's own, 0 for none (tests of the stop
+    /// and resume).
+    loop_cap: std::sync::atomic::AtomicU32,
     device: Mutex<Device>,
 }
 
@@ -130,6 +133,7 @@ impl GpuSim {
             on_cpu_copy: AtomicU64::new(0),
             timing: Mutex::new((0.0, 0)),
             max_jobs: std::sync::atomic::AtomicUsize::new(usize::MAX),
+            loop_cap: std::sync::atomic::AtomicU32::new(0),
             device: Mutex::new(Device {
                 device,
                 queue,
@@ -146,12 +150,11 @@ impl GpuSim {
         self.device_type
     }
 
-    /// Whether the kernel is sent `job`: it must fit a workgroup, and be a
-    /// push (picks run on the CPU copy, which holds their disc; the shader
-    /// does not yet). Other jobs run on the CPU copy, as do those the
-    /// kernel stops at llvmpipe's loop limit ([`GpuSim::loop_limit_stops`]).
+    /// Whether the kernel is sent `job`: it must fit a workgroup. Other jobs
+    /// run on the CPU copy, as do those the kernel stops at llvmpipe's loop
+    /// limit ([`GpuSim::loop_limit_stops`]).
     pub fn runs_on_device(&self, job: &Job) -> bool {
-        job.start.obstacles.len() < MAX_DISCS && job.grasp.is_none()
+        job.start.obstacles.len() < MAX_DISCS
     }
 
     /// How many jobs so far the kernel stopped at llvmpipe's loop limit (their
@@ -164,6 +167,13 @@ impl GpuSim {
     /// smaller buffer limits would. For tests of the split.
     pub fn limit_jobs_per_dispatch(&self, n: usize) {
         self.max_jobs.store(n.max(1), Ordering::SeqCst);
+    }
+
+    /// Stops every job whose loops would pass `n`, as llvmpipe's limit does
+    /// at a larger one, for the CPU copy to go on from there; 0 restores the
+    /// adapter's own limit. For tests of the stop and resume.
+    pub fn limit_loops(&self, n: u32) {
+        self.loop_cap.store(n, Ordering::SeqCst);
     }
 
     /// Marks the device lost, as a driver reset would: every later batch
@@ -181,6 +191,7 @@ impl GpuSim {
         for j in jobs {
             let s = j.scene;
             let discs = crate::sim::present_discs(j.start);
+            let grasp = j.grasp;
             let n = discs.len();
             p.jobs.push(GpuJob {
                 disc_offset: p.discs.len() as u32,
@@ -196,6 +207,12 @@ impl GpuSim {
                 arm_len: arm_length(s) as f32,
                 outside_x: outside_x(s) as f32,
                 friction: j.physics.apply(&self.params).contact_friction as f32,
+                held: grasp
+                    .and_then(|g| crate::sim::disc_slot(j.start, g.object))
+                    .map_or(NO_DISC, |k| k as u32),
+                grasp_wp: grasp.map_or(0, |g| g.at as u32),
+                lateral: grasp.map_or(0.0, |g| g.lateral as f32),
+                grasp_gap: grasp.map_or(0.0, |g| g.gap as f32),
             });
             let f = |v: &DVec2| [v.x as f32, v.y as f32];
             p.discs.extend(discs.iter().map(f));
@@ -248,10 +265,11 @@ impl GpuSim {
             unused: 0,
             jam_depth: self.params.jam_depth as f32,
             jam_iterations: self.params.jam_iterations,
-            loop_limit: if self.device_type == wgpu::DeviceType::Cpu {
-                (super::LLVMPIPE_LOOP_LIMIT / 2) as u32
-            } else {
-                0
+            loop_limit: match self.loop_cap.load(Ordering::SeqCst) {
+                0 if self.device_type == wgpu::DeviceType::Cpu => {
+                    (super::LLVMPIPE_LOOP_LIMIT / 2) as u32
+                }
+                cap => cap,
             },
         };
         dev.queue
@@ -318,7 +336,11 @@ impl GpuSim {
                         step: res.resume_step,
                         substeps: res.substeps as u64,
                         executed: res.executed as u64,
-                        held: None,
+                        held: job
+                            .grasp
+                            .and_then(|g| crate::sim::disc_slot(job.start, g.object))
+                            .filter(|_| res.holding != 0)
+                            .map(|slot| (slot, glam::Vec2::new(res.held_x, res.held_y))),
                     };
                     let out = cpu.resume(job, from);
                     self.on_device.fetch_add(res.executed as u64, Ordering::Relaxed);
@@ -331,7 +353,9 @@ impl GpuSim {
                 self.on_device.fetch_add(res.executed as u64, Ordering::Relaxed);
                 let discs: Vec<DVec2> = d.iter().map(|p| DVec2::new(p[0] as f64, p[1] as f64)).collect();
                 let end = crate::sim::config_from_discs(job.start, &discs);
-                let mut out = Outcome::from_states(job, end, res.substeps as u64);
+                let held = (res.holding != 0)
+                    .then(|| DVec2::new(res.held_x as f64, res.held_y as f64));
+                let mut out = Outcome::from_run(job, end, res.substeps as u64, held);
                 out.executed_substeps = res.executed as u64;
                 out.non_finite |= res.flags & flags::NON_FINITE != 0;
                 out.jammed = res.flags & flags::JAMMED != 0;

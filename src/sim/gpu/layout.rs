@@ -55,7 +55,19 @@ pub struct GpuJob {
     pub outside_x: f32,
     /// Cylinder–cylinder and arm–cylinder friction of the job's world.
     pub friction: f32,
+    /// A pick's disc (its index among the job's discs), or
+    /// [`NO_DISC`] for a push.
+    pub held: u32,
+    /// The waypoint where a pick's tool closes.
+    pub grasp_wp: u32,
+    /// How far off the arm's axis the tool takes its disc (m).
+    pub lateral: f32,
+    /// The widest gap between tool and face in which it takes it (m).
+    pub grasp_gap: f32,
 }
+
+/// [`GpuJob::held`] of a job that holds nothing.
+pub const NO_DISC: u32 = u32::MAX;
 
 /// `JobResult`.
 #[repr(C)]
@@ -73,6 +85,13 @@ pub struct GpuResult {
     /// Under [`flags::LOOP_LIMIT`], the substep of that segment to go on
     /// from; the discs are as that substep began.
     pub resume_step: u32,
+    /// 1 when the tool holds its disc, at ([`GpuResult::held_x`],
+    /// [`GpuResult::held_y`]) from the tip.
+    pub holding: u32,
+    /// The held disc's offset from the tip, x.
+    pub held_x: f32,
+    /// The held disc's offset from the tip, y.
+    pub held_y: f32,
 }
 
 /// Kernel flag bits.
