@@ -6,7 +6,10 @@
 //! along its waypoints, then to the start of the final reach and in to the
 //! grasp point, all at `arm.speed` and at `arm.push_height` above the shelf
 //! floor. The tool's yaw is the arm's heading; it turns only outside the
-//! shelf, at the start of the move to the next push.
+//! shelf, at the start of the move to the next push. A pick pauses
+//! `arm.grasp_time` at its grasp while the tool closes, and as long at its
+//! place while it opens; the samples that begin those pauses name the
+//! tool's event.
 
 use glam::DVec2;
 use serde::Serialize;
@@ -14,7 +17,7 @@ use serde::Serialize;
 use crate::error::{Error, Result};
 use crate::reach::reach_path;
 use crate::region::path_region;
-use crate::scene::{Config, Scene};
+use crate::scene::{Config, Scene, Tool};
 
 /// Where the shelf frame lies in the robot's base frame: the shelf frame's
 /// origin (the open edge at the S wall, on the shelf floor) and the angle
@@ -52,6 +55,54 @@ pub struct Leg {
     pub heading: DVec2,
     /// Tip points, the first being where the arm starts the leg.
     pub points: Vec<DVec2>,
+    /// Where the arm stands still while its tool works: a pick's grasp and
+    /// place.
+    pub pauses: Vec<Pause>,
+}
+
+/// The arm standing still at one point of a leg while its tool works.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pause {
+    /// The point of the leg ([`Leg::points`]) it stands at.
+    pub at: usize,
+    /// How long (s): `arm.grasp_time`.
+    pub seconds: f64,
+    /// What the tool does meanwhile.
+    pub event: ToolEvent,
+}
+
+/// What a pick's tool does during a [`Pause`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ToolEvent {
+    /// The gripper closes on the cylinder.
+    Close,
+    /// The gripper opens and lets it go.
+    Open,
+    /// The suction cup takes hold.
+    SuctionOn,
+    /// The suction cup lets go.
+    SuctionOff,
+}
+
+impl ToolEvent {
+    /// The event's name, as the samples give it.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            ToolEvent::Close => "close",
+            ToolEvent::Open => "open",
+            ToolEvent::SuctionOn => "suction_on",
+            ToolEvent::SuctionOff => "suction_off",
+        }
+    }
+
+    /// The events that take and let go of a cylinder with `tool`.
+    fn of(tool: Tool) -> (ToolEvent, ToolEvent) {
+        match tool {
+            Tool::Gripper => (ToolEvent::Close, ToolEvent::Open),
+            Tool::Suction => (ToolEvent::SuctionOn, ToolEvent::SuctionOff),
+        }
+    }
 }
 
 /// One push of a plan: its tip waypoints and, if known, the arm's heading.
@@ -61,6 +112,8 @@ pub struct PlannedPush {
     pub waypoints: Vec<DVec2>,
     /// Heading of the arm (`None`: taken from Π(X) of the state before it).
     pub heading: Option<DVec2>,
+    /// A pick's grasp (`None` for a push).
+    pub grasp: Option<crate::sim::Grasp>,
 }
 
 /// The legs of an episode: `pushes` from the scene's start, each push's
@@ -80,13 +133,34 @@ pub fn episode_legs(scene: &Scene, pushes: &[PlannedPush], states: &[Config]) ->
             .chain(p.waypoints.iter().copied())
             .collect();
         at = *points.last().unwrap_or(&at);
-        legs.push(Leg { heading, points });
+        let pauses = p.grasp.map_or_else(Vec::new, |g| {
+            let (take, release) = ToolEvent::of(scene.arm.tool);
+            let seconds = scene.arm.grasp_time;
+            vec![
+                Pause {
+                    at: g.at + 1,
+                    seconds,
+                    event: take,
+                },
+                Pause {
+                    at: points.len() - 1,
+                    seconds,
+                    event: release,
+                },
+            ]
+        });
+        legs.push(Leg {
+            heading,
+            points,
+            pauses,
+        });
     }
     let end = states.last().unwrap_or(&start);
     let reach = reach_path(scene, end);
     legs.push(Leg {
         heading: path_region(scene, end).frame.heading(),
         points: std::iter::once(at).chain(reach).collect(),
+        pauses: Vec::new(),
     });
     legs
 }
@@ -106,6 +180,10 @@ pub struct Sample {
     pub yaw: f64,
     /// True where the sample is a waypoint of the plan (or of the reach).
     pub waypoint: bool,
+    /// What the tool does from this sample to the next, where the arm
+    /// stands still for it (a pick's grasp and place); absent elsewhere.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub tool: Option<ToolEvent>,
 }
 
 /// A timed trajectory.
@@ -181,13 +259,20 @@ pub fn check_legs(scene: &Scene, legs: &[Leg], what: impl Fn(usize) -> String) -
                 crate::error::readable(leg.heading.y)
             )));
         }
+        // In front of the open edge there are no walls: the lane reaches
+        // beside the shelf there too, where picks set their cylinders down.
         let outside = leg.points.iter().find(|p| {
-            !(p.x >= -LANE_DEPTH - tol && p.x <= d + tol && p.y >= -tol && p.y <= w + tol)
+            let before = p.x >= -LANE_DEPTH - tol
+                && p.x < 0.0
+                && p.y >= -LANE_DEPTH - tol
+                && p.y <= w + LANE_DEPTH + tol;
+            let inside = p.x >= -tol && p.x <= d + tol && p.y >= -tol && p.y <= w + tol;
+            !(before || inside)
         });
         if let Some(p) = outside {
             return Err(Error::Input(format!(
-                "{}: the waypoint ({}, {}) is outside the shelf ({d} × {w} m) and its approach lane \
-                 ({LANE_DEPTH} m in front): the arm would pass through a wall",
+                "{}: the waypoint ({}, {}) is outside the shelf ({d} × {w} m) and the lane \
+                 {LANE_DEPTH} m in front of and beside its open edge: the arm would pass through a wall",
                 what(i),
                 crate::error::readable(p.x),
                 crate::error::readable(p.y)
@@ -203,6 +288,8 @@ pub fn episode_size(scene: &Scene, legs: &[Leg], rate_hz: f64) -> Result<(f64, u
     let mut duration = 0.0;
     let mut samples = 1u64;
     for leg in legs {
+        duration += leg.pauses.iter().map(|p| p.seconds).sum::<f64>();
+        samples = samples.saturating_add(leg.pauses.len() as u64);
         for seg in leg
             .points
             .windows(2)
@@ -246,21 +333,24 @@ pub fn samples<'a>(
             z,
             yaw: wrap(pose.yaw + heading.y.atan2(heading.x)),
             waypoint,
+            tool: None,
         }
     };
     let home = legs
         .first()
         .and_then(|l| l.points.first().map(|&p| put(0.0, p, l.heading, true)));
     let mut t = 0.0;
-    let segments = legs.iter().flat_map(|leg| {
-        leg.points
-            .windows(2)
-            .map(move |seg| (seg[0], seg[1], leg.heading))
+    // Each move to a point, with the pause the arm makes there, if any.
+    let moves = legs.iter().flat_map(|leg| {
+        leg.points.windows(2).enumerate().map(move |(j, seg)| {
+            let pause = leg.pauses.iter().find(|p| p.at == j + 1).copied();
+            (seg[0], seg[1], leg.heading, pause)
+        })
     });
     home.into_iter().chain(
-        segments
-            .filter(|(a, b, _)| a.distance(*b) >= 1e-12)
-            .flat_map(move |(a, b, heading)| {
+        moves
+            .filter(|(a, b, _, pause)| a.distance(*b) >= 1e-12 || pause.is_some())
+            .flat_map(move |(a, b, heading, pause)| {
                 let duration = a.distance(b) / speed;
                 // Samples strictly inside the segment, then its end exactly; a
                 // sample within a millionth of a period of the end is the end.
@@ -268,12 +358,19 @@ pub fn samples<'a>(
                 let t0 = t;
                 t += duration;
                 let end = t;
+                t += pause.map_or(0.0, |p| p.seconds);
+                let arrive = (duration > 0.0 || pause.is_some()).then(|| Sample {
+                    tool: pause.map(|p| p.event),
+                    ..put(end, b, heading, true)
+                });
+                let leave = pause.map(|p| put(end + p.seconds, b, heading, true));
                 (1..=inside)
                     .map(move |k| {
                         let s = k as f64 * dt / duration;
                         put(t0 + k as f64 * dt, a.lerp(b, s), heading, false)
                     })
-                    .chain(std::iter::once(put(end, b, heading, true)))
+                    .chain(arrive)
+                    .chain(leave)
             }),
     )
 }

@@ -28,6 +28,25 @@ pub struct SavedPlan {
     pub success: Option<bool>,
     /// The pushes, in order.
     pub actions: Vec<SavedAction>,
+    /// What produced it, as far as a picture and an export need to know.
+    #[serde(default)]
+    pub run: SavedRun,
+}
+
+/// The part of a plan's `run` record the scene it was made on depends on.
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+pub struct SavedRun {
+    /// The settings.
+    #[serde(default)]
+    pub settings: SavedSettings,
+}
+
+/// The settings of [`SavedRun`].
+#[derive(Clone, Debug, Default, PartialEq, Deserialize)]
+pub struct SavedSettings {
+    /// The tool `--tool` gave every scene's arm, when it was given.
+    #[serde(default)]
+    pub tool: Option<crate::scene::Tool>,
 }
 
 /// One push of a saved plan.
@@ -47,6 +66,9 @@ pub struct SavedAction {
     /// The 3D evaluator's arm stalled.
     #[serde(default)]
     pub stalled: bool,
+    /// A pick's grasp, when the action is a pick.
+    #[serde(default)]
+    pub grasp: Option<crate::sim::Grasp>,
 }
 
 /// A configuration as a saved plan holds it.
@@ -96,7 +118,16 @@ impl SavedPlan {
 
     /// Refuses a plan (read from `plan_path`) made for another scene than
     /// `scene` (read from `scene_path`), when the plan recorded its hash.
-    pub fn check_scene(&self, plan_path: &Path, scene: &Scene, scene_path: &Path) -> Result<()> {
+    /// The scene is the plan's then: with the tool the plan was made with.
+    pub fn check_scene(
+        &self,
+        plan_path: &Path,
+        scene: &mut Scene,
+        scene_path: &Path,
+    ) -> Result<()> {
+        if let Some(t) = self.run.settings.tool {
+            scene.arm.tool = t;
+        }
         if self
             .scene_hash
             .as_deref()
@@ -146,6 +177,7 @@ impl SavedPlan {
             .map(|s| PlannedPush {
                 waypoints: s.points(),
                 heading: s.heading(),
+                grasp: s.grasp,
             })
             .collect();
         let legs = episode_legs(scene, &pushes, &states);

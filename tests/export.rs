@@ -56,6 +56,7 @@ fn the_trajectory_replays_the_plan_at_the_arm_speed() {
             .map(|a| PlannedPush {
                 waypoints: a.waypoints.clone(),
                 heading: Some(a.heading),
+                grasp: a.grasp,
             })
             .collect();
         let legs = episode_legs(&s, &pushes, &exec.states);
@@ -117,9 +118,9 @@ fn export_writes_csv_and_json_and_refuses_what_it_cannot_export() {
     );
     let text = String::from_utf8(csv.stdout).unwrap();
     let mut lines = text.lines();
-    assert_eq!(lines.next(), Some("t,x,y,z,yaw,waypoint"));
+    assert_eq!(lines.next(), Some("t,x,y,z,yaw,waypoint,tool"));
     let rows: Vec<Vec<f64>> = lines
-        .map(|l| l.split(',').map(|v| v.parse().unwrap()).collect())
+        .map(|l| l.split(',').take(6).map(|v| v.parse().unwrap()).collect())
         .collect();
     let doc: serde_json::Value = serde_json::from_slice(&solved).unwrap();
     let last = rows.last().unwrap();
@@ -184,8 +185,9 @@ fn export_refuses_plans_no_arm_can_drive_and_a_failed_one_unless_asked() {
         d["actions"][0]["waypoints"][1][0] = 1e308.into()
     });
     refuse(&far, &[], "(1e308, ");
+    // Past the N wall inside the shelf (beside the open edge there is none).
     let wall = edited_plan(&dir, "wall.json", |d| {
-        d["actions"][0]["waypoints"][1][1] = 0.7.into()
+        d["actions"][0]["waypoints"][2][1] = 0.7.into()
     });
     refuse(&wall, &[], "the arm would pass through a wall");
     let flat = edited_plan(&dir, "flat.json", |d| {

@@ -247,3 +247,63 @@ fn removed_obstacles_are_not_compared() {
     assert_eq!(a.furthest_from(&b), 0.0);
     assert!(a.present().next().is_none());
 }
+
+#[test]
+fn an_exported_pick_pauses_for_its_tool_and_names_its_events() {
+    let dir = tempfile::tempdir().unwrap();
+    let plan = dir.path().join("pick.json");
+    let o = solve_unpushable(&["--tool", "suction"]);
+    assert!(o.status.success());
+    std::fs::write(&plan, &o.stdout).unwrap();
+    let d: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let pose = "--shelf-pose=1,0,0.7,0";
+    let csv = phpush(&["export", plan.to_str().unwrap(), pose, "--rate", "10"]);
+    assert!(
+        csv.status.success(),
+        "{}",
+        String::from_utf8_lossy(&csv.stderr)
+    );
+    let text = String::from_utf8(csv.stdout).unwrap();
+    let rows: Vec<Vec<&str>> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    let t = |r: &Vec<&str>| r[0].parse::<f64>().unwrap();
+    let picks = d["actions"].as_array().unwrap().len();
+    for (event, n) in [("suction_on", picks), ("suction_off", picks)] {
+        let at: Vec<usize> = (0..rows.len()).filter(|&k| rows[k][6] == event).collect();
+        assert_eq!(at.len(), n, "{event}");
+        for k in at {
+            // The arm stands still for the grasp time, then goes on.
+            let (a, b) = (&rows[k], &rows[k + 1]);
+            assert_eq!((a[1], a[2]), (b[1], b[2]), "{event} at row {k}");
+            assert!(
+                (t(b) - t(a) - 2.0).abs() < 1e-9,
+                "{event}: {} s",
+                t(b) - t(a)
+            );
+        }
+    }
+    let exec = d["execution_time_s"].as_f64().unwrap();
+    let last = t(rows.last().unwrap());
+    assert!((last - exec).abs() < 1e-9, "{last} vs {exec}");
+}
+
+#[test]
+fn a_picture_names_each_pick_and_leaves_the_picked_cylinder_out_after_it() {
+    let o = solve_unpushable(&["--tool", "suction"]);
+    assert!(o.status.success());
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let object = doc["actions"][0]["grasp"]["object"].as_u64().unwrap();
+    let picture = phpush::render::PlanPicture::from_solve_json(&doc).unwrap();
+    assert_eq!(picture.picks[0], Some(object as usize));
+    assert!(!picture.states[0].is_present(object as usize));
+    let s = unpushable(Tool::Suction);
+    let svg = phpush::render::render_scene(&s, None, Some(&picture)).unwrap();
+    assert!(
+        svg.contains(&format!("pick 1 (obstacle {object})")),
+        "the legend"
+    );
+    assert!(svg.contains("after pick 1"), "the thumbnail's title");
+}

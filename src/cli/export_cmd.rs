@@ -25,7 +25,7 @@ pub struct Args {
     /// Samples per second between waypoints (every waypoint is a sample).
     #[arg(long, default_value_t = 100.0)]
     rate: f64,
-    /// csv (a `t,x,y,z,yaw,waypoint` header and one row per sample) or json.
+    /// csv (a `t,x,y,z,yaw,waypoint,tool` header and one row per sample) or json.
     #[arg(long, value_enum, default_value = "csv")]
     format: Format,
     /// The scene file (default: the one the plan names).
@@ -70,8 +70,8 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
             ));
         }
     };
-    let scene = load_scene(&scene_path)?;
-    plan.check_scene(&a.plan, &scene, &scene_path)?;
+    let mut scene = load_scene(&scene_path)?;
+    plan.check_scene(&a.plan, &mut scene, &scene_path)?;
     check_pose(&a.shelf_pose)?;
     let bad_plan = |e: String| Error::invalid(&a.plan, e);
     let legs = plan.legs(&scene, a.allow_failed).map_err(bad_plan)?;
@@ -113,12 +113,18 @@ struct Header {
 }
 
 fn write_csv(w: &mut dyn Write, samples: impl Iterator<Item = Sample>) -> std::io::Result<()> {
-    writeln!(w, "t,x,y,z,yaw,waypoint")?;
+    writeln!(w, "t,x,y,z,yaw,waypoint,tool")?;
     for s in samples {
         writeln!(
             w,
-            "{},{},{},{},{},{}",
-            s.t, s.x, s.y, s.z, s.yaw, s.waypoint as u8
+            "{},{},{},{},{},{},{}",
+            s.t,
+            s.x,
+            s.y,
+            s.z,
+            s.yaw,
+            s.waypoint as u8,
+            s.tool.map_or("", |e| e.as_str())
         )?;
     }
     Ok(())

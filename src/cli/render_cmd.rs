@@ -36,11 +36,11 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
             "--radius must be a positive number of metres, got {r}"
         )));
     }
-    let scene = load_scene(&a.scene)?;
+    let mut scene = load_scene(&a.scene)?;
     let plan = match &a.plan {
         Some(path) => {
             let saved = SavedPlan::read(path)?;
-            saved.check_scene(path, &scene, &a.scene)?;
+            saved.check_scene(path, &mut scene, &a.scene)?;
             Some(PlanPicture::from_saved(&saved))
         }
         None => None,

@@ -18,6 +18,8 @@ pub struct PlanPicture {
     pub states: Vec<Config>,
     /// Per push, `"jammed"` or `"stalled"` when the evaluator said so.
     pub marks: Vec<Option<&'static str>>,
+    /// Per action, the obstacle a pick takes (`None` for a push).
+    pub picks: Vec<Option<usize>>,
     /// The `scene_hash` of the scene the plan was made for, if recorded.
     pub scene_hash: Option<String>,
 }
@@ -47,7 +49,25 @@ impl PlanPicture {
                 })
                 .collect(),
             scene_hash: plan.scene_hash.clone(),
+            picks: plan
+                .actions
+                .iter()
+                .map(|a| a.grasp.map(|g| g.object))
+                .collect(),
         }
+    }
+}
+
+/// An action's legend line: "push k" or "pick k (obstacle i)", with the
+/// evaluator's mark.
+fn action_label(p: &PlanPicture, k: usize) -> String {
+    let what = match p.picks.get(k).copied().flatten() {
+        Some(i) => format!("pick {} (obstacle {i})", k + 1),
+        None => format!("push {}", k + 1),
+    };
+    match p.marks.get(k).copied().flatten() {
+        Some(m) => format!("{what} ({m})"),
+        None => what,
     }
 }
 
@@ -80,7 +100,12 @@ pub fn render_scene(
         if let Some(p) = plan.filter(|p| !p.states.is_empty()) {
             let cells = bottom.split_evenly((1, p.states.len().min(6)));
             for (k, (cell, state)) in cells.iter().zip(&p.states).enumerate() {
-                thumb_panel(cell, scene, state, k + 1)?;
+                let what = if p.picks.get(k).copied().flatten().is_some() {
+                    "pick"
+                } else {
+                    "push"
+                };
+                thumb_panel(cell, scene, state, &format!("after {what} {}", k + 1))?;
             }
         }
         root.present().map_err(draw_err)?;
@@ -260,11 +285,27 @@ fn scene_panel(
             chart
                 .draw_series(LineSeries::new(wps.iter().map(|w| (w.x, w.y)), style))
                 .map_err(draw_err)?
-                .label(match p.marks.get(k).copied().flatten() {
-                    Some(m) => format!("push {} ({m})", k + 1),
-                    None => format!("push {}", k + 1),
-                })
+                .label(action_label(p, k))
                 .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
+            // A pick rings the cylinder it takes, where it stood, and dots
+            // the grasp.
+            if let Some(&Some(object)) = p.picks.get(k) {
+                let before = k.checked_sub(1).and_then(|i| p.states.get(i));
+                let at = before.unwrap_or(cfg).obstacles.get(object).copied();
+                if let (Some(c0), Some(g)) = (at, wps.get(1)) {
+                    let ring = disc(c0, r + 0.006, DISC_VERTICES);
+                    let closed = ring.iter().copied().chain(ring.first().copied());
+                    chart
+                        .draw_series(std::iter::once(PathElement::new(
+                            closed.collect::<Vec<_>>(),
+                            style,
+                        )))
+                        .map_err(draw_err)?;
+                    chart
+                        .draw_series(std::iter::once(Circle::new((g.x, g.y), 4, c.filled())))
+                        .map_err(draw_err)?;
+                }
+            }
             // A jam or stall is marked with a cross where the sweep ends.
             let end = wps.len().checked_sub(2).and_then(|i| wps.get(i));
             if let (Some(m), Some(e)) = (p.marks.get(k).copied().flatten(), end) {
@@ -409,9 +450,9 @@ fn thumb_panel(
     area: &DrawingArea<SVGBackend, plotters::coord::Shift>,
     scene: &Scene,
     state: &Config,
-    k: usize,
+    title: &str,
 ) -> Result<()> {
-    let mut chart = shelf_chart(area, scene, &format!("after push {k}"), 14)?;
+    let mut chart = shelf_chart(area, scene, title, 14)?;
     walls(&mut chart, scene, 2)?;
     let region = crate::region::path_region(scene, state);
     let poly: Vec<(f64, f64)> = region.polygon().iter().map(|p| (p.x, p.y)).collect();

@@ -29,6 +29,10 @@ pub struct RunSettings {
     pub physics: PhysicsParams,
     /// Check every plan in 3D before it is returned (`--verify 3d`).
     pub verify: Option<VerifyParams>,
+    /// The tool every scene's arm picks with (`--tool`), recorded in the
+    /// run; `None` keeps each scene's. [`crate::report::RunOptions::apply_to`]
+    /// sets it on the scenes.
+    pub tool: Option<crate::scene::Tool>,
 }
 
 impl RunSettings {
@@ -51,6 +55,7 @@ impl RunSettings {
             evaluator,
             physics: PhysicsParams::default(),
             verify: None,
+            tool: None,
         }
     }
 
@@ -93,6 +98,7 @@ impl RunSettings {
                 .then_some(s.uncertainty.model),
             verify: self.verify.map(|_| "3d".to_string()),
             primitives: s.picks.then(|| "push,pick".to_string()),
+            tool: self.tool,
         }
     }
 }

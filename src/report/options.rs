@@ -226,6 +226,7 @@ impl RunOptions {
         );
         run.physics = self.physics()?;
         run.verify = (self.verify == Verify::ThreeD).then(VerifyParams::default);
+        run.tool = self.tool;
         run.plan.uncertainty = self.belief_noise(run.plan.uncertainty)?;
         Ok(run)
     }

@@ -220,6 +220,10 @@ pub struct RunFields {
     /// push; absent when they only push.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub primitives: Option<String>,
+    /// The tool `--tool` gave every scene's arm; absent without it (each
+    /// scene's own `arm.tool`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tool: Option<crate::scene::Tool>,
 }
 
 fn is_zero(v: &usize) -> bool {
