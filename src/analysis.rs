@@ -124,6 +124,24 @@ pub struct Inspection {
     pub candidate_radii: Vec<f64>,
     /// The paper push of every candidate radius.
     pub pushes: Vec<PushReport>,
+    /// Whether the scene's tool can pick each obstacle to clear, and how.
+    pub picks: Vec<PickReport>,
+}
+
+/// Whether one obstacle can be picked, in an [`Inspection`].
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct PickReport {
+    /// The obstacle.
+    pub object: usize,
+    /// The tool tried (the scene's `arm.tool`).
+    pub tool: crate::scene::Tool,
+    /// The lane's angle off straight in (degrees, towards the N wall
+    /// positive); absent when it cannot be picked.
+    pub lane_deg: Option<f64>,
+    /// The room beside it across the straight lane, S side then N (m).
+    pub room: [f64; 2],
+    /// Why it cannot be picked; absent when it can.
+    pub refused: Option<String>,
 }
 
 /// Π(X) in an [`Inspection`].
@@ -179,6 +197,24 @@ impl Inspection {
                     rect: p.rect.to_array(),
                     direction: p.direction,
                     waypoints: p.waypoints.iter().map(|w| [w.x, w.y]).collect(),
+                })
+                .collect(),
+            picks: an
+                .blockers
+                .iter()
+                .map(|&i| {
+                    let (s, n) = crate::geometry::pick::side_room(scene, &config, i);
+                    let pick = crate::geometry::pick::plan_pick(scene, &config, i);
+                    PickReport {
+                        object: i,
+                        tool: scene.arm.tool,
+                        lane_deg: pick
+                            .as_ref()
+                            .ok()
+                            .map(|p| p.heading.y.atan2(p.heading.x).to_degrees()),
+                        room: [s, n],
+                        refused: pick.err().map(|e| e.to_string()),
+                    }
                 })
                 .collect(),
         }

@@ -307,3 +307,41 @@ fn a_picture_names_each_pick_and_leaves_the_picked_cylinder_out_after_it() {
     );
     assert!(svg.contains("after pick 1"), "the thumbnail's title");
 }
+
+#[test]
+fn inspect_says_which_blockers_each_tool_can_pick_and_the_room_beside_them() {
+    let doc = |tool: &str| -> serde_json::Value {
+        let o = phpush(&[
+            "inspect",
+            "scenes/random/random-003.json",
+            "--tool",
+            tool,
+            "--json",
+        ]);
+        assert!(o.status.success());
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    let gripper = doc("gripper");
+    let picks = gripper["picks"].as_array().unwrap();
+    assert_eq!(
+        picks.len(),
+        gripper["path_region"]["obstacles"]
+            .as_array()
+            .unwrap()
+            .len()
+    );
+    assert!(picks.iter().all(|p| p["refused"].is_string()), "{picks:?}");
+    let tight = picks
+        .iter()
+        .find(|p| p["refused"].as_str().unwrap().contains("no room"));
+    let room = tight.expect("one lacks room")["room"][0].as_f64().unwrap();
+    assert!(room < 0.018 + 0.005, "{room}");
+    let suction = doc("suction");
+    assert!(
+        suction["picks"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|p| p["lane_deg"].is_number())
+    );
+}

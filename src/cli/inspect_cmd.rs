@@ -14,6 +14,9 @@ pub struct Args {
     /// Persistence margin ν (m).
     #[arg(long, default_value_t = TopologyParams::default().nu)]
     nu: f64,
+    /// The tool the picks are tried with, over each scene's `arm.tool`.
+    #[arg(long, value_enum)]
+    tool: Option<phpush::scene::Tool>,
     /// Print JSON: one object for one scene, an array for several.
     #[arg(long)]
     json: bool,
@@ -30,7 +33,10 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let files = scene_files(&a.scenes)?;
     let mut docs = Vec::new();
     for file in &files {
-        let scene = load_scene(file)?;
+        let mut scene = load_scene(file)?;
+        if let Some(t) = a.tool {
+            scene.arm.tool = t;
+        }
         let inspection = Inspection::new(&file.display().to_string(), &scene, &params);
         if a.json {
             docs.push(inspection);
@@ -82,6 +88,18 @@ fn print_summary(an: &Inspection) -> phpush::Result<()> {
             p.objects,
             p.direction,
             p.waypoints.len()
+        ))?;
+    }
+    for p in &an.picks {
+        let how = match (&p.refused, p.lane_deg) {
+            (Some(why), _) => why.clone(),
+            (None, Some(deg)) => format!("on a lane {deg:+.0}° off straight in"),
+            (None, None) => String::new(),
+        };
+        super::out::line(format_args!(
+            "  pick {} with the {}: {how}",
+            p.object,
+            p.tool.as_str()
         ))?;
     }
     Ok(())

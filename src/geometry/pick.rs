@@ -64,6 +64,23 @@ pub enum NoPick {
     TooWide,
 }
 
+impl std::fmt::Display for NoPick {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            NoPick::NoRoom { south, north } => write!(
+                f,
+                "no room for the gripper's fingers: {:.1} cm beside it on the S side, {:.1} cm on the N",
+                south * 100.0,
+                north * 100.0
+            ),
+            NoPick::NoLane => f.write_str(
+                "no lane: every lane in is blocked by another cylinder or cuts into a wall",
+            ),
+            NoPick::TooWide => f.write_str("the cylinder is wider than the gripper opens"),
+        }
+    }
+}
+
 /// The tool's footprint on its way in: half its width across the lane,
 /// how far past the cylinder's centre it reaches along the lane (m; < 0
 /// short of it), and the gap it stops its palm at.
