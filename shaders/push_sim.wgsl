@@ -52,7 +52,7 @@ const LIST_FULL: u32 = 0xffffffffu;
 const NO_DISC: u32 = 0xffffffffu;
 // The tool takes a disc pressed this far into its face (m): PRESSED in
 // src/sim/hold.rs.
-const PRESSED: f32 = 0.002;
+const PRESSED: f32 = 0.005;
 
 struct Params {
     n_jobs: u32,

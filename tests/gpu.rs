@@ -748,7 +748,7 @@ fn pick_jobs() -> Vec<(Scene, phpush::scene::Config, phpush::planner::Action)> {
         }
         let c = s.config();
         let an = Analysis::new(&s, &c, &TopologyParams::default());
-        for a in pick_actions(&s, &c, &an) {
+        for a in pick_actions(&s, &c, &an, &Default::default()) {
             let object = a.objects[0];
             let mut aside = c.clone();
             aside.obstacles[object].y += 0.025;

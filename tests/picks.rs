@@ -2,7 +2,9 @@
 //! the removed obstacle everywhere after, and the planners that pick.
 use crate::common;
 
-use common::{phpush, scene};
+#[cfg(feature = "cli")]
+use common::phpush;
+use common::scene;
 use glam::DVec2;
 use phpush::geometry::pick::{NoPick, plan_pick};
 use phpush::planner::{Action, PlanSettings, Primitive, Status, planner_by_name};
@@ -188,6 +190,7 @@ fn a_pick_costs_its_path_and_two_grasp_times() {
 }
 
 /// `phpush solve` of random-003 with `ooa-pick` on rapier2d and `extra`.
+#[cfg(feature = "cli")]
 fn solve_unpushable(extra: &[&str]) -> std::process::Output {
     let mut args = vec![
         "solve",
@@ -202,6 +205,7 @@ fn solve_unpushable(extra: &[&str]) -> std::process::Output {
     phpush(&args)
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn the_cli_picks_with_the_tool_asked_for_and_records_the_removal() {
     let o = solve_unpushable(&["--tool", "suction"]);
@@ -221,6 +225,7 @@ fn the_cli_picks_with_the_tool_asked_for_and_records_the_removal() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--primitives"));
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn a_place_on_the_shelf_is_refused_with_the_file_named() {
     let dir = tempfile::tempdir().unwrap();
@@ -248,6 +253,7 @@ fn removed_obstacles_are_not_compared() {
     assert!(a.present().next().is_none());
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn an_exported_pick_pauses_for_its_tool_and_names_its_events() {
     let dir = tempfile::tempdir().unwrap();
@@ -290,6 +296,7 @@ fn an_exported_pick_pauses_for_its_tool_and_names_its_events() {
     assert!((last - exec).abs() < 1e-9, "{last} vs {exec}");
 }
 
+#[cfg(all(feature = "render", feature = "cli"))]
 #[test]
 fn a_picture_names_each_pick_and_leaves_the_picked_cylinder_out_after_it() {
     let o = solve_unpushable(&["--tool", "suction"]);
@@ -308,6 +315,7 @@ fn a_picture_names_each_pick_and_leaves_the_picked_cylinder_out_after_it() {
     assert!(svg.contains("after pick 1"), "the thumbnail's title");
 }
 
+#[cfg(feature = "cli")]
 #[test]
 fn inspect_says_which_blockers_each_tool_can_pick_and_the_room_beside_them() {
     let doc = |tool: &str| -> serde_json::Value {
@@ -344,4 +352,24 @@ fn inspect_says_which_blockers_each_tool_can_pick_and_the_room_beside_them() {
             .iter()
             .any(|p| p["lane_deg"].is_number())
     );
+}
+
+#[test]
+fn told_of_actuation_noise_a_pick_keeps_its_lane_off_the_wall_as_sweeps_do() {
+    use phpush::analysis::{Analysis, TopologyParams};
+    let s = unpushable(Tool::Suction);
+    let c = s.config();
+    let an = Analysis::new(&s, &c, &TopologyParams::default());
+    let clearance = |noise: &phpush::uncertainty::Uncertainty| {
+        phpush::planner::pick_actions(&s, &c, &an, noise)
+            .iter()
+            .map(|a| phpush::walls::path_clearance(&s, &a.waypoints, a.heading))
+            .fold(f64::INFINITY, f64::min)
+    };
+    let blind = clearance(&Default::default());
+    let noise = phpush::uncertainty::Uncertainty::new(0.005, 0.005).unwrap();
+    let told = clearance(&noise);
+    // 1 mm and three deviations of 5 mm.
+    assert!(blind < 0.016, "{blind}");
+    assert!(told >= 0.016 - 1e-9, "{told}");
 }

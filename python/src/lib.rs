@@ -209,7 +209,8 @@ fn inspect<'py>(py: Python<'py>, scene: &Scene, nu: f64) -> PyResult<Bound<'py, 
 /// One push of a report.
 #[pyclass(frozen, get_all, module = "phpush")]
 struct Action {
-    /// `sweep`, `reverse-sweep`, `deep-sweep`, `room-sweep`, `short-sweep` or `straight`.
+    /// `sweep`, `reverse-sweep`, `deep-sweep`, `room-sweep`, `short-sweep`,
+    /// `straight` or `pick`.
     primitive: String,
     /// The persistent radius r of the cluster pushed (m), or None.
     radius: Option<f64>,
@@ -225,6 +226,8 @@ struct Action {
     obstacles_after: Option<Vec<(f64, f64)>>,
     /// The target after the push (None: not executed).
     target_after: Option<(f64, f64)>,
+    /// Obstacles picked off the shelf by then (None: not executed).
+    removed_after: Option<Vec<usize>>,
     /// The push jammed a cylinder.
     jammed: bool,
     /// The 3D arm passed its force limit and retracted.
@@ -267,6 +270,7 @@ impl Action {
             waypoints: pairs(&a.waypoints),
             obstacles_after: a.state_after.as_ref().map(|s| pairs(&s.obstacles)),
             target_after: a.state_after.as_ref().map(|s| (s.target[0], s.target[1])),
+            removed_after: a.state_after.as_ref().map(|s| s.removed.clone()),
             jammed: a.jammed,
             stalled: a.stalled,
             failure: a.failure.clone(),

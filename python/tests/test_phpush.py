@@ -250,3 +250,17 @@ def test_model_noise_reaches_the_trials_and_the_particles():
     assert r["noise"]["model"] == 0.25
     assert r["run"]["settings"]["belief_model_noise"] == 0.1
     assert r["trials"] == 2
+
+
+def test_picks_are_keywords_and_their_removals_are_in_the_actions():
+    # random-003: no pusher here clears it; suction picks the blocker.
+    scene = phpush.load_scene(str(ROOT / "scenes" / "random" / "random-003.json"))
+    report = phpush.solve(
+        scene, planner="phis+", backend="cpu", primitives="push,pick", tool="suction"
+    )
+    assert report.success
+    picks = [a for a in report.actions if a.primitive == "pick"]
+    assert picks and picks[0].removed_after == picks[0].objects
+    assert report.to_dict()["run"]["settings"]["tool"] == "suction"
+    with pytest.raises(ValueError, match="--primitives"):
+        phpush.solve(scene, planner="phis+", backend="cpu", primitives="pick")

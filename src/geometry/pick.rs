@@ -100,6 +100,18 @@ fn tool_room(scene: &Scene) -> (f64, f64, f64) {
 /// The pick of obstacle `object` in `config` on the nearest lane to
 /// straight in that the tool fits, or why there is none.
 pub fn plan_pick(scene: &Scene, config: &Config, object: usize) -> Result<Pick, NoPick> {
+    plan_pick_off_walls(scene, config, object, WALL_CLEARANCE)
+}
+
+/// [`plan_pick`] with the tool's footprint kept `wall` off every wall (m):
+/// a planner told of actuation noise keeps its lanes as far off the walls
+/// as its sweeps.
+pub fn plan_pick_off_walls(
+    scene: &Scene,
+    config: &Config,
+    object: usize,
+    wall: f64,
+) -> Result<Pick, NoPick> {
     let r = scene.object_radius;
     if scene.arm.tool == Tool::Gripper && scene.arm.gripper_aperture < 2.0 * (r + FINGER_ROOM) {
         return Err(NoPick::TooWide);
@@ -109,7 +121,8 @@ pub fn plan_pick(scene: &Scene, config: &Config, object: usize) -> Result<Pick, 
         .iter()
         .find_map(|deg| {
             let heading = DVec2::from_angle(deg.to_radians());
-            lane_is_free(scene, config, object, heading).then(|| pick_on(scene, c, object, heading))
+            lane_is_free(scene, config, object, heading, wall)
+                .then(|| pick_on(scene, c, object, heading))
         })
         .ok_or_else(|| match scene.arm.tool {
             Tool::Gripper => {
@@ -126,8 +139,8 @@ pub fn plan_pick(scene: &Scene, config: &Config, object: usize) -> Result<Pick, 
 
 /// The tool's footprint along the lane, a strip of its width from outside
 /// the shelf to as far as it reaches ([`tool_room`]), clear of every other
-/// cylinder and of the walls.
-fn lane_is_free(scene: &Scene, config: &Config, object: usize, heading: DVec2) -> bool {
+/// cylinder and `wall` off the walls.
+fn lane_is_free(scene: &Scene, config: &Config, object: usize, heading: DVec2, wall: f64) -> bool {
     let r = scene.object_radius;
     let (half, reach, _) = tool_room(scene);
     let c = config.obstacles[object];
@@ -140,15 +153,14 @@ fn lane_is_free(scene: &Scene, config: &Config, object: usize, heading: DVec2) -
         (front + side, front - side),
     ];
     let inside = |p: DVec2| {
-        p.x <= scene.shelf.depth - WALL_CLEARANCE
-            && (WALL_CLEARANCE..=scene.shelf.width - WALL_CLEARANCE).contains(&p.y)
+        p.x <= scene.shelf.depth - wall && (wall..=scene.shelf.width - wall).contains(&p.y)
     };
     let walls_clear = inside(front + side)
         && inside(front - side)
         && edges.iter().all(|&(a, b)| {
             wall_segments(scene)
                 .iter()
-                .all(|&(p, q)| segment_distance(a, b, p, q) >= WALL_CLEARANCE)
+                .all(|&(p, q)| segment_distance(a, b, p, q) >= wall)
         });
     // Distance from a centre to the strip: across beyond its half-width,
     // and along beyond its front.

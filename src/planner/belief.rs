@@ -145,7 +145,7 @@ impl Model {
     ) -> Vec<Action> {
         let mut out = self.pushes(scene, config, an, set);
         if self.picks {
-            out.extend(super::pick_actions(scene, config, an));
+            out.extend(super::pick_actions(scene, config, an, &self.margins_for));
         }
         out
     }
@@ -223,7 +223,7 @@ impl Model {
         if self.wall > 0.0 && depth > 0 {
             let mut out = super::candidate_actions(scene, config, an, set);
             if self.picks {
-                out.extend(super::pick_actions(scene, config, an));
+                out.extend(super::pick_actions(scene, config, an, &self.margins_for));
             }
             out
         } else {

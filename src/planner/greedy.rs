@@ -12,6 +12,7 @@ use crate::push::{Direction, cluster_push, sweep};
 use crate::region::path_region_with;
 use crate::scene::{Config, Scene};
 use crate::sim::Simulator;
+use crate::uncertainty::Uncertainty;
 
 /// OOA's fixed radius: below any centre distance, so every cluster is one object.
 pub const OOA_RADIUS: f64 = 0.01;
@@ -47,7 +48,7 @@ impl Greedy {
         scene: &Scene,
         cfg: &Config,
         an: &Analysis,
-        picks: bool,
+        picks: Option<&Uncertainty>,
         rng: &mut ChaCha8Rng,
     ) -> Vec<Action> {
         match (self.rule, self.set) {
@@ -56,8 +57,8 @@ impl Greedy {
                 .collect(),
             (GreedyRule::MinRadius, PrimitiveSet::Plus) => {
                 let mut out = candidate_actions(scene, cfg, an, self.set);
-                if picks {
-                    out.extend(pick_actions(scene, cfg, an));
+                if let Some(noise) = picks {
+                    out.extend(pick_actions(scene, cfg, an, noise));
                 }
                 out
             }
@@ -111,7 +112,8 @@ impl Planner for Greedy {
                 // Nothing to push, yet the reach is not clear (a wall): no push helps.
                 return Ok(ep.finish(Status::Infeasible));
             }
-            let tries = self.choices(scene, &ep.state, &an, settings.picks, &mut ep.rng);
+            let picks = settings.picks.then_some(&settings.uncertainty);
+            let tries = self.choices(scene, &ep.state, &an, picks, &mut ep.rng);
             let jobs: Vec<_> = tries.iter().map(|a| a.job(scene, &ep.state)).collect();
             let Some(outcomes) = super::run_by(sim, &jobs, &ep.clock)? else {
                 return Ok(ep.finish(Status::Budget));

@@ -136,12 +136,25 @@ fn plus_primitives(
 
 /// A pick of each obstacle to clear that the tool can take
 /// ([`crate::geometry::pick::plan_pick`]): what the mixed planners add to
-/// their pushes (`PlanSettings::picks`).
-pub fn pick_actions(scene: &Scene, config: &Config, analysis: &Analysis) -> Vec<Action> {
+/// their pushes (`PlanSettings::picks`). Told of actuation noise `noise`,
+/// each lane keeps as many deviations further off the walls as the robust
+/// sweeps do, where it can, and the rule's 1 mm where only that fits.
+pub fn pick_actions(
+    scene: &Scene,
+    config: &Config,
+    analysis: &Analysis,
+    noise: &crate::uncertainty::Uncertainty,
+) -> Vec<Action> {
+    use crate::geometry::pick::{plan_pick, plan_pick_off_walls};
+    let wall = Margins::default().wall + super::belief::MARGIN_SIGMAS * noise.actuation;
     analysis
         .blockers
         .iter()
-        .filter_map(|&i| crate::geometry::pick::plan_pick(scene, config, i).ok())
+        .filter_map(|&i| {
+            plan_pick_off_walls(scene, config, i, wall)
+                .or_else(|_| plan_pick(scene, config, i))
+                .ok()
+        })
         .map(Action::from_pick)
         .collect()
 }

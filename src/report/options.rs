@@ -119,11 +119,37 @@ pub struct RunOptions {
         feature = "cli",
         arg(long, value_enum, value_delimiter = ',', default_value = "push")
     )]
+    #[serde(deserialize_with = "primitive_list")]
     pub primitives: Vec<PrimitiveKind>,
     /// The tool every scene's arm picks with, over the scene's `arm.tool`
     /// (default: the scene's, a gripper unless it says otherwise).
     #[cfg_attr(feature = "cli", arg(long, value_enum))]
     pub tool: Option<Tool>,
+}
+
+/// `primitives` as the CLI spells it, `"push,pick"`, or as a list.
+fn primitive_list<'de, D: serde::Deserializer<'de>>(
+    d: D,
+) -> std::result::Result<Vec<PrimitiveKind>, D::Error> {
+    #[derive(Deserialize)]
+    #[serde(untagged)]
+    enum Given {
+        Text(String),
+        List(Vec<PrimitiveKind>),
+    }
+    match Given::deserialize(d)? {
+        Given::List(v) => Ok(v),
+        Given::Text(s) => s
+            .split(',')
+            .map(|k| match k.trim() {
+                "push" => Ok(PrimitiveKind::Push),
+                "pick" => Ok(PrimitiveKind::Pick),
+                other => Err(serde::de::Error::custom(format!(
+                    "primitives: unknown primitive {other:?} (push, pick)"
+                ))),
+            })
+            .collect(),
+    }
 }
 
 /// A kind of action a planner may take (`--primitives`).

@@ -28,9 +28,11 @@ pub struct Grasp {
     pub gap: f64,
 }
 
-/// The tool may close on a cylinder pressed this far into its face (m):
-/// the arm's own push leaves it about there.
-pub const PRESSED: f64 = 0.002;
+/// The tool may close on a cylinder pressed this far into its face (m),
+/// as a compliant pad or cup is: a cylinder the arm pushes on its way in
+/// stays up to 3 mm inside the tool's reach in 3D, its contact's
+/// penetration and lean (measured in `tests/picks.rs`' noisy picks).
+pub const PRESSED: f64 = 0.005;
 
 impl Grasp {
     /// Whether the tool, its tip at `tip` heading along `heading`, takes a

@@ -27,7 +27,9 @@ impl PhimSearch<'_> {
             }
             r.trying = candidate_actions(self.scene, &r.state, &an, PrimitiveSet::Plus);
             if self.settings.picks {
-                r.trying.extend(pick_actions(self.scene, &r.state, &an));
+                let noise = self.model.margins_for;
+                r.trying
+                    .extend(pick_actions(self.scene, &r.state, &an, &noise));
             }
             self.share_start(r.state.clone(), r.physics);
             for a in &r.trying {

@@ -11,7 +11,7 @@ mod layout;
 
 pub use adapter::{AdapterChoice, list_adapters};
 pub use context::GpuSim;
-pub use layout::{GpuJob, GpuParams, GpuResult, flags};
+pub use layout::{GpuJob, GpuParams, GpuResult, NO_DISC, flags};
 
 /// Loop iterations llvmpipe allows one shader invocation, all loops together
 /// (Mesa's `LP_MAX_TGSI_LOOP_ITERATIONS`): past it, every loop ends, and the
