@@ -81,19 +81,52 @@ impl std::fmt::Display for NoPick {
     }
 }
 
-/// The tool's footprint on its way in: half its width across the lane,
-/// how far past the cylinder's centre it reaches along the lane (m; < 0
-/// short of it), and the gap it stops its palm at.
-fn tool_room(scene: &Scene) -> (f64, f64, f64) {
+/// How the tool goes in for a pick: its footprint and its reach.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Tooling {
+    /// Half the footprint's width across the lane (m).
+    half: f64,
+    /// How far past the cylinder's centre the footprint reaches along the
+    /// lane (m; < 0 short of it).
+    reach: f64,
+    /// The gap the palm stops at, short of the face (m).
+    standoff: f64,
+    /// How far off the axis the tool takes the cylinder ([`Grasp::lateral`]).
+    lateral: f64,
+    /// The widest gap it takes it across ([`Grasp::gap`]).
+    gap: f64,
+}
+
+/// The ways the scene's tool can go in, the most forgiving first: a gripper
+/// opened as wide as it opens, half as far past the cylinder, and a finger
+/// width plus [`FINGER_ROOM`] (its play across the lane being what the
+/// open fingers leave beside the cylinder); suction one way.
+fn toolings(scene: &Scene) -> Vec<Tooling> {
     let (arm, r) = (scene.arm.radius, scene.object_radius);
     match scene.arm.tool {
-        // The fingers slide in beside the cylinder to its widest part.
-        Tool::Gripper => (
-            arm.max(r + FINGER_ROOM + scene.arm.gripper_width),
-            0.0,
-            GRIPPER_STANDOFF,
-        ),
-        Tool::Suction => (arm, -r, SUCTION_STANDOFF),
+        Tool::Gripper => {
+            let widest = scene.arm.gripper_aperture / 2.0 - r;
+            let mut plays = vec![widest, (widest + FINGER_ROOM) / 2.0, FINGER_ROOM];
+            plays.dedup_by(|a, b| (*a - *b).abs() < 1e-9);
+            plays
+                .into_iter()
+                .map(|play| Tooling {
+                    // The fingers slide in beside the cylinder to its widest part.
+                    half: arm.max(r + play + scene.arm.gripper_width),
+                    reach: 0.0,
+                    standoff: GRIPPER_STANDOFF,
+                    lateral: play,
+                    gap: GRIPPER_STANDOFF + GRIPPER_REACH,
+                })
+                .collect()
+        }
+        Tool::Suction => vec![Tooling {
+            half: arm,
+            reach: -r,
+            standoff: SUCTION_STANDOFF,
+            lateral: SUCTION_ACROSS * r,
+            gap: SUCTION_STANDOFF + SUCTION_REACH,
+        }],
     }
 }
 
@@ -117,12 +150,16 @@ pub fn plan_pick_off_walls(
         return Err(NoPick::TooWide);
     }
     let c = config.obstacles[object];
+    let ways = toolings(scene);
     LANE_ANGLES
         .iter()
-        .find_map(|deg| {
-            let heading = DVec2::from_angle(deg.to_radians());
-            lane_is_free(scene, config, object, heading, wall)
-                .then(|| pick_on(scene, c, object, heading))
+        .flat_map(|deg| {
+            ways.iter()
+                .map(move |t| (DVec2::from_angle(deg.to_radians()), t))
+        })
+        .find_map(|(heading, t)| {
+            lane_is_free(scene, config, object, heading, wall, t)
+                .then(|| pick_on(scene, c, object, heading, t))
         })
         .ok_or_else(|| match scene.arm.tool {
             Tool::Gripper => {
@@ -138,11 +175,18 @@ pub fn plan_pick_off_walls(
 }
 
 /// The tool's footprint along the lane, a strip of its width from outside
-/// the shelf to as far as it reaches ([`tool_room`]), clear of every other
+/// the shelf to as far as it reaches ([`Tooling`]), clear of every other
 /// cylinder and `wall` off the walls.
-fn lane_is_free(scene: &Scene, config: &Config, object: usize, heading: DVec2, wall: f64) -> bool {
+fn lane_is_free(
+    scene: &Scene,
+    config: &Config,
+    object: usize,
+    heading: DVec2,
+    wall: f64,
+    tool: &Tooling,
+) -> bool {
     let r = scene.object_radius;
-    let (half, reach, _) = tool_room(scene);
+    let (half, reach) = (tool.half, tool.reach);
     let c = config.obstacles[object];
     let front = c + heading * reach;
     let back = on_x(front, heading, outside_x(scene) - half);
@@ -219,22 +263,14 @@ fn on_x(p: DVec2, heading: DVec2, x: f64) -> DVec2 {
 }
 
 /// The arm path of a pick of the cylinder at `c` along `heading`.
-fn pick_on(scene: &Scene, c: DVec2, object: usize, heading: DVec2) -> Pick {
+fn pick_on(scene: &Scene, c: DVec2, object: usize, heading: DVec2, tool: &Tooling) -> Pick {
     let (arm, r) = (scene.arm.radius, scene.object_radius);
-    let (_, _, standoff) = tool_room(scene);
-    let grasp_tip = c - heading * (arm + r + standoff);
+    let grasp_tip = c - heading * (arm + r + tool.standoff);
     let entry = on_x(grasp_tip, heading, outside_x(scene));
     let offset = c - grasp_tip;
     // Out until the carried cylinder's surface is past the open edge.
     let exit = on_x(grasp_tip, heading, -(r + CARRY_CLEAR) - offset.x);
     let place = DVec2::from(scene.arm.place_point()) - offset;
-    let (lateral, gap) = match scene.arm.tool {
-        Tool::Gripper => (
-            (scene.arm.gripper_aperture / 2.0 - r).min(scene.arm.gripper_width + FINGER_ROOM),
-            standoff + GRIPPER_REACH,
-        ),
-        Tool::Suction => (SUCTION_ACROSS * r, standoff + SUCTION_REACH),
-    };
     Pick {
         object,
         heading,
@@ -242,8 +278,8 @@ fn pick_on(scene: &Scene, c: DVec2, object: usize, heading: DVec2) -> Pick {
         grasp: Grasp {
             object,
             at: 1,
-            lateral,
-            gap,
+            lateral: tool.lateral,
+            gap: tool.gap,
         },
     }
 }
@@ -265,6 +301,25 @@ mod tests {
         let set_down = *p.waypoints.last().unwrap() + held;
         assert!(set_down.distance(DVec2::from(s.arm.place_point())) < 1e-12);
         assert!(p.waypoints[2].x + held.x + s.object_radius < 0.0);
+    }
+
+    #[test]
+    fn a_gripper_opens_as_wide_as_the_room_beside_the_cylinder_lets_it() {
+        let free = toy_scene([0.5, 0.3], &[[0.3, 0.3]]);
+        let p = plan_pick(&free, &free.config(), 0).unwrap();
+        assert!(
+            (p.grasp.lateral - 0.02).abs() < 1e-12,
+            "{}",
+            p.grasp.lateral
+        );
+        // 3 cm between the surfaces: room for a finger and 5 mm, no wider.
+        let tight = toy_scene([0.5, 0.3], &[[0.3, 0.3], [0.3, 0.39]]);
+        let p = plan_pick(&tight, &tight.config(), 0).unwrap();
+        assert!(
+            (p.grasp.lateral - FINGER_ROOM).abs() < 1e-12,
+            "{}",
+            p.grasp.lateral
+        );
     }
 
     #[test]
@@ -294,7 +349,11 @@ mod tests {
         if let Ok(p) = &blocked {
             let front = c.obstacles[1];
             let d = crate::walls::point_segment_distance(front, p.waypoints[0], p.waypoints[1]);
-            assert!(d >= tool_room(&s).0 + s.object_radius - 1e-9, "{d}");
+            let narrowest = toolings(&s)
+                .iter()
+                .map(|t| t.half)
+                .fold(f64::INFINITY, f64::min);
+            assert!(d >= narrowest + s.object_radius - 1e-9, "{d}");
             assert_ne!(p.heading, DVec2::X);
         }
         c.remove(1, DVec2::from(s.arm.place_point()));
