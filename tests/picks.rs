@@ -237,9 +237,31 @@ fn a_place_on_the_shelf_is_refused_with_the_file_named() {
     assert_eq!(o.status.code(), Some(2));
     let err = String::from_utf8_lossy(&o.stderr);
     assert!(
-        err.contains("bad_place.json") && err.contains("arm.place"),
+        err.contains("bad_place.json") && err.contains("arm.place [0.2, 0.2] is on the shelf"),
         "{err}"
     );
+}
+
+/// Every field of the arm, each set off its default, is a key a scene file
+/// may hold, and it reads back as written.
+#[test]
+fn every_arm_field_is_a_scene_key_and_reads_back() {
+    let mut s = scene([0.5, 0.3], &[[0.3, 0.3]]);
+    s.arm = phpush::scene::Arm {
+        radius: 0.035,
+        gripper_width: 0.02,
+        speed: 0.2,
+        push_height: Some(0.04),
+        max_force: 30.0,
+        tool: Tool::Suction,
+        gripper_aperture: 0.12,
+        grasp_time: 1.5,
+        place: Some([-0.2, 0.3]),
+    };
+    let text = serde_json::to_vec(&s).unwrap();
+    let back = phpush::scene::parse_scene(&text, std::path::Path::new("arm.json"))
+        .unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(back.arm, s.arm);
 }
 
 /// The configuration type keeps removed obstacles out of its comparisons.

@@ -26,6 +26,10 @@ const ARM_KEYS: &[&str] = &[
     "speed",
     "push_height",
     "max_force",
+    "tool",
+    "gripper_aperture",
+    "grasp_time",
+    "place",
 ];
 
 /// Reads, parses and validates the scene file at `path`.
