@@ -220,15 +220,15 @@ impl Model {
         an: &Analysis,
         set: PrimitiveSet,
     ) -> Vec<Action> {
-        if self.wall > 0.0 && depth > 0 {
-            let mut out = super::candidate_actions(scene, config, an, set);
-            if self.picks {
-                out.extend(super::pick_actions(scene, config, an, &self.margins_for));
-            }
-            out
+        let mut out = if self.wall > 0.0 && depth > 0 {
+            super::candidate_actions(scene, config, an, set)
         } else {
-            self.candidates(scene, config, an, set)
+            self.pushes(scene, config, an, set)
+        };
+        if self.picks {
+            out.extend(super::pick_actions(scene, config, an, &self.margins_for));
         }
+        out
     }
 
     /// The chance that `action`'s arm keeps off the walls under the model's

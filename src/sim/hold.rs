@@ -30,8 +30,8 @@ pub struct Grasp {
 
 /// The tool may close on a cylinder pressed this far into its face (m),
 /// as a compliant pad or cup is: a cylinder the arm pushes on its way in
-/// stays up to 3 mm inside the tool's reach in 3D, its contact's
-/// penetration and lean (measured in `tests/picks.rs`' noisy picks).
+/// stays a little inside its reach in 3D (the contact's penetration and
+/// the cylinder's lean), and the tool must still take it.
 pub const PRESSED: f64 = 0.005;
 
 impl Grasp {
@@ -48,10 +48,8 @@ impl Grasp {
 
 /// The discs a backend simulates: the target, then the obstacles still on
 /// the shelf, in scene order.
-pub fn present_discs(c: &Config) -> Vec<DVec2> {
-    std::iter::once(c.target)
-        .chain(c.present().map(|(_, p)| p))
-        .collect()
+pub fn present_discs(c: &Config) -> impl Iterator<Item = DVec2> + '_ {
+    std::iter::once(c.target).chain(c.present().map(|(_, p)| p))
 }
 
 /// Where obstacle `object` is in [`present_discs`] of `c`, if on the shelf.
@@ -61,11 +59,12 @@ pub fn disc_slot(c: &Config, object: usize) -> Option<usize> {
 
 /// The configuration a backend's end discs (as [`present_discs`] lists
 /// them) stand for, from `start`: removed obstacles stay as they were.
-pub fn config_from_discs(start: &Config, discs: &[DVec2]) -> Config {
+pub fn config_from_discs(start: &Config, discs: impl IntoIterator<Item = DVec2>) -> Config {
     let mut end = start.clone();
-    end.target = discs.first().copied().unwrap_or(DVec2::NAN);
-    for ((i, _), p) in start.present().zip(discs.iter().skip(1)) {
-        end.obstacles[i] = *p;
+    let mut discs = discs.into_iter();
+    end.target = discs.next().unwrap_or(DVec2::NAN);
+    for ((i, _), p) in start.present().zip(discs) {
+        end.obstacles[i] = p;
     }
     end
 }

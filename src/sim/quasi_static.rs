@@ -99,10 +99,7 @@ impl QuasiStaticSim {
         let (mut pos, segment, first_step, mut substeps, mut executed, mut held) = match from {
             Some(r) => (r.discs, r.segment, r.step, r.substeps, r.executed, r.held),
             None => {
-                let discs = present_discs(job.start)
-                    .iter()
-                    .map(|p| p.as_vec2())
-                    .collect();
+                let discs = present_discs(job.start).map(|p| p.as_vec2()).collect();
                 (discs, 0, 1, 0, 0, None)
             }
         };
@@ -206,8 +203,7 @@ impl QuasiStaticSim {
                 k += 1;
             }
         }
-        let discs: Vec<glam::DVec2> = pos.iter().map(|v| v.as_dvec2()).collect();
-        let end = config_from_discs(job.start, &discs);
+        let end = config_from_discs(job.start, pos.iter().map(|v| v.as_dvec2()));
         let held = held.map(|(_, off)| off.as_dvec2());
         Some(Outcome {
             executed_substeps: executed,

@@ -302,8 +302,7 @@ impl World {
                 DVec2::new(t.x as f64, t.y as f64)
             })
         };
-        let discs: Vec<DVec2> = self.discs.iter().map(pos).collect();
-        config_from_discs(start, &discs)
+        config_from_discs(start, self.discs.iter().map(pos))
     }
 }
 

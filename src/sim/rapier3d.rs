@@ -119,9 +119,8 @@ struct World3 {
     arm_collider: ColliderHandle,
     push_height: f32,
     heading: DVec2,
-    /// The cylinder a pick holds, its collider, and its offset from the tip.
+    /// The cylinder a pick holds and its offset from the tip.
     held: Option<(usize, DVec2)>,
-    held_collider: Option<ColliderHandle>,
     /// The height of a held cylinder's centre: just off the floor.
     lift: f32,
 }
@@ -174,7 +173,6 @@ impl World3 {
             push_height,
             heading: job.heading,
             held: None,
-            held_collider: None,
             lift: h / 2.0 + LIFT,
         }
     }
@@ -195,7 +193,6 @@ impl World3 {
             b.set_linvel(Vec3::ZERO, false);
             b.set_angvel(Vec3::ZERO, false);
             self.held = Some((slot, c - tip));
-            self.held_collider = b.colliders().first().copied();
         }
     }
 
@@ -235,8 +232,11 @@ impl World3 {
         self.move_held(tip);
         self.world.step();
         // A held cylinder's contacts are the arm's: it is in the tool.
+        let held = (self.held)
+            .and_then(|(slot, _)| self.world.bodies.get(self.discs[slot]))
+            .and_then(|b| b.colliders().first().copied());
         let impulse: f32 = std::iter::once(self.arm_collider)
-            .chain(self.held_collider)
+            .chain(held)
             .flat_map(|c| self.world.contact_pairs_with(c))
             .map(|pair| pair.total_impulse_magnitude())
             .sum();
@@ -286,8 +286,7 @@ impl World3 {
                 DVec2::new(t.x as f64, t.z as f64)
             })
         };
-        let discs: Vec<DVec2> = self.discs.iter().map(pos).collect();
-        config_from_discs(start, &discs)
+        config_from_discs(start, self.discs.iter().map(pos))
     }
 
     /// The cylinders not in the tool.

@@ -109,11 +109,21 @@ impl PhimSearch<'_> {
 
     /// Queues a job from the last shared start.
     pub(super) fn queue(&mut self, path: Vec<DVec2>, a: &Action) {
+        self.queue_path(path, a.heading, a.grasp);
+    }
+
+    /// [`PhimSearch::queue`] of `path` with the arm's `heading` and grasp.
+    pub(super) fn queue_path(
+        &mut self,
+        path: Vec<DVec2>,
+        heading: DVec2,
+        grasp: Option<crate::sim::Grasp>,
+    ) {
         self.work.push(Work {
             start: self.starts.len() - 1,
             path,
-            heading: a.heading,
-            grasp: a.grasp,
+            heading,
+            grasp,
         });
     }
 

@@ -73,9 +73,9 @@ impl PhimSearch<'_> {
                 } else {
                     self.model.noise.sample_path(&a.waypoints, &mut c.rng)
                 };
-                let a = a.clone();
+                let (heading, grasp) = (a.heading, a.grasp);
                 self.share_start(c.state.clone(), c.physics);
-                self.queue(path, &a);
+                self.queue_path(path, heading, grasp);
             }
         }
         !self.work.is_empty()

@@ -90,16 +90,11 @@ impl PhisSearch<'_> {
 
     /// The plan to node `n`, then `last`, is one the search passes over.
     fn passed_over(&self, last: Option<&Action>, n: usize) -> bool {
-        if self.past.is_empty() {
-            return false;
-        }
-        let mut plan: Vec<Action> = last
-            .into_iter()
-            .chain(self.actions_to(n))
-            .cloned()
-            .collect();
-        plan.reverse();
-        self.past.contains(&plan)
+        self.past.iter().any(|plan| {
+            // The way to `n` runs from the node up, the plan from the root.
+            let mut up = last.into_iter().chain(self.actions_to(n));
+            plan.iter().rev().all(|a| up.next() == Some(a)) && up.next().is_none()
+        })
     }
 
     /// [`Model::wall_clearance`] of the pushes on the way to node `n`.

@@ -190,12 +190,13 @@ impl GpuSim {
         };
         for j in jobs {
             let s = j.scene;
-            let discs = crate::sim::present_discs(j.start);
             let grasp = j.grasp;
-            let n = discs.len();
+            let f = |v: DVec2| [v.x as f32, v.y as f32];
+            let first = p.discs.len();
+            p.discs.extend(crate::sim::present_discs(j.start).map(f));
             p.jobs.push(GpuJob {
-                disc_offset: p.discs.len() as u32,
-                n_discs: n as u32,
+                disc_offset: first as u32,
+                n_discs: (p.discs.len() - first) as u32,
                 wp_offset: p.waypoints.len() as u32,
                 n_wp: j.path.len() as u32,
                 radius: s.object_radius as f32,
@@ -214,9 +215,7 @@ impl GpuSim {
                 lateral: grasp.map_or(0.0, |g| g.lateral as f32),
                 grasp_gap: grasp.map_or(0.0, |g| g.gap as f32),
             });
-            let f = |v: &DVec2| [v.x as f32, v.y as f32];
-            p.discs.extend(discs.iter().map(f));
-            p.waypoints.extend(j.path.iter().map(f));
+            p.waypoints.extend(j.path.iter().copied().map(f));
         }
         p
     }
@@ -351,8 +350,8 @@ impl GpuSim {
                     return out;
                 }
                 self.on_device.fetch_add(res.executed as u64, Ordering::Relaxed);
-                let discs: Vec<DVec2> = d.iter().map(|p| DVec2::new(p[0] as f64, p[1] as f64)).collect();
-                let end = crate::sim::config_from_discs(job.start, &discs);
+                let discs = d.iter().map(|p| DVec2::new(p[0] as f64, p[1] as f64));
+                let end = crate::sim::config_from_discs(job.start, discs);
                 let held = (res.holding != 0)
                     .then(|| DVec2::new(res.held_x as f64, res.held_y as f64));
                 let mut out = Outcome::from_run(job, end, res.substeps as u64, held);
