@@ -95,7 +95,7 @@ fn params_2d() -> PhysicsParams {
         p.floor_friction = v;
     }
     if let Ok(v) = std::env::var("GAP_DISC_SPIN") {
-        p.disc_spin = v == "1";
+        p.disc_spin = v != "0";
     }
     p
 }

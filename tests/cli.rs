@@ -791,13 +791,17 @@ fn run_record(o: &std::process::Output) -> serde_json::Value {
 }
 
 #[test]
-fn disc_spin_is_recorded_only_when_asked_for_and_changes_the_fingerprint() {
+fn discs_spin_by_default_and_fixed_headings_are_recorded_as_old_lines_were() {
     let run = |extra: &[&str]| run_record(&solve_fig1(extra));
-    let (fixed, spun) = (run(&[]), run(&["--disc-spin"]));
-    // Old results files carry no such field, and still resume.
-    assert!(fixed["settings"].get("disc_spin").is_none());
+    let (spun, fixed) = (run(&[]), run(&["--disc-spin", "false"]));
+    // Lines from before spinning was the default carry no such field: they
+    // were planned with fixed headings, and still resume as such.
     assert_eq!(spun["settings"]["disc_spin"], true);
+    assert!(fixed["settings"].get("disc_spin").is_none());
     assert_ne!(fixed["fingerprint"], spun["fingerprint"]);
+    assert_eq!(run(&["--disc-spin"])["fingerprint"], spun["fingerprint"]);
+    let bad = solve_fig1(&["--disc-spin", "maybe"]);
+    assert_eq!(bad.status.code(), Some(2));
 }
 
 #[test]

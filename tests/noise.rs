@@ -234,8 +234,8 @@ impl Planner for Recorder {
 
 #[test]
 fn the_closed_loop_replans_from_the_observation_not_the_truth() {
-    // phia+ clears random-007 in two pushes, so the loop replans after the first.
-    let s = load_scene(std::path::Path::new("scenes/random/random-007.json")).unwrap();
+    // phia+ clears random-010 in two pushes, so the loop replans after the first.
+    let s = load_scene(std::path::Path::new("scenes/random/random-010.json")).unwrap();
     let sim = RapierSim::default();
     let rec = Recorder {
         inner: planner_by_name("phia+").unwrap(),
@@ -307,7 +307,7 @@ impl Planner for Empty {
 
 #[test]
 fn a_closed_loop_whose_replan_finds_nothing_goes_on_with_its_plan() {
-    let s = load_scene(std::path::Path::new("scenes/random/random-007.json")).unwrap();
+    let s = load_scene(std::path::Path::new("scenes/random/random-010.json")).unwrap();
     let sim = RapierSim::default();
     let settings = PlanSettings::default();
     let first = planner_by_name("phia+")

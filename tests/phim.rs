@@ -141,7 +141,7 @@ fn plans_shortened_at_validation_replay_to_their_recorded_states() {
     let mut long = short;
     long.phim.shorten = false;
     let (mut fewer, mut pushes) = (0, (0, 0));
-    for k in [24, 43] {
+    for k in [3, 32] {
         let scene = dense(k);
         let (with, states) = search(&scene, short, &sim);
         let (without, _) = search(&scene, long, &sim);

@@ -19,13 +19,17 @@ fn wall_blocker(tool: Tool) -> Scene {
     s
 }
 
-/// random-003: the target against the S wall behind a cylinder whose
-/// surface is 1.5 cm off it, which no planner here clears by pushing.
-fn unpushable(tool: Tool) -> Scene {
-    let mut s = phpush::scene::load_scene(std::path::Path::new("scenes/random/random-003.json"))
-        .expect("a bundled scene");
+/// A bundled scene with `tool`.
+fn bundled(file: &str, tool: Tool) -> Scene {
+    let mut s = phpush::scene::load_scene(std::path::Path::new(file)).expect("a bundled scene");
     s.arm.tool = tool;
     s
+}
+
+/// random-029: the target by the S wall behind two cylinders, the nearer
+/// 2.1 cm off that wall, which `phis+` does not clear by pushing.
+fn unpushable(tool: Tool) -> Scene {
+    bundled("scenes/random/random-029.json", tool)
 }
 
 /// A free cylinder in the middle of the shelf, and its pick.
@@ -189,12 +193,12 @@ fn a_pick_costs_its_path_and_two_grasp_times() {
     assert!((extra - 2.0 * s.arm.grasp_time).abs() < 1e-9, "{extra} s");
 }
 
-/// `phpush solve` of random-003 with `ooa-pick` on rapier2d and `extra`.
+/// `phpush solve` of random-029 with `ooa-pick` on rapier2d and `extra`.
 #[cfg(feature = "cli")]
 fn solve_unpushable(extra: &[&str]) -> std::process::Output {
     let mut args = vec![
         "solve",
-        "scenes/random/random-003.json",
+        "scenes/random/random-029.json",
         "--planner",
         "ooa-pick",
         "--backend",
@@ -379,7 +383,9 @@ fn inspect_says_which_blockers_each_tool_can_pick_and_the_room_beside_them() {
 #[test]
 fn told_of_actuation_noise_a_pick_keeps_its_lane_off_the_wall_as_sweeps_do() {
     use phpush::analysis::{Analysis, TopologyParams};
-    let s = unpushable(Tool::Suction);
+    // random-003: the target against the S wall behind a cylinder whose
+    // surface is 1.5 cm off it.
+    let s = bundled("scenes/random/random-003.json", Tool::Suction);
     let c = s.config();
     let an = Analysis::new(&s, &c, &TopologyParams::default());
     let clearance = |noise: &phpush::uncertainty::Uncertainty| {

@@ -247,9 +247,9 @@ fn lockstep_searches_plan_what_each_search_plans_alone_in_one_batch_per_layer() 
     }
 }
 
-/// Random scenes of the suite, enough to show what the clearance does.
+/// The suite's random scenes, enough to show what the clearance does.
 fn some_random_scenes() -> Vec<Scene> {
-    (1..=40)
+    (1..=100)
         .map(|i| load_scene(format!("scenes/random/random-{i:03}.json").as_ref()).unwrap())
         .collect()
 }

@@ -188,7 +188,7 @@ fn without_room_for_the_full_margin_phis_plus_keeps_what_margin_it_can() {
     // the wall, which touches it in fewer trials.
     for file in [
         "scenes/random/random-049.json",
-        "scenes/random/random-086.json",
+        "scenes/random/random-081.json",
     ] {
         let s = scene(file);
         let (blind, b) = under_noise("phis+", &s, file, false);

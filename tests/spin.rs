@@ -1,7 +1,8 @@
-//! Discs that may spin (`PhysicsParams::disc_spin`): a disc hit off-centre
-//! by the arm's rounded tip slides off it on every 2D model, spinning or
-//! not, and the kernel still flags the jams and moves the obstacles that
-//! spinning rapier2d does on the suite's candidate pushes.
+//! Discs that may spin (`PhysicsParams::disc_spin`, rapier2d's default): a
+//! disc hit off-centre by the arm's rounded tip slides off it on every 2D
+//! model, spinning or not, and the kernel, whose discs carry no heading,
+//! still flags the jams and moves the obstacles that spinning rapier2d does
+//! on the suite's candidate pushes.
 use crate::common;
 
 use common::scene;
@@ -10,9 +11,9 @@ use phpush::scene::Scene;
 use phpush::sim::PhysicsDraw;
 use phpush::sim::{Job, Outcome, PhysicsParams, QuasiStaticSim, RapierSim, Simulator};
 
-fn spinning() -> RapierSim {
+fn fixed_headings() -> RapierSim {
     RapierSim::new(PhysicsParams {
-        disc_spin: true,
+        disc_spin: false,
         ..PhysicsParams::default()
     })
 }
@@ -40,7 +41,7 @@ fn hit(sim: &dyn Simulator, offset: f64) -> (Scene, Outcome) {
 fn a_disc_hit_off_centre_slides_off_the_tip_and_one_hit_square_is_carried() {
     let sims: [(&str, Box<dyn Simulator>); 3] = [
         ("rapier2d", Box::new(RapierSim::default())),
-        ("rapier2d, spinning", Box::new(spinning())),
+        ("rapier2d, fixed headings", Box::new(fixed_headings())),
         ("kernel model", Box::new(QuasiStaticSim::default())),
     ];
     for (name, sim) in &sims {
@@ -67,15 +68,15 @@ fn a_disc_hit_off_centre_slides_off_the_tip_and_one_hit_square_is_carried() {
 fn the_kernel_agrees_with_spinning_discs_on_the_suite() {
     let jobs = common::suite_jobs();
     let kernel = common::suite_exact();
-    let spun = spinning().run(&jobs).unwrap();
+    let spun = common::suite_rapier();
     let same_jam = kernel
         .iter()
-        .zip(&spun)
+        .zip(spun)
         .filter(|(a, b)| a.jammed == b.jammed)
         .count();
     let same_out = jobs
         .iter()
-        .zip(kernel.iter().zip(&spun))
+        .zip(kernel.iter().zip(spun))
         .filter(|(job, (a, b))| {
             let region = phpush::region::path_region(job.scene, job.start);
             let out = |o: &Outcome| -> Vec<bool> {
@@ -102,6 +103,6 @@ fn the_kernel_agrees_with_spinning_discs_on_the_suite() {
     );
     // Spinning changes what rapier2d does on some pushes, or the option
     // would be doing nothing.
-    let fixed = common::suite_rapier();
-    assert!(fixed.iter().zip(&spun).any(|(a, b)| a.end != b.end));
+    let fixed = fixed_headings().run(&jobs).unwrap();
+    assert!(fixed.iter().zip(spun).any(|(a, b)| a.end != b.end));
 }

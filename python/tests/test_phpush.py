@@ -253,8 +253,8 @@ def test_model_noise_reaches_the_trials_and_the_particles():
 
 
 def test_picks_are_keywords_and_their_removals_are_in_the_actions():
-    # random-003: no pusher here clears it; suction picks the blocker.
-    scene = phpush.load_scene(str(ROOT / "scenes" / "random" / "random-003.json"))
+    # random-029: phis+ does not clear it by pushing; suction picks the blockers.
+    scene = phpush.load_scene(str(ROOT / "scenes" / "random" / "random-029.json"))
     report = phpush.solve(
         scene, planner="phis+", backend="cpu", primitives="push,pick", tool="suction"
     )

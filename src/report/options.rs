@@ -95,11 +95,15 @@ pub struct RunOptions {
     /// the CPU, 64 on the GPU).
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().batch))]
     pub batch: usize,
-    /// Let rapier2d's discs spin, slowed by the floor's friction torque
-    /// (planning on the CPU backend and the 2D verdict). Off by default, a
-    /// choice made against an earlier 3D reference; `cargo bench --bench
-    /// model_gap` measures both against today's.
-    #[cfg_attr(feature = "cli", arg(long))]
+    /// Whether rapier2d's discs may spin, slowed by the floor's friction
+    /// torque (planning on the CPU backend and the 2D verdict): on by
+    /// default, `--disc-spin false` keeps their headings fixed. `cargo bench
+    /// --bench model_gap` measures both against the 3D evaluator.
+    #[cfg_attr(
+        feature = "cli",
+        arg(long, value_name = "BOOL", num_args = 0..=1, default_value_t = RunOptions::default().disc_spin,
+            default_missing_value = "true", action = clap::ArgAction::Set)
+    )]
     pub disc_spin: bool,
     /// Check each plan in 3D before it is returned: 3d executes it on 16
     /// worlds drawn as a robust planner's particles are (the nominal world

@@ -79,10 +79,10 @@ pub struct PhysicsParams {
     /// relaxes) from a jam (which does not).
     pub jam_iterations: u32,
     /// Whether rapier2d's discs may spin about their axes, slowed by the
-    /// floor's friction torque (`spin_friction`·μ_f·m·g·r). Off by default,
-    /// a choice made against an earlier reference whose friction locked its
-    /// cylinders' spin; `cargo bench --bench model_gap` measures both
-    /// against today's (BENCHMARKS.md, "The 2D models against the 3D
+    /// floor's friction torque (`spin_friction`·μ_f·m·g·r). On by default:
+    /// the 3D evaluator's cylinders turn as they roll on each other, and
+    /// `cargo bench --bench model_gap` measures spinning discs nearer to it
+    /// than fixed headings (BENCHMARKS.md, "The 2D models against the 3D
     /// evaluator"). The kernel's discs carry no orientation either way;
     /// both backends let a disc slide along the arm's tip by their
     /// tangential contact friction.
@@ -107,7 +107,7 @@ impl Default for PhysicsParams {
             iterations: 2,
             jam_depth: 0.002,
             jam_iterations: 32,
-            disc_spin: false,
+            disc_spin: true,
             spin_friction: 2.0 / 3.0,
         }
     }

@@ -21,12 +21,12 @@ const REST_SPEED: f32 = 1e-4;
 /// kinematic capsule arm, one world per job, jobs spread with rayon. A push
 /// whose contact depth passes `jam_depth` has jammed and stops there.
 ///
-/// Discs do not spin unless [`PhysicsParams::disc_spin`] says so. A
-/// cylinder pushed alone at mid-height cannot roll along the arm: the
+/// Discs spin, slowed by the floor's friction torque, unless
+/// [`PhysicsParams::disc_spin`] is off. A cylinder pushed alone at mid-height cannot roll along the arm: the
 /// contact's friction torque, at most μ_c·N·r, stays below the floor's,
 /// (2/3)·μ_f·m·g·r, with N about μ_f·m·g; so it sticks to the tip inside the
-/// friction cone and slides off it outside, which a disc that cannot spin
-/// does too. In a group, cylinders also roll on each other; how close each
+/// friction cone and slides off it outside, spinning or not. In a group,
+/// cylinders roll on each other, as the 3D evaluator's do; how close each
 /// choice ends to the 3D evaluator is measured by `cargo bench --bench
 /// model_gap` (BENCHMARKS.md, "The 2D models against the 3D evaluator").
 #[derive(Clone, Debug, Default)]
