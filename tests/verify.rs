@@ -1,6 +1,7 @@
-//! `--verify 3d`: a plan is checked in the 3D evaluator before it is
-//! returned, and where it fails the search goes on to its next goal or the
-//! planner plans again with a wider clearance.
+//! `--verify`: a plan is checked in the 3D evaluator before it is returned
+//! (by default `phis+`'s and `phia+`'s, with `3d` every planner's), and
+//! where it fails the search goes on to its next goal or the planner plans
+//! again with a wider clearance.
 // The tests that drive the binary need the `cli` feature; without it their
 // helper is unused.
 #![cfg_attr(not(feature = "cli"), allow(unused))]
@@ -9,7 +10,7 @@ use crate::common;
 use std::sync::Mutex;
 
 use phpush::planner::verify::{VerifyParams, verified};
-use phpush::planner::{Plan, PlanSettings, Planner, planner_by_name};
+use phpush::planner::{Plan, PlanSettings, Planner, planner_by_name, planner_spec};
 use phpush::scene::{Scene, load_scene};
 use phpush::sim::{Rapier3dSim, RapierSim, Simulator};
 
@@ -110,6 +111,44 @@ fn a_plan_that_fails_in_3d_is_planned_again_wider_and_the_better_kept() {
     let plan = check(&stuck, &s, first);
     assert_eq!(stuck.asked.lock().unwrap().len(), 1, "the first plan only");
     assert_eq!(plan.status, phpush::planner::Status::Budget);
+}
+
+#[cfg(feature = "cli")]
+#[test]
+fn by_default_phis_plus_and_phia_plus_are_checked_and_the_rest_are_not() {
+    let solve = |planner: &str, extra: &[&str]| -> serde_json::Value {
+        let mut args = vec!["solve", "scenes/fig1/fig1.json", "--planner", planner];
+        args.extend_from_slice(&["--backend", "cpu", "--json"]);
+        args.extend_from_slice(extra);
+        // Exit 1 is a plan that failed, still written out.
+        let o = common::phpush(&args);
+        assert!(
+            o.status.code().unwrap_or(2) < 2,
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        serde_json::from_slice(&o.stdout).unwrap()
+    };
+    for (planner, checked) in [
+        ("phis+", true),
+        ("phia+", true),
+        ("phis", false),
+        ("rphis", false),
+    ] {
+        let d = solve(planner, &[]);
+        assert_eq!(d["run"]["settings"]["verify"], "auto", "{planner}");
+        assert_eq!(d.get("plan_probability_3d").is_some(), checked, "{planner}");
+        assert_eq!(
+            planner_spec(planner).unwrap().checked,
+            checked,
+            "{planner}: the table"
+        );
+    }
+    let off = solve("phis+", &["--verify", "none"]);
+    assert!(off.get("plan_probability_3d").is_none());
+    assert!(off["run"]["settings"].get("verify").is_none());
+    let bad = common::phpush(&["solve", "scenes/fig1/fig1.json", "--verify", "4d"]);
+    assert_eq!(bad.status.code(), Some(2));
 }
 
 #[cfg(feature = "cli")]

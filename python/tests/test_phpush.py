@@ -264,3 +264,14 @@ def test_picks_are_keywords_and_their_removals_are_in_the_actions():
     assert report.to_dict()["run"]["settings"]["tool"] == "suction"
     with pytest.raises(ValueError, match="--primitives"):
         phpush.solve(scene, planner="phis+", backend="cpu", primitives="pick")
+
+
+def test_phis_plus_is_checked_in_3d_by_default_and_verify_is_a_keyword():
+    scene = phpush.load_scene(str(FIG1))
+    checked = phpush.solve(scene, planner="phis+", backend="cpu").to_dict()
+    assert checked["plan_probability_3d"] == 1.0
+    assert checked["run"]["settings"]["verify"] == "auto"
+    plain = phpush.solve(scene, planner="phis+", backend="cpu", verify="none").to_dict()
+    assert "plan_probability_3d" not in plain
+    with pytest.raises(ValueError, match="--verify"):
+        phpush.solve(scene, planner="phis+", backend="cpu", verify="4d")

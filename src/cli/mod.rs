@@ -74,7 +74,7 @@ pub fn run(cli: Cli) -> phpush::Result<ExitCode> {
 pub(crate) const CALIBRATION_BINS: usize = 5;
 
 /// Prints how well `plan_probability_3d` predicted the trials, after the
-/// table, where lines have both (`--verify 3d` with noise).
+/// table, where lines have both (a plan checked in 3D, with noise).
 pub(crate) fn print_calibration(lines: &[phpush::report::SolveReport]) -> phpush::Result<()> {
     match phpush::bench::calibration(lines, CALIBRATION_BINS) {
         Some(c) => out::print(&format!("\n{}", phpush::bench::calibration_markdown(&c))),

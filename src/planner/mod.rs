@@ -75,12 +75,14 @@ pub const PLANNERS: &[PlannerSpec] = &[
         "phia+",
         true,
         Build::Planner(|| Box::new(Greedy::new(GreedyRule::MinRadius, PrimitiveSet::Plus))),
-    ),
+    )
+    .checked(),
     spec(
         "phis+",
         true,
         Build::Search(|s, p, _| Box::new(PhisSearch::new(s, p, PrimitiveSet::Plus))),
-    ),
+    )
+    .checked(),
     spec("rphia", false, Build::Planner(|| Box::new(Rphia))),
     spec(
         "rphis",

@@ -27,16 +27,30 @@ pub struct PlannerSpec {
     pub name: &'static str,
     /// Whether `bench` runs it unless told otherwise.
     pub default: bool,
+    /// Whether `--verify auto` (the default) checks its plans in 3D before
+    /// they are returned ([`super::verify::Verify::Auto`]).
+    pub checked: bool,
     /// How it is built.
     pub build: Build,
 }
 
-/// A row of [`PLANNERS`].
+/// A row of [`PLANNERS`], not checked in 3D by default.
 pub(crate) const fn spec(name: &'static str, default: bool, build: Build) -> PlannerSpec {
     PlannerSpec {
         name,
         default,
+        checked: false,
         build,
+    }
+}
+
+impl PlannerSpec {
+    /// This row, its plans checked in 3D by default.
+    pub(crate) const fn checked(self) -> Self {
+        PlannerSpec {
+            checked: true,
+            ..self
+        }
     }
 }
 

@@ -22,12 +22,39 @@ use crate::uncertainty::{Stream, Uncertainty};
 #[serde(try_from = "String")]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Verify {
-    /// Returned as planned (the default).
+    /// The planners the table marks ([`super::PlannerSpec::checked`]:
+    /// `phis+` and `phia+`, whose check is one nominal 3D execution) are
+    /// checked, the rest returned as planned: the paper's planners and the
+    /// baselines stay as published, and a robust planner's check on its
+    /// particles costs seconds a plan (BENCHMARKS.md, "Checked in 3D before
+    /// it is returned", measures both).
     #[default]
+    Auto,
+    /// Every plan returned as planned.
     None,
-    /// Checked in the 3D evaluator ([`verified`]).
+    /// Every plan checked in the 3D evaluator ([`verified`]).
     #[cfg_attr(feature = "cli", value(name = "3d"))]
     ThreeD,
+}
+
+impl Verify {
+    /// Whether the plans of the planner called `planner` are checked.
+    pub fn checks(self, planner: &str) -> bool {
+        match self {
+            Verify::Auto => super::planner_spec(planner).is_ok_and(|s| s.checked),
+            Verify::None => false,
+            Verify::ThreeD => true,
+        }
+    }
+
+    /// Its name on the command line and in results.
+    pub fn name(self) -> &'static str {
+        match self {
+            Verify::Auto => "auto",
+            Verify::None => "none",
+            Verify::ThreeD => "3d",
+        }
+    }
 }
 
 impl TryFrom<String> for Verify {
@@ -35,9 +62,10 @@ impl TryFrom<String> for Verify {
 
     fn try_from(s: String) -> std::result::Result<Self, String> {
         match s.as_str() {
+            "auto" => Ok(Verify::Auto),
             "none" => Ok(Verify::None),
             "3d" => Ok(Verify::ThreeD),
-            _ => Err(format!("--verify must be none or 3d, got {s:?}")),
+            _ => Err(format!("--verify must be auto, none or 3d, got {s:?}")),
         }
     }
 }

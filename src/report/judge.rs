@@ -2,7 +2,7 @@ use crate::error::Result;
 use crate::execute::{
     ExecuteParams, Execution, Loop, Replanner, TrialSettings, execute, run_trials,
 };
-use crate::planner::verify::{VerifyParams, verified};
+use crate::planner::verify::{Verify, VerifyParams, verified};
 use crate::planner::{Plan, PlanSettings, Planner};
 use crate::scene::Scene;
 use crate::sim::{BackendInfo, BackendKind, EvaluatorChoice, PhysicsParams, Simulator};
@@ -27,8 +27,11 @@ pub struct RunSettings {
     pub evaluator: EvaluatorChoice,
     /// The evaluators' physics.
     pub physics: PhysicsParams,
-    /// Check every plan in 3D before it is returned (`--verify 3d`).
-    pub verify: Option<VerifyParams>,
+    /// Which planners' plans are checked in 3D before they are returned
+    /// (`--verify`).
+    pub verify: Verify,
+    /// How they are checked.
+    pub verify_params: VerifyParams,
     /// The tool every scene's arm picks with (`--tool`), recorded in the
     /// run; `None` keeps each scene's. [`crate::report::RunOptions::apply_to`]
     /// sets it on the scenes.
@@ -54,7 +57,8 @@ impl RunSettings {
             closed_loop,
             evaluator,
             physics: PhysicsParams::default(),
-            verify: None,
+            verify: Verify::default(),
+            verify_params: VerifyParams::default(),
             tool: None,
         }
     }
@@ -96,7 +100,7 @@ impl RunSettings {
             eval_dt_s: Some(self.physics.eval_dt),
             belief_model_noise: (s.uncertainty.model != self.trials.noise.model)
                 .then_some(s.uncertainty.model),
-            verify: self.verify.map(|_| "3d".to_string()),
+            verify: (self.verify != Verify::None).then(|| self.verify.name().to_string()),
             primitives: s.picks.then(|| "push,pick".to_string()),
             tool: self.tool,
         }
@@ -234,12 +238,12 @@ pub fn solve(
     judge(scene, scene_file, planner, &plan, ctx)
 }
 
-/// `plan` as the run returns it: checked in 3D first under `--verify 3d`
-/// ([`verified`]), as planned otherwise.
+/// `plan` as the run returns it: checked in 3D first where `--verify` says
+/// so for this planner ([`verified`]), as planned otherwise.
 pub fn checked(scene: &Scene, planner: &dyn Planner, plan: Plan, ctx: &Context) -> Result<Plan> {
-    let Some(params) = &ctx.run.verify else {
+    if !ctx.run.verify.checks(planner.name()) {
         return Ok(plan);
-    };
+    }
     let evaluator = EvaluatorChoice::ThreeD.evaluator(ctx.run.physics);
     verified(
         planner,
@@ -248,6 +252,6 @@ pub fn checked(scene: &Scene, planner: &dyn Planner, plan: Plan, ctx: &Context) 
         &ctx.run.plan,
         plan,
         evaluator.as_ref(),
-        params,
+        &ctx.run.verify_params,
     )
 }

@@ -5,7 +5,7 @@ use serde::Deserialize;
 use crate::backend::BackendChoice;
 use crate::error::{Error, Result, readable};
 use crate::execute::TrialSettings;
-use crate::planner::verify::{Verify, VerifyParams};
+use crate::planner::verify::Verify;
 use crate::planner::{Budget, PhimParams, PlanSettings, RobustParams};
 use crate::rules::Rules;
 use crate::scene::{Scene, Tool};
@@ -105,12 +105,14 @@ pub struct RunOptions {
             default_missing_value = "true", action = clap::ArgAction::Set)
     )]
     pub disc_spin: bool,
-    /// Check each plan in 3D before it is returned: 3d executes it on 16
-    /// worlds drawn as a robust planner's particles are (the nominal world
-    /// for the others) and, where fewer succeed than --confidence asks (or
-    /// the nominal fails), plans again with twice the clearance, up to three
-    /// plans, returning the best by that share (`plan_probability_3d`).
-    #[cfg_attr(feature = "cli", arg(long, value_enum, default_value = "none"))]
+    /// Check plans in 3D before they are returned: a checked plan is
+    /// executed on 16 worlds drawn as a robust planner's particles are (the
+    /// nominal world for the others) and, where fewer succeed than
+    /// --confidence asks (or the nominal fails), the planner goes on to its
+    /// next goal or plans again with twice the clearance, up to three plans,
+    /// returning the best by that share (`plan_probability_3d`). auto checks
+    /// phis+ and phia+, 3d every planner, none no planner.
+    #[cfg_attr(feature = "cli", arg(long, value_enum, default_value = "auto"))]
     pub verify: Verify,
     /// The 3D evaluator's time step (s), to check that a verdict has
     /// converged in the step (docs/physics.md, "The step").
@@ -255,7 +257,7 @@ impl RunOptions {
             self.evaluator,
         );
         run.physics = self.physics()?;
-        run.verify = (self.verify == Verify::ThreeD).then(VerifyParams::default);
+        run.verify = self.verify;
         run.tool = self.tool;
         run.plan.uncertainty = self.belief_noise(run.plan.uncertainty)?;
         Ok(run)
@@ -336,7 +338,7 @@ impl Default for RunOptions {
             batch: plan.phim.batch,
             disc_spin: PhysicsParams::default().disc_spin,
             eval_dt: PhysicsParams::default().eval_dt,
-            verify: Verify::None,
+            verify: Verify::default(),
             primitives: vec![PrimitiveKind::Push],
             tool: None,
         }

@@ -36,9 +36,9 @@ pub struct SolveReport {
     pub rejected_pushes: BTreeMap<String, usize>,
     /// Robust planners: the share of their particles the plan brings to the goal.
     pub plan_probability: Option<f64>,
-    /// With `--verify 3d`: the share of 3D worlds (the planner's particles'
-    /// noise, or the nominal world) the plan succeeded on before it was
-    /// returned; absent otherwise.
+    /// A plan checked in 3D (`--verify`): the share of 3D worlds (the
+    /// planner's particles' noise, or the nominal world) it succeeded on
+    /// before it was returned; absent for a plan not checked.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub plan_probability_3d: Option<f64>,
     /// The simulator the planner planned on.
@@ -212,8 +212,9 @@ pub struct RunFields {
     /// the trials' (`--belief-model-noise`); absent otherwise.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub belief_model_noise: Option<f64>,
-    /// `"3d"` when plans were checked in 3D before they were returned;
-    /// absent otherwise.
+    /// `"3d"` when every plan was checked in 3D before it was returned,
+    /// `"auto"` when the plans of the planners the table marks were (the
+    /// default); absent when none was, and in lines from before the check.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verify: Option<String>,
     /// `"push,pick"` when the improved planners could pick as well as
