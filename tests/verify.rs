@@ -95,12 +95,12 @@ fn a_plan_that_fails_in_3d_is_planned_again_wider_and_the_better_kept() {
         "a later plan's node budget"
     );
     assert!(plan.planning_time >= first_time, "the time of both plans");
-    // A planner that never gets there makes three plans and returns the
-    // first (the best on a tie), at share 0.
+    // A planner that never gets there makes every plan it may and returns
+    // the first (the best on a tie), at share 0.
     let hopeless = new_picky(10.0);
     let first = hopeless.plan(&s, &sim, &settings).unwrap();
     let plan = check(&hopeless, &s, first);
-    assert_eq!(hopeless.asked.lock().unwrap().len(), 3);
+    assert_eq!(hopeless.asked.lock().unwrap().len(), p.attempts);
     assert_eq!(plan.probability_3d, Some(0.0));
     assert!(plan.actions.is_empty());
     // A plan its planner did not solve is returned as it is: no plan is
@@ -147,8 +147,21 @@ fn by_default_phis_plus_and_phia_plus_are_checked_and_the_rest_are_not() {
     let off = solve("phis+", &["--verify", "none"]);
     assert!(off.get("plan_probability_3d").is_none());
     assert!(off["run"]["settings"].get("verify").is_none());
-    let bad = common::phpush(&["solve", "scenes/fig1/fig1.json", "--verify", "4d"]);
-    assert_eq!(bad.status.code(), Some(2));
+    let default = solve("phis+", &[]);
+    assert!(default["run"]["settings"].get("verify_attempts").is_none());
+    let more = solve("phis+", &["--verify-attempts", "3"]);
+    assert_eq!(more["run"]["settings"]["verify_attempts"], 3);
+    assert_ne!(more["run"]["fingerprint"], default["run"]["fingerprint"]);
+    for bad in [&["--verify", "4d"][..], &["--verify-attempts", "0"]] {
+        let mut args = vec!["solve", "scenes/fig1/fig1.json"];
+        args.extend_from_slice(bad);
+        let o = common::phpush(&args);
+        assert_eq!(o.status.code(), Some(2), "{bad:?}");
+        assert!(
+            String::from_utf8_lossy(&o.stderr).contains("--verify"),
+            "{bad:?}"
+        );
+    }
 }
 
 #[cfg(feature = "cli")]

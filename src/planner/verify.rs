@@ -94,7 +94,7 @@ impl Default for VerifyParams {
     fn default() -> Self {
         VerifyParams {
             particles: 16,
-            attempts: 3,
+            attempts: 6,
             widen: 2.0,
             effort: 4.0,
             least_nodes: 20,

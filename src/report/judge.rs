@@ -101,6 +101,9 @@ impl RunSettings {
             belief_model_noise: (s.uncertainty.model != self.trials.noise.model)
                 .then_some(s.uncertainty.model),
             verify: (self.verify != Verify::None).then(|| self.verify.name().to_string()),
+            verify_attempts: (self.verify != Verify::None
+                && self.verify_params.attempts != VerifyParams::default().attempts)
+                .then_some(self.verify_params.attempts),
             primitives: s.picks.then(|| "push,pick".to_string()),
             tool: self.tool,
         }

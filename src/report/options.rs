@@ -5,7 +5,7 @@ use serde::Deserialize;
 use crate::backend::BackendChoice;
 use crate::error::{Error, Result, readable};
 use crate::execute::TrialSettings;
-use crate::planner::verify::Verify;
+use crate::planner::verify::{Verify, VerifyParams};
 use crate::planner::{Budget, PhimParams, PlanSettings, RobustParams};
 use crate::rules::Rules;
 use crate::scene::{Scene, Tool};
@@ -109,11 +109,16 @@ pub struct RunOptions {
     /// executed on 16 worlds drawn as a robust planner's particles are (the
     /// nominal world for the others) and, where fewer succeed than
     /// --confidence asks (or the nominal fails), the planner goes on to its
-    /// next goal or plans again with twice the clearance, up to three plans,
-    /// returning the best by that share (`plan_probability_3d`). auto checks
-    /// phis+ and phia+, 3d every planner, none no planner.
+    /// next goal or plans again with twice the clearance, up to
+    /// --verify-attempts plans, returning the best by that share
+    /// (`plan_probability_3d`). auto checks phis+ and phia+, 3d every
+    /// planner, none no planner.
     #[cfg_attr(feature = "cli", arg(long, value_enum, default_value = "auto"))]
     pub verify: Verify,
+    /// Most plans a checked planner makes, the first included, before it
+    /// returns the best by its 3D share.
+    #[cfg_attr(feature = "cli", arg(long, value_name = "N", default_value_t = RunOptions::default().verify_attempts))]
+    pub verify_attempts: usize,
     /// The 3D evaluator's time step (s), to check that a verdict has
     /// converged in the step (docs/physics.md, "The step").
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().eval_dt))]
@@ -191,6 +196,12 @@ impl RunOptions {
         }
         ok("max-target-shift", self.max_target_shift)?;
         self.belief_noise(self.trial_settings()?.noise)?;
+        if self.verify_attempts == 0 || self.verify_attempts > MAX_VERIFY_ATTEMPTS {
+            return Err(Error::Input(format!(
+                "--verify-attempts must be between 1 and {MAX_VERIFY_ATTEMPTS}, got {}",
+                self.verify_attempts
+            )));
+        }
         if self.particles == 0 || self.particles > MAX_PARTICLES {
             return Err(Error::Input(format!(
                 "--particles must be between 1 and {MAX_PARTICLES}, got {}",
@@ -258,6 +269,7 @@ impl RunOptions {
         );
         run.physics = self.physics()?;
         run.verify = self.verify;
+        run.verify_params.attempts = self.verify_attempts;
         run.tool = self.tool;
         run.plan.uncertainty = self.belief_noise(run.plan.uncertainty)?;
         Ok(run)
@@ -339,6 +351,7 @@ impl Default for RunOptions {
             disc_spin: PhysicsParams::default().disc_spin,
             eval_dt: PhysicsParams::default().eval_dt,
             verify: Verify::default(),
+            verify_attempts: VerifyParams::default().attempts,
             primitives: vec![PrimitiveKind::Push],
             tool: None,
         }
@@ -365,6 +378,8 @@ const MAX_CLEARANCE: f64 = 1.0;
 const MAX_TIME_LIMIT: f64 = 3.15e7;
 /// Most trials a plan may take: each is a full execution in 3D.
 const MAX_TRIALS: usize = 100_000;
+/// Most plans `--verify-attempts` lets a checked planner make.
+const MAX_VERIFY_ATTEMPTS: usize = 100;
 /// Most PHIM leaves per iteration: each costs a batch of candidates.
 const MAX_BATCH: usize = 4096;
 /// Shortest `--eval-dt` (s): a 20 s push is then 100,000 steps.

@@ -217,6 +217,9 @@ pub struct RunFields {
     /// default); absent when none was, and in lines from before the check.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub verify: Option<String>,
+    /// `--verify-attempts` where it is not the default; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub verify_attempts: Option<usize>,
     /// `"push,pick"` when the improved planners could pick as well as
     /// push; absent when they only push.
     #[serde(default, skip_serializing_if = "Option::is_none")]
