@@ -76,13 +76,13 @@ pub const PLANNERS: &[PlannerSpec] = &[
         true,
         Build::Planner(|| Box::new(Greedy::new(GreedyRule::MinRadius, PrimitiveSet::Plus))),
     )
-    .checked(),
+    .check_in_3d(),
     spec(
         "phis+",
         true,
         Build::Search(|s, p, _| Box::new(PhisSearch::new(s, p, PrimitiveSet::Plus))),
     )
-    .checked(),
+    .check_in_3d(),
     spec("rphia", false, Build::Planner(|| Box::new(Rphia))),
     spec(
         "rphis",

@@ -46,7 +46,7 @@ pub(crate) const fn spec(name: &'static str, default: bool, build: Build) -> Pla
 
 impl PlannerSpec {
     /// This row, its plans checked in 3D by default.
-    pub(crate) const fn checked(self) -> Self {
+    pub(crate) const fn check_in_3d(self) -> Self {
         PlannerSpec {
             checked: true,
             ..self
