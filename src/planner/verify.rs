@@ -1,9 +1,10 @@
-//! The 3D check of a plan before it is returned (`--verify 3d`): the plan
-//! is executed in the 3D evaluator on worlds drawn as the planner's
-//! particles are (poses, actuation and physics; the nominal world alone for
-//! a planner without particles), and where too few of them succeed the
-//! planner goes on to its next goal (a search, [`Planner::plan_past`]) or,
-//! where it has none, plans again with a wider clearance, up to
+//! The 3D check of a plan before it is returned (`--verify`: by default
+//! `phis+`'s and `phia+`'s, with `3d` every planner's): the plan is
+//! executed in the 3D evaluator on worlds drawn as the planner's particles
+//! are (poses, actuation and physics; the nominal world alone for a planner
+//! without particles), and where too few of them succeed the planner goes
+//! on to its next goal (a search, [`Planner::plan_past`]) or, where it has
+//! none, plans again with a wider clearance, up to
 //! [`VerifyParams::attempts`] plans in all. The plan returned is the one
 //! that succeeds on the largest share, the earlier on a tie; that share is
 //! its `plan_probability_3d`.
@@ -38,6 +39,9 @@ pub enum Verify {
 }
 
 impl Verify {
+    /// Every choice, in the order `--verify` lists them.
+    const ALL: [Verify; 3] = [Verify::Auto, Verify::None, Verify::ThreeD];
+
     /// Whether the plans of the planner called `planner` are checked.
     pub fn checks(self, planner: &str) -> bool {
         match self {
@@ -61,12 +65,10 @@ impl TryFrom<String> for Verify {
     type Error = String;
 
     fn try_from(s: String) -> std::result::Result<Self, String> {
-        match s.as_str() {
-            "auto" => Ok(Verify::Auto),
-            "none" => Ok(Verify::None),
-            "3d" => Ok(Verify::ThreeD),
-            _ => Err(format!("--verify must be auto, none or 3d, got {s:?}")),
-        }
+        Verify::ALL
+            .into_iter()
+            .find(|v| v.name() == s)
+            .ok_or_else(|| format!("--verify must be auto, none or 3d, got {s:?}"))
     }
 }
 
