@@ -15,6 +15,7 @@ mod library;
 mod model_noise;
 mod noise;
 mod options;
+mod page;
 mod phim;
 mod physics;
 mod physics3d;

@@ -3,6 +3,7 @@
 //! with the GIL released; errors become `ValueError` (bad input) or
 //! `OSError` (a file), with the library's own messages.
 
+use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
 use glam::DVec2;
@@ -283,6 +284,8 @@ impl Action {
 #[pyclass(frozen, module = "phpush")]
 struct Report {
     inner: SolveReport,
+    /// The scene it was planned on, for its page.
+    scene: Option<core::scene::Scene>,
 }
 
 #[pymethods]
@@ -350,6 +353,26 @@ impl Report {
     fn to_json(&self) -> String {
         self.inner.to_json()
     }
+    /// This result as a self-contained HTML page (the page `bench --report`
+    /// writes, for one result): its verdicts and its plan, animated step
+    /// by step. Written to `path` too when given; returns the page.
+    #[pyo3(signature = (path = None))]
+    fn to_html(&self, path: Option<PathBuf>) -> PyResult<String> {
+        let one = std::slice::from_ref(&self.inner);
+        let scenes = match &self.scene {
+            Some(s) => HashMap::from([(self.inner.scene.clone(), (s.clone(), None))]),
+            None => core::bench::scenes_of(one),
+        };
+        let name = scenes
+            .get(&self.inner.scene)
+            .map_or(self.inner.scene.as_str(), |(s, _)| s.name.as_str());
+        let title = format!("phpush: {name} by {}", self.inner.planner);
+        let html = core::bench::report_page(&title, one, &[], &[], &scenes);
+        if let Some(p) = path {
+            core::output::write_file(&p, html.as_bytes()).map_err(py_err)?;
+        }
+        Ok(html)
+    }
     fn __repr__(&self) -> String {
         format!(
             "Report({} on {}: {}, {} pushes)",
@@ -399,10 +422,12 @@ fn solve(
         };
         let mut s = scene.inner.clone();
         opts.apply_to(&mut s);
-        core::report::solve(&s, &scene.source, planner.as_ref(), &ctx)
+        core::report::solve(&s, &scene.source, planner.as_ref(), &ctx).map(|r| (r, s))
     });
+    let (inner, s) = inner.map_err(py_err)?;
     Ok(Report {
-        inner: inner.map_err(py_err)?,
+        inner,
+        scene: Some(s),
     })
 }
 
@@ -456,14 +481,22 @@ fn run_bench<'py>(
         }
         let backend = select(opts.backend, opts.physics()?)?;
         core::bench::run(&entries, &backend, &out, &settings, &core::bench::Quiet)
+            .map(|done| (done, entries))
     });
-    let done = done.map_err(py_err)?;
+    let (done, entries) = done.map_err(py_err)?;
+    let scenes: HashMap<String, core::scene::Scene> = entries
+        .into_iter()
+        .map(|e| (e.path.display().to_string(), e.scene))
+        .collect();
     let table = summarise(&done.lines, &settings.planners);
     let d = PyDict::new(py);
     let reports: Vec<Report> = done
         .lines
         .into_iter()
-        .map(|inner| Report { inner })
+        .map(|inner| Report {
+            scene: scenes.get(&inner.scene).cloned(),
+            inner,
+        })
         .collect();
     d.set_item(
         "reports",

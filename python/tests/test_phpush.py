@@ -275,3 +275,29 @@ def test_phis_plus_is_checked_in_3d_by_default_and_verify_is_a_keyword():
     assert "plan_probability_3d" not in plain
     with pytest.raises(ValueError, match="--verify"):
         phpush.solve(scene, planner="phis+", backend="cpu", verify="4d")
+
+
+def _page_data(html):
+    start = html.index('id="phpush-data">') + len('id="phpush-data">')
+    return json.loads(html[start : html.index("</script>", start)])
+
+
+def test_a_report_is_a_page_with_its_card_and_plan(tmp_path):
+    scene = phpush.load_scene(str(FIG1))
+    report = phpush.solve(scene, planner="phia+")
+    path = tmp_path / "one.html"
+    html = report.to_html(str(path))
+    assert path.read_text() == html
+    data = _page_data(html)
+    (pair,) = data["pairs"]
+    assert pair["planner"] == "phia+" and pair["success"] == report.success
+    assert len(pair["actions"]) == len(report.actions)
+    assert data["scenes"][pair["scene"]]["name"] == scene.name
+    # The states drawn are the report's own.
+    for a, b in zip(pair["actions"], report.to_dict()["actions"]):
+        assert a["state"]["t"] == pytest.approx(b["state_after"]["target"], abs=1e-4)
+    # A bench's reports know their scenes too.
+    out = tmp_path / "r.jsonl"
+    done = phpush.bench([str(ROOT / "scenes" / "fig1")], out=str(out), planners=["ooa"])
+    (one,) = done["reports"]
+    assert _page_data(one.to_html())["pairs"][0]["scene"] == 0

@@ -1,14 +1,18 @@
 //! The report files of a bench run: the table as Markdown and the bar
 //! charts of the paper's Figs. 10–12, with a robustness chart when the run
-//! covers several noise levels.
+//! covers several noise levels, and the page that holds them all with the
+//! plans ([`report_page`](super::report_page)).
 
+use std::collections::HashMap;
 use std::path::Path;
 
 use crate::error::Result;
 use crate::output::write_file;
 use crate::render::{BarChart, LineChart, bar_chart, line_chart};
+use crate::report::SolveReport;
 
 use super::calibration::{Calibration, calibration_markdown};
+use super::page::{PageScene, report_page};
 use super::summary::{Row, table_markdown};
 
 /// A chart's file stem, title, y label, the axis' top where it has one,
@@ -22,12 +26,16 @@ type ChartSpec = (
 );
 
 /// Writes DIR/report.md and the four bar charts of the paper's Figs. 10–12,
-/// with the calibration of `plan_probability_3d` where there is one.
+/// with the calibration of `plan_probability_3d` where there is one, and
+/// DIR/report.html: all of it with a card per line of `lines` (`rows` is
+/// their table; `scenes` maps a line's `scene` to its scene).
 pub fn write_report(
     dir: &Path,
     rows: &[Row],
     planners: &[String],
     calibration: Option<&Calibration>,
+    lines: &[SolveReport],
+    scenes: &HashMap<String, PageScene>,
 ) -> Result<()> {
     crate::output::make_folder(dir)?;
     let mut folders: Vec<String> = rows.iter().map(|r| r.folder.clone()).collect();
@@ -64,6 +72,7 @@ pub fn write_report(
         ),
     ];
     let mut md = format!("# Benchmark report\n\n{}\n", table_markdown(rows));
+    let mut svgs: Vec<(String, String)> = Vec::new();
     for (file, title, y_label, y_max, value) in charts {
         let values = folders
             .iter()
@@ -87,17 +96,24 @@ pub fn write_report(
             y_max,
         };
         let path = dir.join(format!("{file}.svg"));
-        write_file(&path, bar_chart(&chart)?.as_bytes())?;
+        let svg = bar_chart(&chart)?;
+        write_file(&path, svg.as_bytes())?;
+        svgs.push((title.into(), svg));
         md += &format!("\n![{title}]({file}.svg)\n");
     }
     if let Some(chart) = robustness_chart(rows, planners) {
         let path = dir.join("robustness.svg");
-        write_file(&path, line_chart(&chart)?.as_bytes())?;
+        let svg = line_chart(&chart)?;
+        write_file(&path, svg.as_bytes())?;
+        svgs.push((chart.title.clone(), svg));
         md += "\n![Success against noise](robustness.svg)\n";
     }
     if let Some(c) = calibration {
         let path = dir.join("calibration.svg");
-        write_file(&path, line_chart(&calibration_chart(c))?.as_bytes())?;
+        let chart = calibration_chart(c);
+        let svg = line_chart(&chart)?;
+        write_file(&path, svg.as_bytes())?;
+        svgs.push((chart.title.clone(), svg));
         md += &format!(
             "\n![Predicted against observed success](calibration.svg)\n\n{}",
             calibration_markdown(c)
@@ -105,7 +121,13 @@ pub fn write_report(
     }
     let path = dir.join("report.md");
     write_file(&path, md.as_bytes())?;
-    crate::log::note("bench", format!("report: {}", path.display()));
+    let page = dir.join("report.html");
+    let html = report_page("phpush benchmark report", lines, rows, &svgs, scenes);
+    write_file(&page, html.as_bytes())?;
+    crate::log::note(
+        "bench",
+        format!("report: {} and {}", path.display(), page.display()),
+    );
     Ok(())
 }
 

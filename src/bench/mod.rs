@@ -23,6 +23,8 @@ mod charts;
 mod discover;
 mod keys;
 mod merge;
+#[cfg(feature = "render")]
+mod page;
 mod runner;
 mod store;
 mod summary;
@@ -33,8 +35,10 @@ pub use charts::write_report;
 pub use discover::{SceneEntry, discover, folders};
 pub use keys::{PairKey, Shard, condition, key};
 pub use merge::{Merged, merge};
+#[cfg(feature = "render")]
+pub use page::{PageScene, report_page, scenes_of};
 pub use runner::{
     BenchOutcome, BenchSettings, MAX_JOBS, Progress, Quiet, Stages, default_jobs, run,
 };
 pub use store::{ResultsLock, ValidLines, read_valid, regular_or_absent, rewrite};
-pub use summary::{Row, summarise, table_markdown};
+pub use summary::{Row, TABLE_COLUMNS, summarise, table_cells, table_markdown};

@@ -175,38 +175,75 @@ fn row(
     }
 }
 
+/// The table's column headers, in order; [`table_cells`] gives a row's
+/// cells and the first three columns are text.
+pub const TABLE_COLUMNS: [&str; 14] = [
+    "folder",
+    "planner",
+    "noise (mm)",
+    "scenes",
+    "success",
+    "3d",
+    "2d",
+    "verdicts agree",
+    "success under noise",
+    "mean actions",
+    "actions where all solve",
+    "mean planning (s)",
+    "median planning (s)",
+    "mean execution (s)",
+];
+
+/// A row's cells under [`TABLE_COLUMNS`]: each one's text and, where it
+/// shows a number, that number (what the report page sorts by).
+pub fn table_cells(r: &Row) -> [(String, Option<f64>); 14] {
+    let opt = |v: Option<f64>, p: usize| (v.map_or("–".to_string(), |x| format!("{x:.p$}")), v);
+    let pct = |v: Option<f64>| {
+        (
+            v.map_or("–".to_string(), |x| format!("{:.0}%", 100.0 * x)),
+            v,
+        )
+    };
+    let text = |s: &str| (s.to_string(), None);
+    [
+        text(&r.folder),
+        text(&r.planner),
+        text(&r.condition),
+        (r.scenes.to_string(), Some(r.scenes as f64)),
+        (
+            format!("{:.0}% ({})", 100.0 * r.success_rate, r.evaluator),
+            Some(r.success_rate),
+        ),
+        pct(r.success_3d),
+        pct(r.success_2d),
+        pct(r.verdicts_agree),
+        match (r.success_under_noise, r.trials) {
+            (Some(x), Some(k)) => (format!("{:.0}% ({k} trials)", 100.0 * x), Some(x)),
+            (x, _) => pct(x),
+        },
+        opt(r.mean_actions, 2),
+        (
+            r.mean_actions_common.map_or("–".to_string(), |x| {
+                format!("{x:.2} ({})", r.common_scenes)
+            }),
+            r.mean_actions_common,
+        ),
+        opt(Some(r.mean_planning_s), 3),
+        opt(Some(r.median_planning_s), 3),
+        opt(r.mean_execution_s, 1),
+    ]
+}
+
 /// The table as Markdown text.
 pub fn table_markdown(rows: &[Row]) -> String {
-    let mut out = String::from(
-        "| folder | planner | noise (mm) | scenes | success | 3d | 2d | verdicts agree | success under noise | mean actions | actions where all solve | mean planning (s) | median planning (s) | mean execution (s) |\n|---|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
-    );
-    let opt = |v: Option<f64>, p: usize| v.map_or("–".to_string(), |x| format!("{x:.p$}"));
-    let pct = |v: Option<f64>| v.map_or("–".to_string(), |x| format!("{:.0}%", 100.0 * x));
+    let line = |cells: Vec<String>| format!("| {} |\n", cells.join(" | "));
+    let mut out = line(TABLE_COLUMNS.iter().map(|c| c.to_string()).collect());
+    let align: Vec<&str> = (0..TABLE_COLUMNS.len())
+        .map(|k| if k < 3 { "---" } else { "---:" })
+        .collect();
+    out += &format!("|{}|\n", align.join("|"));
     for r in rows {
-        out += &format!(
-            "| {} | {} | {} | {} | {:.0}% ({}) | {} | {} | {} | {} | {} | {} | {:.3} | {:.3} | {} |\n",
-            r.folder,
-            r.planner,
-            r.condition,
-            r.scenes,
-            100.0 * r.success_rate,
-            r.evaluator,
-            pct(r.success_3d),
-            pct(r.success_2d),
-            pct(r.verdicts_agree),
-            match (r.success_under_noise, r.trials) {
-                (Some(x), Some(k)) => format!("{:.0}% ({k} trials)", 100.0 * x),
-                (x, _) => pct(x),
-            },
-            opt(r.mean_actions, 2),
-            r.mean_actions_common.map_or("–".to_string(), |x| format!(
-                "{x:.2} ({})",
-                r.common_scenes
-            )),
-            r.mean_planning_s,
-            r.median_planning_s,
-            opt(r.mean_execution_s, 1),
-        );
+        out += &line(table_cells(r).into_iter().map(|c| c.0).collect());
     }
     out
 }

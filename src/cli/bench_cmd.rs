@@ -63,8 +63,11 @@ pub struct Args {
     /// --trials trials each; --report then adds a chart of success against σ.
     #[arg(long, value_delimiter = ',', value_name = "SIGMAS")]
     noise: Option<Vec<f64>>,
-    /// Also write DIR/report.md (the table) and one SVG bar chart each for
-    /// success rate, mean actions, planning time and execution time.
+    /// Also write DIR/report.md (the table), one SVG bar chart each for
+    /// success rate, mean actions, planning time and execution time, and
+    /// DIR/report.html, a page a browser opens from disk: the table sortable
+    /// and filtered, the charts, a card per result with its plan animated,
+    /// and the failures by reason.
     #[arg(long, value_name = "DIR")]
     report: Option<PathBuf>,
     /// PHIS searches planned together on the GPU: each layer of a wave is one
@@ -164,7 +167,11 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let table = summarise(&done.lines, &a.planners);
     if let Some(dir) = &a.report {
         let c = phpush::bench::calibration(&done.lines, super::CALIBRATION_BINS);
-        write_report(dir, &table, &a.planners, c.as_ref())?;
+        let pictured = scenes
+            .iter()
+            .map(|e| (e.path.display().to_string(), (e.scene.clone(), None)))
+            .collect();
+        write_report(dir, &table, &a.planners, c.as_ref(), &done.lines, &pictured)?;
     }
     if a.json {
         super::print_json(&table)?;

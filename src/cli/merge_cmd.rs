@@ -15,7 +15,8 @@ pub struct Args {
     /// Write the merged lines here.
     #[arg(long)]
     out: Option<PathBuf>,
-    /// Also write DIR/report.md and the bar charts.
+    /// Also write DIR/report.md, the bar charts and DIR/report.html (as
+    /// `bench --report`; the pictures read the scene files the lines name).
     #[arg(long, value_name = "DIR")]
     report: Option<PathBuf>,
     /// Print the table as JSON.
@@ -53,7 +54,8 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let table = summarise(&m.lines, &m.planners);
     if let Some(dir) = &a.report {
         let c = phpush::bench::calibration(&m.lines, super::CALIBRATION_BINS);
-        write_report(dir, &table, &m.planners, c.as_ref())?;
+        let scenes = phpush::bench::scenes_of(&m.lines);
+        write_report(dir, &table, &m.planners, c.as_ref(), &m.lines, &scenes)?;
     }
     if a.json {
         super::print_json(&table)?;
