@@ -49,6 +49,7 @@ pub mod output;
 pub mod plan_file;
 pub mod planner;
 pub mod points;
+pub mod record;
 #[cfg(feature = "render")]
 pub mod render;
 pub mod report;

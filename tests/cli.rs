@@ -824,3 +824,13 @@ fn eval_dt_is_recorded_checked_and_changes_the_fingerprint() {
         assert!(err.contains("--eval-dt must be between"), "{bad}: {err}");
     }
 }
+
+#[cfg(not(feature = "rerun"))]
+#[test]
+fn record_without_the_rerun_feature_is_a_usage_error_saying_how_to_build_it() {
+    let o = solve_fig1(&["--record", "ep.rrd"]);
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(err.contains("--features rerun"), "{err}");
+    assert!(!Path::new("ep.rrd").exists());
+}

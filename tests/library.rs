@@ -49,6 +49,7 @@ fn a_report_survives_its_json_and_its_fields_are_typed() {
         sim: backend.sim.as_ref(),
         info: &backend.info,
         run: &run,
+        record: None,
     };
     let planner = planner_by_name("phia+").unwrap();
     let r = solve(&scene, "scenes/fig1/fig1.json", planner.as_ref(), &ctx).unwrap();

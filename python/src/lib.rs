@@ -403,26 +403,48 @@ fn planners() -> Vec<&'static str> {
 /// None keeps its default. An unknown keyword or a bad value raises
 /// ValueError with the message the CLI prints.
 #[pyfunction]
-#[pyo3(signature = (scene, planner = "phis+", **options))]
+#[pyo3(signature = (scene, planner = "phis+", record = None, **options))]
 fn solve(
     py: Python<'_>,
     scene: &Scene,
     planner: &str,
+    record: Option<PathBuf>,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Report> {
     let opts: RunOptions = from_kwargs(options)?;
     let run = opts.run_settings().map_err(py_err)?;
+    let name = planner;
     let planner = planner_by_name(planner).map_err(py_err)?;
+    if let Some(f) = &record {
+        core::record::check_target(f, false).map_err(py_err)?;
+    }
     let inner = py.detach(|| {
         let backend = select(opts.backend, run.physics)?;
+        let mut s = scene.inner.clone();
+        opts.apply_to(&mut s);
+        #[cfg(feature = "rerun")]
+        let recorder = record
+            .clone()
+            .map(|f| core::record::RerunRecorder::new(&s, name, f));
+        #[cfg(feature = "rerun")]
+        let record = recorder.as_ref().map(|r| r as &dyn core::execute::Recorder);
+        #[cfg(not(feature = "rerun"))]
+        let record = {
+            let _ = (&record, name);
+            None
+        };
         let ctx = Context {
             sim: backend.sim.as_ref(),
             info: &backend.info,
             run: &run,
+            record,
         };
-        let mut s = scene.inner.clone();
-        opts.apply_to(&mut s);
-        core::report::solve(&s, &scene.source, planner.as_ref(), &ctx).map(|r| (r, s))
+        let r = core::report::solve(&s, &scene.source, planner.as_ref(), &ctx);
+        #[cfg(feature = "rerun")]
+        if let Some(e) = recorder.as_ref().and_then(|r| r.error()) {
+            core::log::note("solve", format!("recording failed: {e}"));
+        }
+        r.map(|r| (r, s.clone()))
     });
     let (inner, s) = inner.map_err(py_err)?;
     Ok(Report {

@@ -301,3 +301,19 @@ def test_a_report_is_a_page_with_its_card_and_plan(tmp_path):
     done = phpush.bench([str(ROOT / "scenes" / "fig1")], out=str(out), planners=["ooa"])
     (one,) = done["reports"]
     assert _page_data(one.to_html())["pairs"][0]["scene"] == 0
+
+
+def test_record_is_a_keyword_that_needs_the_rerun_build(tmp_path):
+    scene = phpush.load_scene(str(FIG1))
+    path = tmp_path / "ep.rrd"
+    try:
+        phpush.solve(scene, planner="ooa", record=str(path))
+    except ValueError as e:
+        # The default build: it says how to get one that records, and
+        # writes nothing.
+        assert "--features rerun" in str(e)
+        assert not path.exists()
+    else:
+        assert path.stat().st_size > 0
+        with pytest.raises(ValueError, match="ends in .rrd"):
+            phpush.solve(scene, planner="ooa", record=str(tmp_path / "ep.txt"))

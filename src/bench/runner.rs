@@ -4,7 +4,7 @@
 
 use std::fs::{File, OpenOptions};
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::{Duration, Instant};
 
@@ -49,6 +49,9 @@ pub struct BenchSettings {
     /// one simulator batch across its searches, and a wave's results are
     /// written before the next starts.
     pub wave: usize,
+    /// Record every pair's 3D episodes for Rerun in this folder
+    /// ([`crate::record::bench_path`]; the `rerun` feature).
+    pub record: Option<PathBuf>,
 }
 
 /// Most pairs a run may take at once (`--jobs`): far beyond any machine's
@@ -77,6 +80,9 @@ impl BenchSettings {
         if self.wave == 0 {
             return Err(Error::Input("--wave must be at least 1".into()));
         }
+        if let Some(dir) = &self.record {
+            crate::record::check_target(dir, true)?;
+        }
         Ok(())
     }
 }
@@ -97,6 +103,7 @@ impl Default for BenchSettings {
             threads: rayon::current_num_threads(),
             shard: None,
             wave: 1024,
+            record: None,
         }
     }
 }
@@ -232,6 +239,10 @@ pub fn run(
         backend,
         pool: &pool,
         jobs,
+        record: settings
+            .record
+            .as_deref()
+            .map(|d| (d, settings.levels.len() > 1)),
         sink: Sink {
             out,
             file: Mutex::new(file),
@@ -310,6 +321,10 @@ struct Runner<'a> {
     /// Pairs in flight at once.
     jobs: usize,
     sink: Sink<'a>,
+    /// The folder of the recordings, and whether their names carry the
+    /// noise level (a run of several).
+    #[cfg_attr(not(feature = "rerun"), allow(dead_code))]
+    record: Option<(&'a Path, bool)>,
 }
 
 impl Runner<'_> {
@@ -388,10 +403,19 @@ impl Runner<'_> {
     ) -> Result<()> {
         let entry = &self.scenes[i];
         let planner = planner_by_name(name)?;
+        #[cfg(feature = "rerun")]
+        let recorder = self.recorder(entry, name, level);
+        #[cfg(feature = "rerun")]
+        let record = recorder
+            .as_ref()
+            .map(|r| r as &dyn crate::execute::Recorder);
+        #[cfg(not(feature = "rerun"))]
+        let record = None;
         let ctx = Context {
             sim: self.backend.sim.as_ref(),
             info: &self.backend.info,
             run: level,
+            record,
         };
         let plan = match plan {
             Some(p) => p.clone(),
@@ -401,7 +425,38 @@ impl Runner<'_> {
         let path = entry.path.display().to_string();
         let mut report = judge(&entry.scene, &path, planner.as_ref(), &plan, &ctx)?;
         report.folder = Some(entry.folder.clone());
+        #[cfg(feature = "rerun")]
+        if let Some(e) = recorder.as_ref().and_then(|r| r.error()) {
+            crate::log::note("bench", format!("recording failed: {e}"));
+        }
         self.sink.record(report)
+    }
+
+    /// The recorder of a pair, when the run records.
+    #[cfg(feature = "rerun")]
+    fn recorder<'s>(
+        &self,
+        entry: &'s SceneEntry,
+        planner: &str,
+        level: &RunSettings,
+    ) -> Option<crate::record::RerunRecorder<'s>> {
+        let (dir, by_level) = self.record?;
+        let c = by_level.then(|| condition(level.noise(), level.closed_loop));
+        let path = crate::record::bench_path(dir, entry, planner, c.as_deref());
+        // The scene's folder, one level at a time under the run's.
+        let mut d = dir.to_path_buf();
+        for part in Path::new(&entry.folder).components() {
+            d.push(part);
+            if let Err(e) = crate::output::make_folder(&d) {
+                crate::log::note("bench", format!("recording failed: {e}"));
+                return None;
+            }
+        }
+        Some(crate::record::RerunRecorder::new(
+            &entry.scene,
+            planner,
+            path,
+        ))
     }
 }
 

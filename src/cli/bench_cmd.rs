@@ -79,6 +79,11 @@ pub struct Args {
     /// Print the table as JSON on stdout.
     #[arg(long)]
     json: bool,
+    /// Record every pair's 3D episodes for the Rerun viewer in DIR:
+    /// DIR/FOLDER/SCENE.PLANNER.rrd, trial K beside it as
+    /// SCENE.PLANNER.trial-K.rrd. Needs phpush built with `--features rerun`.
+    #[arg(long, value_name = "DIR")]
+    record: Option<PathBuf>,
 }
 
 /// The global pool's size as rayon would choose it (RAYON_NUM_THREADS, else
@@ -135,6 +140,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         threads: default_threads().max(jobs),
         shard: a.shard,
         wave: a.wave as usize,
+        record: a.record.clone(),
     };
     settings.validate()?;
     if let Some(dir) = &a.report {

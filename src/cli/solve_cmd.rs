@@ -19,11 +19,19 @@ pub struct Args {
     /// docs/results.md).
     #[arg(long)]
     json: bool,
+    /// Record the 3D episode that judges the plan for the Rerun viewer
+    /// (`rerun FILE.rrd`); with trials, trial K goes to FILE.trial-K.rrd.
+    /// Needs phpush built with `--features rerun`.
+    #[arg(long, value_name = "FILE.rrd")]
+    record: Option<PathBuf>,
 }
 
 pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let settings = a.opts.run_settings()?;
     let planner = planner_by_name(&a.planner)?;
+    if let Some(f) = &a.record {
+        phpush::record::check_target(f, false)?;
+    }
     let mut scene = load_scene(&a.scene)?;
     a.opts.apply_to(&mut scene);
     let backend = select(a.opts.backend, settings.physics)?;
@@ -34,13 +42,32 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         backend.info.adapter,
         backend.info.reason
     );
+    #[cfg(feature = "rerun")]
+    let recorder = a
+        .record
+        .clone()
+        .map(|f| phpush::record::RerunRecorder::new(&scene, &a.planner, f));
+    #[cfg(feature = "rerun")]
+    let record = recorder
+        .as_ref()
+        .map(|r| r as &dyn phpush::execute::Recorder);
+    #[cfg(not(feature = "rerun"))]
+    let record = None;
     let ctx = Context {
         sim: backend.sim.as_ref(),
         info: &backend.info,
         run: &settings,
+        record,
     };
     let path = a.scene.display().to_string();
     let r = solve(&scene, &path, planner.as_ref(), &ctx)?;
+    #[cfg(feature = "rerun")]
+    if let Some(rec) = &recorder {
+        match rec.error() {
+            Some(e) => say!("solve", "recording failed: {e}"),
+            None => say!("solve", "recorded: {}", rec.path().display()),
+        }
+    }
     if a.json {
         super::print_json(&r)?;
     } else {

@@ -1,6 +1,6 @@
 use rand_chacha::ChaCha8Rng;
 
-use super::{ExecuteParams, Execution, Run};
+use super::{ExecuteParams, Execution, Replanner, Run};
 use crate::error::Result;
 use crate::planner::{Action, PlanSettings, Planner};
 use crate::reach::is_goal;
@@ -25,7 +25,24 @@ pub fn closed_loop(
     p: &ExecuteParams,
     observe: &mut ChaCha8Rng,
 ) -> Result<Execution> {
-    let mut run = Run::new(scene, evaluator, p);
+    let r = Replanner {
+        planner,
+        sim,
+        settings,
+    };
+    drive(Run::new(scene, evaluator, p), scene, first, r, p, observe)
+}
+
+/// The loop of [`closed_loop`] on a run already made (watched or not).
+pub(super) fn drive(
+    mut run: Run<'_>,
+    scene: &Scene,
+    first: &[Action],
+    r: Replanner<'_>,
+    p: &ExecuteParams,
+    observe: &mut ChaCha8Rng,
+) -> Result<Execution> {
+    let (planner, sim, settings) = (r.planner, r.sim, r.settings);
     let mut plan = first.to_vec();
     let mut replans = 0;
     while let Some(next) = plan.first() {

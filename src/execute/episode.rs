@@ -2,7 +2,7 @@ use glam::DVec2;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
-use super::{ExecuteParams, Execution};
+use super::{EpisodeObserver, ExecuteParams, Execution};
 use crate::geometry::Corridor;
 use crate::planner::Action;
 use crate::rules::Failure;
@@ -27,6 +27,8 @@ pub(super) struct Run<'a> {
     outcomes: Vec<Outcome>,
     actions: Vec<Action>,
     failure: Option<Failure>,
+    /// Who watches it, for a recording.
+    observer: Option<Box<dyn EpisodeObserver + 'a>>,
 }
 
 impl<'a> Run<'a> {
@@ -48,7 +50,14 @@ impl<'a> Run<'a> {
             outcomes: Vec::new(),
             actions: Vec::new(),
             failure: None,
+            observer: None,
         }
+    }
+
+    /// The run, watched by `observer`.
+    pub fn observed(mut self, observer: Option<Box<dyn EpisodeObserver + 'a>>) -> Self {
+        self.observer = observer;
+        self
     }
 
     /// Pushes executed so far.
@@ -67,7 +76,15 @@ impl<'a> Run<'a> {
             physics: self.physics,
             grasp: a.grasp,
         };
-        let out = self.sim.replay(&job);
+        let out = match self.observer.as_mut() {
+            Some(o) => {
+                o.action(self.actions.len(), a, &self.truth);
+                let out = self.sim.replay_observed(&job, &mut |f| o.frame(f));
+                o.outcome(&out);
+                out
+            }
+            None => self.sim.replay(&job),
+        };
         self.length += a.cost(self.at, &self.scene.arm);
         self.at = a.end(self.at);
         self.truth = out.end.clone();
@@ -92,7 +109,7 @@ impl<'a> Run<'a> {
         if self.failure.is_none() {
             self.failure = corridor.verdict(self.start_target, &self.params.rules);
         }
-        Execution {
+        let e = Execution {
             success: self.failure.is_none(),
             states: self.states,
             outcomes: self.outcomes,
@@ -101,6 +118,10 @@ impl<'a> Run<'a> {
             evaluator: self.sim.kind(),
             execution_time: self.length / scene.arm.speed,
             failure: self.failure,
+        };
+        if let Some(o) = self.observer.as_mut() {
+            o.finished(&e);
         }
+        e
     }
 }

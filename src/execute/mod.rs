@@ -5,10 +5,12 @@
 
 mod closed_loop;
 mod episode;
+mod observe;
 mod trials;
 
 pub use closed_loop::closed_loop;
-pub use trials::{Loop, Replanner, TrialSettings, Trials, run_trials};
+pub use observe::{EpisodeObserver, Recorder};
+pub use trials::{Loop, Replanner, TrialSettings, Trials, run_trials, run_trials_observed};
 
 use crate::planner::Action;
 use crate::rules::{Failure, Rules};
@@ -57,7 +59,18 @@ pub fn execute(
     sim: &dyn Evaluator,
     p: &ExecuteParams,
 ) -> Execution {
-    let mut run = Run::new(scene, sim, p);
+    execute_observed(scene, actions, sim, p, None)
+}
+
+/// As [`execute`], watched by `observer`.
+pub fn execute_observed<'a>(
+    scene: &'a Scene,
+    actions: &[Action],
+    sim: &'a dyn Evaluator,
+    p: &ExecuteParams,
+    observer: Option<Box<dyn EpisodeObserver + 'a>>,
+) -> Execution {
+    let mut run = Run::new(scene, sim, p).observed(observer);
     for a in actions {
         if !run.push(a) {
             break;

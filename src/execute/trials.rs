@@ -3,7 +3,8 @@ use std::collections::BTreeMap;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::{ExecuteParams, Execution, closed_loop, execute};
+use super::closed_loop::drive;
+use super::{ExecuteParams, Execution, Recorder, Run, execute_observed};
 use crate::error::Result;
 use crate::planner::{Action, PlanSettings, Planner};
 use crate::rules::{Failure, Rules};
@@ -68,7 +69,7 @@ impl Trials {
     }
 }
 
-/// Open loop (the plan as made), or closed loop ([`closed_loop`]).
+/// Open loop (the plan as made), or closed loop ([`closed_loop`](super::closed_loop)).
 #[derive(Clone, Copy)]
 pub enum Loop<'a> {
     /// Execute the plan's pushes as they are.
@@ -99,6 +100,19 @@ pub fn run_trials(
     t: &TrialSettings,
     mode: Loop<'_>,
 ) -> Result<Trials> {
+    run_trials_observed(scene, actions, evaluator, seeds, t, mode, None)
+}
+
+/// As [`run_trials`], each trial watched by its own observer of `recorder`.
+pub fn run_trials_observed(
+    scene: &Scene,
+    actions: &[Action],
+    evaluator: &dyn Evaluator,
+    seeds: &NoiseSeeds,
+    t: &TrialSettings,
+    mode: Loop<'_>,
+    recorder: Option<&dyn Recorder>,
+) -> Result<Trials> {
     let runs: Vec<Execution> = (0..t.trials as u64)
         .into_par_iter()
         .map(|k| {
@@ -107,18 +121,14 @@ pub fn run_trials(
                 seed: seeds.seed(Stream::Execution, k),
                 rules: t.rules,
             };
+            let observer = recorder.map(|r| r.episode(Some(k)));
             match mode {
-                Loop::Closed(r) => closed_loop(
-                    scene,
-                    actions,
-                    r.planner,
-                    r.sim,
-                    r.settings,
-                    evaluator,
-                    &p,
-                    &mut seeds.rng(Stream::Observation, k),
-                ),
-                Loop::Open => Ok(execute(scene, actions, evaluator, &p)),
+                Loop::Closed(r) => {
+                    let run = Run::new(scene, evaluator, &p).observed(observer);
+                    let mut observe = seeds.rng(Stream::Observation, k);
+                    drive(run, scene, actions, r, &p, &mut observe)
+                }
+                Loop::Open => Ok(execute_observed(scene, actions, evaluator, &p, observer)),
             }
         })
         .collect::<Result<_>>()?;

@@ -1,6 +1,7 @@
 use crate::error::Result;
 use crate::execute::{
-    ExecuteParams, Execution, Loop, Replanner, TrialSettings, execute, run_trials,
+    ExecuteParams, Execution, Loop, Recorder, Replanner, TrialSettings, execute_observed,
+    run_trials_observed,
 };
 use crate::planner::verify::{Verify, VerifyParams, verified};
 use crate::planner::{Plan, PlanSettings, Planner};
@@ -119,6 +120,9 @@ pub struct Context<'a> {
     pub info: &'a BackendInfo,
     /// The settings.
     pub run: &'a RunSettings,
+    /// Where the 3D episodes go, when they are recorded (`--record`): the
+    /// nominal one and each trial's.
+    pub record: Option<&'a dyn Recorder>,
 }
 
 /// Executes `plan` nominally on the chosen evaluator, and on the other one
@@ -137,13 +141,12 @@ pub fn judge(
         rules: run.trials.rules,
         ..ExecuteParams::default()
     };
+    // Only the 3D episodes are recorded: the 2D ones have no bodies to show.
+    let recorder = |e: EvaluatorChoice| ctx.record.filter(|_| e == EvaluatorChoice::ThreeD);
     let exec_on = |e: EvaluatorChoice| {
-        execute(
-            scene,
-            &plan.actions,
-            e.evaluator(run.physics).as_ref(),
-            &nominal,
-        )
+        let observer = recorder(e).map(|r| r.episode(None));
+        let evaluator = e.evaluator(run.physics);
+        execute_observed(scene, &plan.actions, evaluator.as_ref(), &nominal, observer)
     };
     let exec = exec_on(run.evaluator);
     let other = exec_on(run.evaluator.other());
@@ -159,13 +162,14 @@ pub fn judge(
         };
         let seeds = NoiseSeeds::new(run.plan.seed, scene_file, planner.name());
         let evaluator = run.evaluator.evaluator(run.physics);
-        let t = run_trials(
+        let t = run_trials_observed(
             scene,
             &plan.actions,
             evaluator.as_ref(),
             &seeds,
             &run.trials,
             mode,
+            recorder(run.evaluator),
         )?;
         Some(TrialReport {
             trials: t.trials,

@@ -28,7 +28,7 @@ pub use path::{PathSampler, polyline_length};
 pub use physics_draw::PhysicsDraw;
 pub use quasi_static::QuasiStaticSim;
 pub use rapier::RapierSim;
-pub use rapier3d::{BACK_OFF, Rapier3dSim, TOPPLE_ANGLE};
+pub use rapier3d::{BACK_OFF, FRAME_RATE, Frame3, Pose3, Rapier3dSim, TOPPLE_ANGLE};
 
 use std::time::Instant;
 
@@ -292,6 +292,12 @@ pub trait Evaluator: Send + Sync {
     fn kind(&self) -> EvaluatorChoice;
     /// One push from its start configuration.
     fn replay(&self, job: &Job) -> Outcome;
+    /// As [`Evaluator::replay`], handing `frame` the bodies as the push
+    /// goes, for a recording; an evaluator without 3D bodies hands none.
+    fn replay_observed(&self, job: &Job, frame: &mut dyn FnMut(&Frame3)) -> Outcome {
+        let _ = frame;
+        self.replay(job)
+    }
 }
 
 impl Evaluator for RapierSim {
@@ -309,6 +315,9 @@ impl Evaluator for Rapier3dSim {
     }
     fn replay(&self, job: &Job) -> Outcome {
         self.rollout(job)
+    }
+    fn replay_observed(&self, job: &Job, frame: &mut dyn FnMut(&Frame3)) -> Outcome {
+        self.rollout_observed(job, Some(frame))
     }
 }
 

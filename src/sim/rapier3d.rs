@@ -13,7 +13,7 @@
 //! The world is y-up: shelf (x, y) at height z is world (x, z, y), so
 //! rapier's cylinders, whose axis is y, stand upright.
 
-use glam::{DVec2, Vec3};
+use glam::{DVec2, Quat, Vec3};
 use rapier3d::prelude::*;
 use rayon::prelude::*;
 
@@ -35,6 +35,37 @@ pub const BACK_OFF: f64 = 0.01;
 const LIFT: f32 = 0.002;
 /// Bodies slower than this are at rest (m/s, rad/s).
 const REST_SPEED: f32 = 1e-3;
+/// How often an observed rollout reports the bodies (frames per simulated
+/// second): a viewer's rate, a tenth of the step's.
+pub const FRAME_RATE: f64 = 30.0;
+
+/// A cylinder's pose in the shelf frame (z up).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Pose3 {
+    /// The obstacle's scene index (`None`: the target).
+    pub obstacle: Option<usize>,
+    /// Its centre (m).
+    pub centre: [f32; 3],
+    /// Its rotation from upright, a unit quaternion (x, y, z, w).
+    pub rotation: [f32; 4],
+}
+
+/// The bodies of a 3D rollout at one instant, in the shelf frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame3 {
+    /// Time since the push began (s).
+    pub t: f64,
+    /// Every cylinder on or off the shelf.
+    pub cylinders: Vec<Pose3>,
+    /// The arm's tip (m) and its height.
+    pub tip: DVec2,
+    /// The arm capsule axis' height (m).
+    pub tip_z: f64,
+    /// The arm link's direction into the shelf.
+    pub heading: DVec2,
+    /// The obstacle the tool holds.
+    pub held: Option<usize>,
+}
 
 /// The 3D evaluator, one world per rollout.
 #[derive(Clone, Debug, Default)]
@@ -51,25 +82,50 @@ impl Rapier3dSim {
 
     /// One push in a fresh world.
     pub fn rollout(&self, job: &Job) -> Outcome {
+        self.rollout_observed(job, None)
+    }
+
+    /// As [`Rapier3dSim::rollout`], handing `frame` the bodies at
+    /// [`FRAME_RATE`] (and at the push's start and end) for a recording.
+    pub fn rollout_observed(
+        &self,
+        job: &Job,
+        mut frame: Option<&mut dyn FnMut(&Frame3)>,
+    ) -> Outcome {
         let mut world = World3::new(job, &job.physics.apply(&self.params));
         let dt = self.params.eval_dt;
+        let every = ((1.0 / (FRAME_RATE * dt)).round() as u64).max(1);
+        let mut substeps = 0u64;
+        let mut show = |world: &World3, substeps: u64, last: bool| {
+            if let Some(f) = frame.as_mut()
+                && (last || substeps.is_multiple_of(every))
+            {
+                f(&world.frame(job, substeps as f64 * dt));
+            }
+        };
         let step = job.scene.arm.speed * dt;
         let max_force = job.scene.arm.max_force;
         let mut force = ArmForce::new(self.params.force_window, dt);
-        let mut substeps = 0u64;
         let mut sampler = PathSampler::new(job.path, step, outside_x(job.scene));
         let mut tip = sampler.start().unwrap_or(DVec2::ZERO);
         world.place_arm(tip);
+        show(&world, 0, false);
         let mut stalled = false;
         let mut grasp = job.grasp;
         while let Some(next) = sampler.next() {
             let felt = force.push(world.step(next));
             substeps += 1;
+            show(&world, substeps, false);
             let moved = next - tip;
             tip = next;
             if felt > max_force {
                 stalled = true;
-                substeps += world.back_off_and_retract(job, tip, moved, step);
+                let (path, out_x) = world.retreat(job, tip, moved);
+                for p in PathSampler::new(&path, step, out_x) {
+                    world.step(p);
+                    substeps += 1;
+                    show(&world, substeps, false);
+                }
                 break;
             }
             if let Some(g) = grasp.filter(|g| sampler.segment() >= g.at) {
@@ -85,7 +141,9 @@ impl Rapier3dSim {
             }
             world.step(rest_tip);
             substeps += 1;
+            show(&world, substeps, false);
         }
+        show(&world, substeps, true);
         let held = world.held.map(|(_, offset)| offset);
         let mut out = Outcome::from_run(job, world.config(job.start), substeps, held);
         if !out.non_finite {
@@ -243,9 +301,9 @@ impl World3 {
         impulse as f64
     }
 
-    /// The stall: 1 cm back along the last motion, then out of the shelf
-    /// along the arm's own link, at the arm's speed. The steps taken.
-    fn back_off_and_retract(&mut self, job: &Job, tip: DVec2, moved: DVec2, step: f64) -> u64 {
+    /// The stall's path: 1 cm back along the last motion, then out of the
+    /// shelf along the arm's own link (to the x it returns).
+    fn retreat(&self, job: &Job, tip: DVec2, moved: DVec2) -> ([DVec2; 3], f64) {
         let back = if moved.length() > 0.0 {
             tip - moved.normalize() * BACK_OFF
         } else {
@@ -261,13 +319,40 @@ impl World3 {
         } else {
             0.0
         };
-        let path = [tip, back, back - self.heading * along];
-        let mut steps = 0;
-        for p in PathSampler::new(&path, step, out_x) {
-            self.step(p);
-            steps += 1;
+        ([tip, back, back - self.heading * along], out_x)
+    }
+
+    /// The bodies now, in the shelf frame.
+    fn frame(&self, job: &Job, t: f64) -> Frame3 {
+        // The bodies are `present_discs`: the target, then the obstacles
+        // on the shelf.
+        let names: Vec<Option<usize>> = std::iter::once(None)
+            .chain(job.start.present().map(|(i, _)| Some(i)))
+            .collect();
+        let cylinders = self
+            .discs
+            .iter()
+            .zip(&names)
+            .filter_map(|(h, &obstacle)| {
+                let b = self.world.bodies.get(*h)?;
+                let t = b.translation();
+                Some(Pose3 {
+                    obstacle,
+                    centre: [t.x, t.z, t.y],
+                    rotation: shelf_rotation(*b.rotation()),
+                })
+            })
+            .collect();
+        Frame3 {
+            t,
+            cylinders,
+            tip: self.arm_tip(),
+            tip_z: self.push_height as f64,
+            heading: self.heading,
+            held: self
+                .held
+                .and_then(|(slot, _)| names.get(slot).copied().flatten()),
         }
-        steps
     }
 
     fn at_rest(&self) -> bool {
@@ -318,6 +403,13 @@ impl World3 {
                 .is_some_and(|b| (*b.rotation() * Vec3::Y).y < min_cos)
         })
     }
+}
+
+/// A rotation of the y-up world as one of the z-up shelf frame. The frames
+/// differ by swapping y and z, a reflection, so the axis swaps its y and z
+/// and the angle turns round.
+fn shelf_rotation(q: Quat) -> [f32; 4] {
+    [-q.x, -q.z, -q.y, q.w]
 }
 
 /// The floor (the shelf's board, ending at the open edge x = 0) and the S, N
