@@ -112,6 +112,18 @@ fn a_solve_records_its_nominal_episode_and_each_trial() {
         assert!(d.join(f).is_file(), "{f} was not written");
     }
     let Some(bin) = rerun() else { return };
+    // Rerun's own check that its viewer can load every recording.
+    let verify = Command::new(bin)
+        .args(["rrd", "verify"])
+        .args(["s1.rrd", "s1.trial-1.rrd", "s1.trial-2.rrd"].map(|f| d.join(f)))
+        .env("RERUN_ANALYTICS", "0")
+        .output()
+        .unwrap();
+    assert!(
+        verify.status.success(),
+        "{}",
+        String::from_utf8_lossy(&verify.stderr)
+    );
     let got = rows(bin, &file);
     for e in [
         "/world/shelf",
