@@ -2,6 +2,7 @@
 
 use std::path::PathBuf;
 use std::sync::Mutex;
+use std::thread::JoinHandle;
 
 use glam::DVec2;
 use rerun::{
@@ -36,6 +37,10 @@ pub struct RerunRecorder<'a> {
     title: String,
     /// The first error writing a recording, kept for the caller.
     error: Mutex<Option<String>>,
+    /// The finished recordings' streams, closing: a stream's close waits
+    /// on its writer (milliseconds, mostly idle), so it is done beside the
+    /// run and waited for once, by [`RerunRecorder::finish`].
+    closing: Mutex<Vec<JoinHandle<Result<(), String>>>>,
 }
 
 impl<'a> RerunRecorder<'a> {
@@ -46,6 +51,7 @@ impl<'a> RerunRecorder<'a> {
             path,
             title: format!("{} by {planner}", scene.name),
             error: Mutex::new(None),
+            closing: Mutex::new(Vec::new()),
         }
     }
 
@@ -54,8 +60,21 @@ impl<'a> RerunRecorder<'a> {
         &self.path
     }
 
-    /// The first recording that could not be written, and why.
-    pub fn error(&self) -> Option<String> {
+    /// Waits until every recording is on disk; the first that could not
+    /// be written, and why.
+    pub fn finish(&self) -> Option<String> {
+        let handles = self
+            .closing
+            .lock()
+            .map(|mut h| std::mem::take(&mut *h))
+            .unwrap_or_default();
+        for h in handles {
+            match h.join() {
+                Ok(Err(e)) => self.fail(e),
+                Err(_) => self.fail(format!("{}: the writer panicked", self.path.display())),
+                Ok(Ok(())) => {}
+            }
+        }
         self.error.lock().ok().and_then(|e| e.clone())
     }
 
@@ -63,6 +82,12 @@ impl<'a> RerunRecorder<'a> {
         if let Ok(mut slot) = self.error.lock() {
             slot.get_or_insert(e);
         }
+    }
+}
+
+impl Drop for RerunRecorder<'_> {
+    fn drop(&mut self) {
+        self.finish();
     }
 }
 
@@ -328,11 +353,14 @@ impl EpisodeObserver for Episode<'_> {
             Some(f) => TextLog::new(format!("failure: {f}")).with_level("ERROR"),
         };
         self.log("world/log", &t, false);
-        if let Some(rec) = self.rec.take()
-            && let Err(e) = rec.flush_blocking()
-        {
-            self.owner
-                .fail(format!("{}: {e}", self.owner.path.display()));
+        if let Some(rec) = self.rec.take() {
+            let path = self.owner.path.display().to_string();
+            let close = std::thread::spawn(move || {
+                rec.flush_blocking().map_err(|e| format!("{path}: {e}"))
+            });
+            if let Ok(mut h) = self.owner.closing.lock() {
+                h.push(close);
+            }
         }
     }
 }
