@@ -441,7 +441,7 @@ fn solve(
         };
         let r = core::report::solve(&s, &scene.source, planner.as_ref(), &ctx);
         #[cfg(feature = "rerun")]
-        if let Some(e) = recorder.as_ref().and_then(|r| r.finish()) {
+        if let Some(e) = recorder.as_ref().and_then(|r| r.error()) {
             core::log::note("solve", format!("recording failed: {e}"));
         }
         r.map(|r| (r, s.clone()))

@@ -426,7 +426,7 @@ impl Runner<'_> {
         let mut report = judge(&entry.scene, &path, planner.as_ref(), &plan, &ctx)?;
         report.folder = Some(entry.folder.clone());
         #[cfg(feature = "rerun")]
-        if let Some(e) = recorder.as_ref().and_then(|r| r.finish()) {
+        if let Some(e) = recorder.as_ref().and_then(|r| r.error()) {
             crate::log::note("bench", format!("recording failed: {e}"));
         }
         self.sink.record(report)

@@ -63,7 +63,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     let r = solve(&scene, &path, planner.as_ref(), &ctx)?;
     #[cfg(feature = "rerun")]
     if let Some(rec) = &recorder {
-        match rec.finish() {
+        match rec.error() {
             Some(e) => say!("solve", "recording failed: {e}"),
             None => say!("solve", "recorded: {}", rec.path().display()),
         }

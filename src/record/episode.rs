@@ -2,7 +2,6 @@
 
 use std::path::PathBuf;
 use std::sync::Mutex;
-use std::thread::JoinHandle;
 
 use glam::DVec2;
 use rerun::{
@@ -37,10 +36,6 @@ pub struct RerunRecorder<'a> {
     title: String,
     /// The first error writing a recording, kept for the caller.
     error: Mutex<Option<String>>,
-    /// The finished recordings' streams, closing: a stream's close waits
-    /// on its writer (milliseconds, mostly idle), so it is done beside the
-    /// run and waited for once, by [`RerunRecorder::finish`].
-    closing: Mutex<Vec<JoinHandle<Result<(), String>>>>,
 }
 
 impl<'a> RerunRecorder<'a> {
@@ -51,7 +46,6 @@ impl<'a> RerunRecorder<'a> {
             path,
             title: format!("{} by {planner}", scene.name),
             error: Mutex::new(None),
-            closing: Mutex::new(Vec::new()),
         }
     }
 
@@ -60,21 +54,8 @@ impl<'a> RerunRecorder<'a> {
         &self.path
     }
 
-    /// Waits until every recording is on disk; the first that could not
-    /// be written, and why.
-    pub fn finish(&self) -> Option<String> {
-        let handles = self
-            .closing
-            .lock()
-            .map(|mut h| std::mem::take(&mut *h))
-            .unwrap_or_default();
-        for h in handles {
-            match h.join() {
-                Ok(Err(e)) => self.fail(e),
-                Err(_) => self.fail(format!("{}: the writer panicked", self.path.display())),
-                Ok(Ok(())) => {}
-            }
-        }
+    /// The first recording that could not be written, and why.
+    pub fn error(&self) -> Option<String> {
         self.error.lock().ok().and_then(|e| e.clone())
     }
 
@@ -82,12 +63,6 @@ impl<'a> RerunRecorder<'a> {
         if let Ok(mut slot) = self.error.lock() {
             slot.get_or_insert(e);
         }
-    }
-}
-
-impl Drop for RerunRecorder<'_> {
-    fn drop(&mut self) {
-        self.finish();
     }
 }
 
@@ -353,14 +328,11 @@ impl EpisodeObserver for Episode<'_> {
             Some(f) => TextLog::new(format!("failure: {f}")).with_level("ERROR"),
         };
         self.log("world/log", &t, false);
-        if let Some(rec) = self.rec.take() {
-            let path = self.owner.path.display().to_string();
-            let close = std::thread::spawn(move || {
-                rec.flush_blocking().map_err(|e| format!("{path}: {e}"))
-            });
-            if let Ok(mut h) = self.owner.closing.lock() {
-                h.push(close);
-            }
+        if let Some(rec) = self.rec.take()
+            && let Err(e) = rec.flush_blocking()
+        {
+            self.owner
+                .fail(format!("{}: {e}", self.owner.path.display()));
         }
     }
 }
