@@ -185,18 +185,19 @@ fn a_bench_records_a_file_per_pair_and_a_bad_target_is_refused() {
     assert!(rec.join("simple/simple-001.ooa.rrd").is_file());
     let n = std::fs::read_dir(rec.join("simple")).unwrap().count();
     assert_eq!(n, 20);
-    let bad = Command::new(env!("CARGO_BIN_EXE_phpush"))
-        .args(["solve", "scenes/fig1/fig1.json", "--record"])
-        .arg(d.join("no/such/ep.rrd"))
-        .output()
-        .unwrap();
-    assert_eq!(bad.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("does not exist"));
-    let bad = Command::new(env!("CARGO_BIN_EXE_phpush"))
-        .args(["solve", "scenes/fig1/fig1.json", "--record"])
-        .arg(d.join("ep.txt"))
-        .output()
-        .unwrap();
-    assert_eq!(bad.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&bad.stderr).contains("ends in .rrd"));
+    for (target, why) in [
+        ("no/such/ep.rrd", "does not exist"),
+        ("ep.txt", "ends in .rrd"),
+    ] {
+        let bad = Command::new(env!("CARGO_BIN_EXE_phpush"))
+            .args(["solve", "scenes/fig1/fig1.json", "--record"])
+            .arg(d.join(target))
+            .output()
+            .unwrap();
+        assert_eq!(bad.status.code(), Some(2), "{target}");
+        assert!(
+            String::from_utf8_lossy(&bad.stderr).contains(why),
+            "{target}"
+        );
+    }
 }

@@ -253,20 +253,13 @@ fn pairs(v: &[[f64; 2]]) -> Vec<(f64, f64)> {
     v.iter().map(|p| (p[0], p[1])).collect()
 }
 
-fn name_of<T: serde::Serialize>(v: &T) -> String {
-    serde_json::to_value(v)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_string))
-        .unwrap_or_default()
-}
-
 impl Action {
     fn new(a: &core::report::ActionReport) -> Self {
         Action {
-            primitive: name_of(&a.primitive),
+            primitive: core::report::variant_name(&a.primitive),
             radius: a.radius,
             objects: a.objects.clone(),
-            direction: a.direction.as_ref().map(name_of),
+            direction: a.direction.as_ref().map(core::report::variant_name),
             heading: (a.heading[0], a.heading[1]),
             waypoints: pairs(&a.waypoints),
             obstacles_after: a.state_after.as_ref().map(|s| pairs(&s.obstacles)),
@@ -303,7 +296,7 @@ impl Report {
     /// How planning ended: `solved`, `budget` or `infeasible`.
     #[getter]
     fn status(&self) -> String {
-        name_of(&self.inner.status)
+        core::report::variant_name(&self.inner.status)
     }
     /// The nominal execution met every rule on the evaluator.
     #[getter]

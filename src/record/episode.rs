@@ -241,10 +241,7 @@ impl EpisodeObserver for Episode<'_> {
             None => format!(
                 "action {}: {} of obstacles {:?} at {radius}",
                 k + 1,
-                serde_json::to_value(a.primitive)
-                    .ok()
-                    .and_then(|v| v.as_str().map(str::to_string))
-                    .unwrap_or_default(),
+                crate::report::variant_name(&a.primitive),
                 a.objects
             ),
         };

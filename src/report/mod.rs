@@ -10,5 +10,5 @@ pub use judge::{Context, RunSettings, checked, judge, solve};
 pub use options::{PrimitiveKind, RunOptions};
 pub use record::{
     ActionReport, NoiseLevel, RunFields, RunRecord, SolveReport, StateReport, TrialReport, Verdict,
-    Verdicts,
+    Verdicts, variant_name,
 };

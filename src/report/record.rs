@@ -266,6 +266,15 @@ pub struct TrialReport {
     pub replans: usize,
 }
 
+/// A serde enum's name as a result line writes it (`"reverse-sweep"`,
+/// `"solved"`); empty for a value that is not a unit variant.
+pub fn variant_name<T: Serialize>(v: &T) -> String {
+    serde_json::to_value(v)
+        .ok()
+        .and_then(|v| v.as_str().map(str::to_string))
+        .unwrap_or_default()
+}
+
 fn pair(p: DVec2) -> [f64; 2] {
     [p.x, p.y]
 }

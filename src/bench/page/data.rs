@@ -11,7 +11,7 @@ use serde::Serialize;
 use crate::bench::summary::{Row, TABLE_COLUMNS, table_cells};
 use crate::region::path_region;
 use crate::render::{PALETTE, REGION_RGB, TARGET_RGB};
-use crate::report::{ActionReport, SolveReport, StateReport};
+use crate::report::{ActionReport, SolveReport, StateReport, variant_name};
 use crate::scene::{Config, Scene};
 
 /// The whole document.
@@ -152,7 +152,7 @@ fn action(scene: Option<&Scene>, a: &ActionReport) -> ActionData {
         None
     };
     ActionData {
-        primitive: name(a.primitive),
+        primitive: variant_name(&a.primitive),
         objects: a.objects.clone(),
         wp: a.waypoints.iter().map(|p| [q(p[0]), q(p[1])]).collect(),
         mark,
@@ -162,14 +162,6 @@ fn action(scene: Option<&Scene>, a: &ActionReport) -> ActionData {
             .zip(a.state_after.as_ref())
             .map(|(s, st)| state(s, &StateReport::config(st))),
     }
-}
-
-/// A serde enum's name, as the result line writes it.
-fn name<T: Serialize>(v: T) -> String {
-    serde_json::to_value(v)
-        .ok()
-        .and_then(|v| v.as_str().map(str::to_string))
-        .unwrap_or_default()
 }
 
 fn verdict(v: &crate::report::Verdict) -> Verdict {
@@ -212,7 +204,7 @@ impl PageData {
                     planner: l.planner.clone(),
                     folder: l.folder.clone().unwrap_or_default(),
                     condition: crate::bench::condition(l.noise, l.closed_loop),
-                    status: name(l.status),
+                    status: variant_name(&l.status),
                     success: l.success,
                     failure: l.failure.clone(),
                     evaluator: l.evaluator.clone(),
