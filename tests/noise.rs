@@ -214,11 +214,12 @@ fn trials_are_reproducible_across_thread_counts() {
     assert!(a.successes < 8 || b.successes < 8 || a != b, "{a:?} {b:?}");
 }
 
-/// A planner that records every configuration it is asked to plan from, and
-/// plans with phis+.
+/// A planner that records every configuration it is asked to plan from and
+/// the target shift it is allowed, and plans with phis+.
 struct Recorder {
     inner: Box<dyn Planner>,
     seen: Mutex<Vec<Config>>,
+    shift: Mutex<Vec<f64>>,
 }
 
 impl Planner for Recorder {
@@ -228,6 +229,7 @@ impl Planner for Recorder {
 
     fn plan(&self, scene: &Scene, sim: &dyn Simulator, s: &PlanSettings) -> phpush::Result<Plan> {
         self.seen.lock().unwrap().push(scene.config());
+        self.shift.lock().unwrap().push(s.rules.max_target_shift);
         self.inner.plan(scene, sim, s)
     }
 }
@@ -240,6 +242,7 @@ fn the_closed_loop_replans_from_the_observation_not_the_truth() {
     let rec = Recorder {
         inner: planner_by_name("phia+").unwrap(),
         seen: Mutex::new(Vec::new()),
+        shift: Mutex::new(Vec::new()),
     };
     let settings = PlanSettings::default();
     let first = rec.plan(&s, &sim, &settings).unwrap();
@@ -280,6 +283,19 @@ fn the_closed_loop_replans_from_the_observation_not_the_truth() {
     }
     assert_eq!(e.actions.len(), e.states.len());
     assert!(e.actions.len() <= settings.budget.max_depth);
+    // The rule judges the episode's whole shift of the target: each replan
+    // is allowed what is left of it after the shift it sees.
+    let shift = rec.shift.lock().unwrap();
+    let limit = settings.rules.max_target_shift;
+    assert_eq!(shift[0], limit);
+    for (c, allowed) in seen.iter().zip(shift.iter()).skip(1) {
+        let moved = c.target.distance(s.config().target);
+        assert!(moved > 0.0, "the observed target is noisy");
+        assert!(
+            (allowed - (limit - moved).max(0.0)).abs() < 1e-12,
+            "{allowed} after {moved}"
+        );
+    }
 }
 
 /// A planner with nothing to offer from any observation.

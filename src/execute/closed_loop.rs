@@ -4,7 +4,7 @@ use super::{ExecuteParams, Execution, Replanner, Run};
 use crate::error::Result;
 use crate::planner::{Action, PlanSettings, Planner};
 use crate::reach::is_goal;
-use crate::scene::Scene;
+use crate::scene::{Config, Scene};
 use crate::sim::{Evaluator, Simulator};
 
 /// Executes as a robot does: the first push of `first` (planned on the
@@ -14,6 +14,10 @@ use crate::sim::{Evaluator, Simulator};
 /// looks solved, neither the new plan nor the rest of the last one has a
 /// push left, a rule is broken or `settings.budget.max_depth` pushes are
 /// spent. The episode is judged on the true world.
+///
+/// Each new plan may move the target only what the rule has left of its
+/// shift since the start, as seen: the rule judges the whole episode's
+/// shift, not each plan's.
 #[allow(clippy::too_many_arguments)]
 pub fn closed_loop(
     scene: &Scene,
@@ -54,7 +58,11 @@ pub(super) fn drive(
             break;
         }
         let replan = planner
-            .plan(&scene.with_config(&seen), sim, settings)?
+            .plan(
+                &scene.with_config(&seen),
+                sim,
+                &shift_left(scene, &seen, settings),
+            )?
             .actions;
         replans += 1;
         // A robot whose replan finds nothing from what it sees goes on with
@@ -67,4 +75,13 @@ pub(super) fn drive(
         };
     }
     Ok(run.finish_with(replans))
+}
+
+/// `settings` with the target's shift limit less what the observation
+/// `seen` says the target has moved from the scene's start.
+fn shift_left(scene: &Scene, seen: &Config, settings: &PlanSettings) -> PlanSettings {
+    let mut s = *settings;
+    let moved = seen.target.distance(scene.config().target);
+    s.rules.max_target_shift = (s.rules.max_target_shift - moved).max(0.0);
+    s
 }
