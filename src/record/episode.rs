@@ -5,10 +5,11 @@ use std::sync::Mutex;
 
 use glam::DVec2;
 use rerun::{
-    Boxes3D, Capsules3D, Color, Cylinders3D, LineStrips3D, Quaternion, RecordingStream,
-    RecordingStreamBuilder, TextLog, TimeColumn, ViewCoordinates,
+    Boxes3D, Capsules3D, Color, Cylinders3D, LineStrips3D, Quaternion, TextLog, TimeColumn,
+    ViewCoordinates,
 };
 
+use super::rrd::Rrd;
 use super::trial_path;
 use crate::execute::{EpisodeObserver, Execution, Recorder};
 use crate::planner::Action;
@@ -75,19 +76,9 @@ impl Recorder for RerunRecorder<'_> {
                 format!("{} (trial {})", self.title, k + 1),
             ),
         };
-        let stream = RecordingStreamBuilder::new("phpush")
-            .recording_name(name)
-            .save(&path)
-            .map_err(|e| format!("{}: {e}", path.display()));
-        let stream = match stream {
-            Ok(s) => Some(s),
-            Err(e) => {
-                self.fail(e);
-                None
-            }
-        };
         let mut ep = Episode {
-            rec: stream,
+            rrd: Some(Rrd::new("phpush", name, TIMELINE)),
+            path,
             owner: self,
             scene: self.scene,
             t0: 0.0,
@@ -100,9 +91,11 @@ impl Recorder for RerunRecorder<'_> {
     }
 }
 
-/// One episode's stream and where it is on the timeline.
+/// One episode's recording and where it is on the timeline.
 struct Episode<'a> {
-    rec: Option<RecordingStream>,
+    /// The recording until it is written to `path`.
+    rrd: Option<Rrd>,
+    path: PathBuf,
     owner: &'a RerunRecorder<'a>,
     scene: &'a Scene,
     /// The current action's start on the timeline (s).
@@ -139,24 +132,17 @@ fn at(p: DVec2, z: f64) -> [f32; 3] {
 }
 
 impl Episode<'_> {
-    /// Logs `what` at `entity`; a failure is kept once for the caller.
-    fn log(&self, entity: &str, what: &dyn rerun::AsComponents, fixed: bool) {
-        let Some(rec) = &self.rec else { return };
-        let r = if fixed {
-            rec.log_static(entity, what)
-        } else {
-            rec.log(entity, what)
-        };
-        if let Err(e) = r {
-            self.owner
-                .fail(format!("{}: {e}", self.owner.path.display()));
+    /// Logs `what` at `entity`.
+    fn log(&mut self, entity: &str, what: &dyn rerun::AsComponents, fixed: bool) {
+        if let Some(rrd) = self.rrd.as_mut() {
+            rrd.log(entity, what, fixed);
         }
     }
 
     /// Sends the current action's frames, if any.
     fn send_frames(&mut self) {
         let f = std::mem::take(&mut self.frames);
-        let Some(rec) = &self.rec else { return };
+        let Some(rrd) = self.rrd.as_mut() else { return };
         if f.times.is_empty() {
             return;
         }
@@ -178,26 +164,19 @@ impl Episode<'_> {
             .with_quaternions(f.arm_turn)
             .with_colors(vec![Color::from_unmultiplied_rgba(60, 60, 60, 160); k])
             .columns(vec![1; k]);
-        let sent = cylinders
-            .map_err(|e| e.to_string())
-            .and_then(|c| {
-                rec.send_columns("world/cylinders", [time.clone()], c)
-                    .map_err(|e| e.to_string())
-            })
-            .and_then(|_| arm.map_err(|e| e.to_string()))
-            .and_then(|a| {
-                rec.send_columns("world/arm", [time], a)
-                    .map_err(|e| e.to_string())
-            });
-        if let Err(e) = sent {
-            self.owner
-                .fail(format!("{}: {e}", self.owner.path.display()));
+        match cylinders {
+            Ok(c) => rrd.columns("world/cylinders", time.clone(), c),
+            Err(e) => rrd.fail(e),
+        }
+        match arm {
+            Ok(a) => rrd.columns("world/arm", time, a),
+            Err(e) => rrd.fail(e),
         }
     }
 
-    fn time(&self, t: f64) {
-        if let Some(rec) = &self.rec {
-            rec.set_duration_secs(TIMELINE, t);
+    fn time(&mut self, t: f64) {
+        if let Some(rrd) = self.rrd.as_mut() {
+            rrd.set_time(t);
         }
     }
 
@@ -325,11 +304,24 @@ impl EpisodeObserver for Episode<'_> {
             Some(f) => TextLog::new(format!("failure: {f}")).with_level("ERROR"),
         };
         self.log("world/log", &t, false);
-        if let Some(rec) = self.rec.take()
-            && let Err(e) = rec.flush_blocking()
+        self.close();
+    }
+}
+
+impl Episode<'_> {
+    /// Writes the recording, once; a failure is kept for the caller.
+    fn close(&mut self) {
+        if let Some(rrd) = self.rrd.take()
+            && let Err(e) = rrd.write(&self.path)
         {
-            self.owner
-                .fail(format!("{}: {e}", self.owner.path.display()));
+            self.owner.fail(format!("{}: {e}", self.path.display()));
         }
+    }
+}
+
+/// An episode cut short (an error) still leaves what it logged.
+impl Drop for Episode<'_> {
+    fn drop(&mut self) {
+        self.close();
     }
 }

@@ -11,6 +11,8 @@
 
 #[cfg(feature = "rerun")]
 mod episode;
+#[cfg(feature = "rerun")]
+mod rrd;
 
 use std::path::{Path, PathBuf};
 
