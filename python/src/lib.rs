@@ -415,26 +415,15 @@ fn solve(
         let backend = select(opts.backend, run.physics)?;
         let mut s = scene.inner.clone();
         opts.apply_to(&mut s);
-        #[cfg(feature = "rerun")]
-        let recorder = record
-            .clone()
-            .map(|f| core::record::RerunRecorder::new(&s, name, f));
-        #[cfg(feature = "rerun")]
-        let record = recorder.as_ref().map(|r| r as &dyn core::execute::Recorder);
-        #[cfg(not(feature = "rerun"))]
-        let record = {
-            let _ = (&record, name);
-            None
-        };
+        let recording = core::record::Recording::new(&s, name, record.clone());
         let ctx = Context {
             sim: backend.sim.as_ref(),
             info: &backend.info,
             run: &run,
-            record,
+            record: recording.recorder(),
         };
         let r = core::report::solve(&s, &scene.source, planner.as_ref(), &ctx);
-        #[cfg(feature = "rerun")]
-        if let Some(e) = recorder.as_ref().and_then(|r| r.error()) {
+        if let Some((_, Some(e))) = recording.outcome() {
             core::log::note("solve", format!("recording failed: {e}"));
         }
         r.map(|r| (r, s.clone()))

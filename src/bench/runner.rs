@@ -15,6 +15,7 @@ use crate::error::{Error, Result};
 use crate::planner::{
     LockstepStats, Plan, default_planners, is_lockstep, lockstep, lockstep_search, planner_by_name,
 };
+use crate::record::Recording;
 use crate::report::{Context, RunSettings, SolveReport, judge};
 
 use super::discover::SceneEntry;
@@ -323,7 +324,6 @@ struct Runner<'a> {
     sink: Sink<'a>,
     /// The folder of the recordings, and whether their names carry the
     /// noise level (a run of several).
-    #[cfg_attr(not(feature = "rerun"), allow(dead_code))]
     record: Option<(&'a Path, bool)>,
 }
 
@@ -403,19 +403,12 @@ impl Runner<'_> {
     ) -> Result<()> {
         let entry = &self.scenes[i];
         let planner = planner_by_name(name)?;
-        #[cfg(feature = "rerun")]
-        let recorder = self.recorder(entry, name, level);
-        #[cfg(feature = "rerun")]
-        let record = recorder
-            .as_ref()
-            .map(|r| r as &dyn crate::execute::Recorder);
-        #[cfg(not(feature = "rerun"))]
-        let record = None;
+        let recording = Recording::new(&entry.scene, name, self.record_path(entry, name, level));
         let ctx = Context {
             sim: self.backend.sim.as_ref(),
             info: &self.backend.info,
             run: level,
-            record,
+            record: recording.recorder(),
         };
         let plan = match plan {
             Some(p) => p.clone(),
@@ -425,21 +418,19 @@ impl Runner<'_> {
         let path = entry.path.display().to_string();
         let mut report = judge(&entry.scene, &path, planner.as_ref(), &plan, &ctx)?;
         report.folder = Some(entry.folder.clone());
-        #[cfg(feature = "rerun")]
-        if let Some(e) = recorder.as_ref().and_then(|r| r.error()) {
+        if let Some((_, Some(e))) = recording.outcome() {
             crate::log::note("bench", format!("recording failed: {e}"));
         }
         self.sink.record(report)
     }
 
-    /// The recorder of a pair, when the run records.
-    #[cfg(feature = "rerun")]
-    fn recorder<'s>(
+    /// Where a pair's recording goes, when the run records.
+    fn record_path(
         &self,
-        entry: &'s SceneEntry,
+        entry: &SceneEntry,
         planner: &str,
         level: &RunSettings,
-    ) -> Option<crate::record::RerunRecorder<'s>> {
+    ) -> Option<PathBuf> {
         let (dir, by_level) = self.record?;
         let c = by_level.then(|| condition(level.noise(), level.closed_loop));
         let path = crate::record::bench_path(dir, entry, planner, c.as_deref());
@@ -452,11 +443,7 @@ impl Runner<'_> {
                 return None;
             }
         }
-        Some(crate::record::RerunRecorder::new(
-            &entry.scene,
-            planner,
-            path,
-        ))
+        Some(path)
     }
 }
 

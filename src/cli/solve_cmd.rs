@@ -3,6 +3,7 @@ use std::process::ExitCode;
 
 use phpush::backend::select;
 use phpush::planner::{planner_by_name, planner_names};
+use phpush::record::Recording;
 use phpush::report::{Context, RunOptions, solve};
 use phpush::scene::load_scene;
 
@@ -42,31 +43,19 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
         backend.info.adapter,
         backend.info.reason
     );
-    #[cfg(feature = "rerun")]
-    let recorder = a
-        .record
-        .clone()
-        .map(|f| phpush::record::RerunRecorder::new(&scene, &a.planner, f));
-    #[cfg(feature = "rerun")]
-    let record = recorder
-        .as_ref()
-        .map(|r| r as &dyn phpush::execute::Recorder);
-    #[cfg(not(feature = "rerun"))]
-    let record = None;
+    let recording = Recording::new(&scene, &a.planner, a.record.clone());
     let ctx = Context {
         sim: backend.sim.as_ref(),
         info: &backend.info,
         run: &settings,
-        record,
+        record: recording.recorder(),
     };
     let path = a.scene.display().to_string();
     let r = solve(&scene, &path, planner.as_ref(), &ctx)?;
-    #[cfg(feature = "rerun")]
-    if let Some(rec) = &recorder {
-        match rec.error() {
-            Some(e) => say!("solve", "recording failed: {e}"),
-            None => say!("solve", "recorded: {}", rec.path().display()),
-        }
+    match recording.outcome() {
+        Some((_, Some(e))) => say!("solve", "recording failed: {e}"),
+        Some((path, None)) => say!("solve", "recorded: {}", path.display()),
+        None => {}
     }
     if a.json {
         super::print_json(&r)?;

@@ -1,7 +1,7 @@
 //! One recording held in memory and written as one `.rrd` file at its end.
 //!
 //! A `RecordingStream` starts a batcher, a forwarding and a file-writer
-//! thread, and its start, flush and close each wait on them in turn. A
+//! thread, and its flush and close wait on each in turn. A
 //! bench writes hundreds of short recordings from busy rayon workers,
 //! where each of those waits lasts until a core is free (the cost is
 //! measured in BENCHMARKS.md, "The report page and recordings"). An
