@@ -38,8 +38,9 @@ if sys.argv[2] == "gpu":
 else:
     t = sum(r["planning_time_s"] for r in rows)
 ok = sum(r["success"] for r in rows)
-# The kernel's jobs stopped at llvmpipe's loop limit go on on its CPU copy;
-# the stage line names their share only when there is one.
+# Jobs too big for a workgroup, or with a substep past llvmpipe's loop
+# limit, run on the kernel's CPU copy; the stage line names their share
+# only when there is one.
 share = re.search(r"([0-9.]+)% of the kernel's computed substeps ran on its CPU copy", stages)
 copy = "" if sys.argv[2] != "gpu" else (share.group(1) + "%" if share else "0%")
 print(f"| {sys.argv[2]} | {sys.argv[3]} | {len(rows)} | {it} | {t:.1f} | {it / t:.2f} | {sum(r['rollouts'] for r in rows)} | {ok}/{len(rows)} | {copy} |")

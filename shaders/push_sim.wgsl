@@ -15,11 +15,18 @@
 // which were most of its time, load a few neighbours instead of every disc.
 // A disc with more than LIST_MAX neighbours checks every disc.
 //
+// A dispatch runs each job for at most `substep_limit` computed substeps, so
+// that no dispatch runs long enough to meet a driver's watchdog; a job that
+// has more to do pauses (FLAG_PAUSED) with its state in its result and
+// discs_out, and the host's next dispatch, with `resume` set, goes on from
+// there, bit for bit as if it had not stopped. Jobs that did not pause
+// return at once from such a dispatch.
+//
 // llvmpipe stops every loop of an invocation after 65,535 iterations in all,
 // with no error. So the kernel tallies, loop for loop, an upper bound of the
 // iterations each invocation has run, and a job that would pass `loop_limit`
-// stops with FLAG_LOOP_LIMIT at the start of a substep, for the host to go on
-// from there on the CPU copy. Keep the tally in step with the loops.
+// pauses the same way, at the start of a substep (or rolled back to it).
+// Keep the tally in step with the loops.
 //
 // A pick's job names the disc its tool closes on and the waypoint where it
 // closes. From there, if the disc is within the tool's reach, it is held: a
@@ -34,7 +41,7 @@ const FLAG_LEFT_SHELF: u32 = 2u;
 const FLAG_ARM_WALL: u32 = 4u;
 const FLAG_TOO_MANY: u32 = 8u;
 const FLAG_JAMMED: u32 = 16u;
-const FLAG_LOOP_LIMIT: u32 = 32u;
+const FLAG_PAUSED: u32 = 32u;
 const RELAX_TOL: f32 = 1e-5;
 // How far past contact a neighbour list reaches (m). The pushed discs move
 // max_step (2 mm) a substep, so their lists last about five substeps; 1, 2,
@@ -59,12 +66,14 @@ struct Params {
     iterations: u32,
     max_step: f32,
     dispatch_x: u32,
-    // Where the arm's friction was before each job carried its own.
-    unused: u32,
+    // 1: this dispatch goes on with the jobs the last one paused.
+    resume: u32,
     jam_depth: f32,
     jam_iterations: u32,
     // Loop iterations an invocation may run (llvmpipe's limit), 0 for no limit.
     loop_limit: u32,
+    // Substeps a job may compute in this dispatch, 0 for no limit.
+    substep_limit: u32,
 }
 
 struct JobDesc {
@@ -94,8 +103,8 @@ struct JobResult {
     flags: u32,
     substeps: u32,
     executed: u32,
-    // Under FLAG_LOOP_LIMIT: the segment and substep to go on from, with
-    // the discs as they were when that substep began.
+    // Under FLAG_PAUSED: the segment and substep to go on from, with the
+    // discs (in discs_out) as they were when that substep began.
     resume_wp: u32,
     resume_step: u32,
     // 1 when the tool holds its disc, at this offset from the tip.
@@ -144,6 +153,8 @@ var<workgroup> sync_state: Sync;
 // The hold, as invocation 0 finds it at the grasp: the disc's offset from
 // the tip in xy, and 1 in z when the tool took it.
 var<workgroup> hold_state: vec4<f32>;
+// The job's result from the dispatch before, for a resume.
+var<workgroup> carried: JobResult;
 
 // Bits of the largest finite f32: the identity of the gap minimum. Positive
 // floats order like their bit patterns, so atomicMin on the bits is a float min.
@@ -427,6 +438,18 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     if (j >= params.n_jobs) {
         return;
     }
+    // A resume goes on from the state the last dispatch left: the discs in
+    // discs_out, the rest in the result. A job it did not pause is done.
+    var past = JobResult(0u, 0u, 0u, 0u, 1u, 0u, 0.0, 0.0);
+    if (params.resume != 0u) {
+        if (lid == 0u) {
+            carried = results[j];
+        }
+        past = workgroupUniformLoad(&carried);
+        if ((past.flags & FLAG_PAUSED) == 0u) {
+            return;
+        }
+    }
     let job = jobs[j];
     if (job.n_discs > MAX_DISCS) {
         if (lid == 0u) {
@@ -439,7 +462,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     let reach = job.arm_radius + r;
     let heading = vec2<f32>(job.heading_x, job.heading_y);
     for (var i = lid; i < n; i += WG) {
-        pos[i] = discs_in[job.disc_offset + i];
+        if (params.resume != 0u) {
+            pos[i] = discs_out[job.disc_offset + i];
+        } else {
+            pos[i] = discs_in[job.disc_offset + i];
+        }
     }
     if (lid == 0u) {
         atomicStore(&gap_bits, FAR_BITS);
@@ -450,15 +477,19 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     var len = rebuild_lists(lid, n, r);
     // The hold (hold_state), uniform once the grasp is past; and the disc
     // held, NO_DISC until then.
-    var hold = vec4<f32>(0.0, 0.0, 0.0, 0.0);
-    var held = NO_DISC;
+    var hold = vec4<f32>(past.held_x, past.held_y, f32(past.holding), 0.0);
+    var held = select(NO_DISC, job.held, past.holding != 0u);
 
-    var flags = 0u;
-    var substeps = 0u;
-    var executed = 0u;
-    // FLAG_JAMMED or FLAG_LOOP_LIMIT once the rollout must stop.
+    var flags = past.flags & FLAG_ARM_WALL;
+    var substeps = past.substeps;
+    var executed = past.executed;
+    // Where this dispatch's substep limit is reached.
+    let executed_limit = select(0xffffffffu, executed + params.substep_limit, params.substep_limit != 0u);
+    // The substep the first segment starts from.
+    var first_step = past.resume_step;
+    // FLAG_JAMMED or FLAG_PAUSED once the rollout must stop.
     var halt = 0u;
-    // Where a FLAG_LOOP_LIMIT stop goes on from, and whether it came within
+    // Where a FLAG_PAUSED stop goes on from, and whether it came within
     // a substep (the discs go back to `start`, that substep is not counted).
     var resume_wp = 0u;
     var resume_step = 0u;
@@ -479,7 +510,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     let reserve = 3u + per_lane;
     // The loads and the first lists.
     var loops = per_lane + 1u + build_cost;
-    for (var k = 0u; k + 1u < job.n_wp && halt == 0u; k += 1u) {
+    for (var k = past.resume_wp; k + 1u < job.n_wp && halt == 0u; k += 1u) {
         // This iteration and the exit of its substep loop.
         loops += 2u;
         let a = waypoints[job.wp_offset + k];
@@ -489,7 +520,10 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
         if (arm_hits_wall(b - heading * job.arm_len, b, job) || (k == 0u && arm_hits_wall(a - heading * job.arm_len, a, job))) {
             flags |= FLAG_ARM_WALL;
         }
-        if (k == job.grasp_wp && job.held != NO_DISC) {
+        // A segment gone on with mid-way has its grasp behind it.
+        let s0 = first_step;
+        first_step = 1u;
+        if (k == job.grasp_wp && job.held != NO_DISC && s0 == 1u) {
             if (lid == 0u) {
                 let d = pos[job.held] - a;
                 hold_state = vec4<f32>(d, select(0.0, 1.0, captures(d, heading, reach, job)), 0.0);
@@ -507,13 +541,13 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             steps = 1u;
         }
         let step_len = seg_len / f32(steps);
-        var s = 1u;
+        var s = s0;
         loop {
             if (s > steps) {
                 break;
             }
-            if (over_budget(loops + 2u + per_lane + worst_pass + worst_pairs + reserve)) {
-                halt = FLAG_LOOP_LIMIT;
+            if (over_budget(loops + 2u + per_lane + worst_pass + worst_pairs + reserve) || executed >= executed_limit) {
+                halt = FLAG_PAUSED;
                 resume_wp = k;
                 resume_step = s;
                 break;
@@ -581,7 +615,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             loop {
                 let pairs_now = select(pair_loops(per_lane, len), worst_pairs, rebuild);
                 if (over_budget(loops + pass_base + pairs_now + worst_pairs + reserve)) {
-                    halt = FLAG_LOOP_LIMIT;
+                    halt = FLAG_PAUSED;
                     resume_wp = k;
                     resume_step = s;
                     rollback = true;

@@ -120,8 +120,8 @@ fn kernel_matches_the_exact_cpu_copy_on_the_suite() {
     assert!(jobs.iter().all(|j| gpu.runs_on_device(j)));
     let want = common::suite_exact();
     let got = gpu.run(&jobs).unwrap();
-    // Every suite job fits llvmpipe's loop limit, so the kernel ran them all.
-    assert_eq!(gpu.loop_limit_stops(), 0);
+    // The kernel ran every suite job to its end.
+    assert_eq!(gpu.cpu_copy_jobs(), 0);
     let jams = got.iter().filter(|o| o.jammed).count();
     assert!(jams > 0, "the suite's candidates include jams");
     assert_eq!(got.len(), jobs.len());
@@ -431,7 +431,7 @@ fn kernel_matches_the_exact_cpu_copy_on_odd_scenes() {
     }
     // The kernel itself must have run many of them, not only the CPU copy,
     // and some with more discs than a workgroup has invocations.
-    let on_device = jobs.iter().filter(|j| gpu.runs_on_device(j)).count() - gpu.loop_limit_stops();
+    let on_device = jobs.iter().filter(|j| gpu.runs_on_device(j)).count() - gpu.cpu_copy_jobs();
     let crowded = jobs
         .iter()
         .filter(|j| gpu.runs_on_device(j) && j.start.obstacles.len() >= 32)
@@ -454,14 +454,18 @@ fn kernel_matches_the_exact_cpu_copy_on_odd_scenes() {
     assert!(worst <= copy_tolerance(&gpu), "worst difference {worst} m");
 }
 
-/// Jobs the kernel stops at llvmpipe's loop limit go on from that substep
-/// on the CPU copy; the whole rollout must come out as the copy's own, to
-/// the bit and the substep. A few of the dense tier's root pushes (17 of
-/// 605 with the neighbour lists) reach the limit.
+/// Jobs the kernel pauses, at llvmpipe's loop limit or at a dispatch's
+/// substep bound, go on in the next dispatch from where they paused, on the
+/// device: the whole rollout must come out as the copy's own, to the bit and
+/// the substep, and none may finish on the CPU copy. Some of the dense tier's
+/// root pushes reach llvmpipe's limit; a bound of 5 substeps pauses most
+/// jobs many times.
 #[test]
-fn rollouts_stopped_at_the_loop_limit_go_on_exactly() {
+fn paused_rollouts_go_on_on_the_device_exactly() {
     let _serial = serial();
-    let Some(gpu) = gpu() else { return };
+    if gpu().is_none() {
+        return;
+    }
     let files = phpush::scene::scene_files(&[std::path::PathBuf::from("scenes/dense")]).unwrap();
     let scenes: Vec<Scene> = files
         .iter()
@@ -470,36 +474,42 @@ fn rollouts_stopped_at_the_loop_limit_go_on_exactly() {
     let candidates = phpush::planner::root_candidates(&scenes);
     let jobs = jobs_of(&candidates);
     let want = QuasiStaticSim::default().run(&jobs).unwrap();
-    let before = gpu.loop_limit_stops();
-    let got = gpu.run(&jobs).unwrap();
-    let stopped = gpu.loop_limit_stops() - before;
-    println!(
-        "{} dense-tier jobs on {}: {} stopped at the loop limit and went on on the CPU",
-        jobs.len(),
-        gpu.info().adapter,
-        stopped
-    );
-    if gpu.device_type() == wgpu::DeviceType::Cpu {
-        assert!(stopped > 0, "no job reached the loop limit");
+    for bound in [PhysicsParams::default().dispatch_substeps, 5] {
+        let params = PhysicsParams {
+            dispatch_substeps: bound,
+            ..PhysicsParams::default()
+        };
+        let gpu = GpuSim::new(params, AdapterChoice::Any).unwrap();
+        let got = gpu.run(&jobs).unwrap();
         let split = phpush::sim::Simulator::device_split(&gpu).unwrap();
-        assert!(split.device > 0 && split.cpu_copy > 0, "{split:?}");
-    }
-    // A hardware GPU has no loop limit and may fuse a*b+c: there the
-    // kernel's own answers only have to be within the copy's tolerance.
-    if gpu.device_type() != wgpu::DeviceType::Cpu {
-        for (g, w) in got.iter().zip(&want) {
-            let worst = end_difference(g, w);
-            assert!(worst <= copy_tolerance(&gpu), "{worst} m");
-        }
-        return;
-    }
-    for (k, (g, w)) in got.iter().zip(&want).enumerate() {
-        assert_eq!(g.end, w.end, "job {k}: end state");
-        assert_eq!(
-            (g.substeps, g.executed_substeps, g.jammed),
-            (w.substeps, w.executed_substeps, w.jammed),
-            "job {k}: substeps and jam"
+        println!(
+            "{} dense-tier jobs on {}, at most {bound} substeps a dispatch: {} resumes, {} jobs on the CPU copy",
+            jobs.len(),
+            gpu.info().adapter,
+            gpu.resumes(),
+            gpu.cpu_copy_jobs()
         );
+        assert_eq!(gpu.cpu_copy_jobs(), 0);
+        assert_eq!(split.cpu_copy, 0, "{split:?}");
+        let software = gpu.device_type() == wgpu::DeviceType::Cpu;
+        if software || bound == 5 {
+            assert!(gpu.resumes() > 0, "no job paused at {bound} substeps");
+        }
+        // A hardware GPU may fuse a*b+c: there the kernel's own answers only
+        // have to be within the copy's tolerance.
+        for (k, (g, w)) in got.iter().zip(&want).enumerate() {
+            if !software {
+                let worst = end_difference(g, w);
+                assert!(worst <= copy_tolerance(&gpu), "job {k}: {worst} m");
+                continue;
+            }
+            assert_eq!(g.end, w.end, "job {k}: end state");
+            assert_eq!(
+                (g.substeps, g.executed_substeps, g.jammed),
+                (w.substeps, w.executed_substeps, w.jammed),
+                "job {k}: substeps and jam"
+            );
+        }
     }
 }
 
@@ -608,8 +618,7 @@ fn every_workgroup_width_matches_the_exact_copy() {
             .zip(&want)
             .map(|(g, w)| end_difference(g, w))
             .fold(0.0, f64::max);
-        let on_device =
-            jobs.iter().filter(|j| gpu.runs_on_device(j)).count() - gpu.loop_limit_stops();
+        let on_device = jobs.iter().filter(|j| gpu.runs_on_device(j)).count() - gpu.cpu_copy_jobs();
         println!(
             "workgroups of {wg}: {on_device} of {} jobs on the device, worst disc difference {worst:.2e} m",
             jobs.len()
@@ -796,15 +805,20 @@ fn picks_on_the_kernel_match_its_copy_held_disc_and_all() {
     );
     assert!(held > 20 && missed > 20 && pushed > 10);
     let software = gpu.device_type() == wgpu::DeviceType::Cpu;
-    // Each run whole, then each stopped every few hundred loops and gone on
-    // with on the CPU copy, held disc and all.
+    // Each run whole, then each paused every few hundred loops and gone on
+    // with by the next dispatch, held disc and all; a substep that alone
+    // needs more loops than that goes on on the CPU copy.
     for cap in [0, 400] {
         gpu.limit_loops(cap);
-        let before = gpu.loop_limit_stops();
+        let before = (gpu.resumes(), gpu.cpu_copy_jobs());
         let got = gpu.run(&jobs).unwrap();
-        let stops = gpu.loop_limit_stops() - before;
+        let resumes = gpu.resumes() - before.0;
+        let on_copy = gpu.cpu_copy_jobs() - before.1;
         gpu.limit_loops(0);
-        assert!(cap == 0 || stops > 0, "no job stopped at {cap} loops");
+        println!(
+            "at most {cap} loops a dispatch: {resumes} resumes, {on_copy} jobs finished on the CPU copy"
+        );
+        assert!(cap == 0 || (resumes > 0 && on_copy > 0), "at {cap} loops");
         for (k, (g, w)) in got.iter().zip(&want).enumerate() {
             assert_eq!(g.end.removed, w.end.removed, "job {k}");
             assert_eq!(g.missed_grasp, w.missed_grasp, "job {k}");

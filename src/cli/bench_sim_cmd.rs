@@ -107,7 +107,7 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
     if let Some(s) = split.filter(|s| s.cpu_copy > 0) {
         say!(
             "bench-sim",
-            "{:.1}% of the computed substeps ran on the CPU copy of the kernel (jobs too big for a workgroup, or stopped at the driver's loop limit)",
+            "{:.1}% of the computed substeps ran on the CPU copy of the kernel (jobs too big for a workgroup, or with a substep past llvmpipe's loop limit)",
             100.0 * s.cpu_copy as f64 / (s.device + s.cpu_copy).max(1) as f64
         );
     }

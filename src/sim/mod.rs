@@ -78,6 +78,12 @@ pub struct PhysicsParams {
     /// overlap exceeds `jam_depth`, to tell a long pushed chain (which
     /// relaxes) from a jam (which does not).
     pub jam_iterations: u32,
+    /// Most substeps the kernel computes for one job in one dispatch. A job
+    /// with more pauses there and the next dispatch goes on from its state
+    /// on the device, to the same result, so no dispatch runs long enough
+    /// to meet a GPU driver's watchdog (a few seconds on common drivers;
+    /// one substep of a 255-disc job is at most 32 relaxation passes).
+    pub dispatch_substeps: u32,
     /// Whether rapier2d's discs may spin about their axes, slowed by the
     /// floor's friction torque (`spin_friction`·μ_f·m·g·r). On by default:
     /// the 3D evaluator's cylinders turn as they roll on each other, and
@@ -107,6 +113,7 @@ impl Default for PhysicsParams {
             iterations: 2,
             jam_depth: 0.002,
             jam_iterations: 32,
+            dispatch_substeps: 1024,
             disc_spin: true,
             spin_friction: 2.0 / 3.0,
         }
@@ -394,8 +401,8 @@ impl std::fmt::Display for EvaluatorChoice {
 pub struct DeviceSplit {
     /// Computed on the device.
     pub device: u64,
-    /// Computed on the CPU copy: jobs too big for the device, and the rest
-    /// of those it stopped at a driver's loop limit.
+    /// Computed on the CPU copy: jobs too big for a workgroup, and the rest
+    /// of those with a substep that alone passes llvmpipe's loop limit.
     pub cpu_copy: u64,
 }
 

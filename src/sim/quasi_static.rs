@@ -24,8 +24,9 @@ pub struct QuasiStaticSim {
     pub params: PhysicsParams,
 }
 
-/// Where a rollout goes on from: the kernel's stop at llvmpipe's loop limit,
-/// at the start of a substep.
+/// Where a rollout goes on from: a kernel job paused at the start of a
+/// substep that no dispatch can run, as it alone needs more loops than
+/// llvmpipe allows an invocation.
 #[derive(Clone, Debug)]
 pub struct Resume {
     /// The discs (target first) as that substep began.

@@ -33,9 +33,11 @@ pub struct GpuSim {
     lost: Arc<AtomicBool>,
     /// Whether the note on jobs sent to the CPU copy was printed.
     said_offloaded: AtomicBool,
-    /// Jobs the kernel stopped at llvmpipe's loop limit; the CPU copy went on
-    /// with them.
-    loop_limit_stops: std::sync::atomic::AtomicUsize,
+    /// Times a dispatch went on with a job the one before paused.
+    resumes: std::sync::atomic::AtomicUsize,
+    /// Jobs one of whose substeps alone passes llvmpipe's loop limit; the
+    /// CPU copy went on with them.
+    cpu_copy_jobs: std::sync::atomic::AtomicUsize,
     /// Computed substeps on the device and on the CPU copy.
     on_device: AtomicU64,
     on_cpu_copy: AtomicU64,
@@ -128,7 +130,8 @@ impl GpuSim {
             device_type: ai.device_type,
             lost,
             said_offloaded: AtomicBool::new(false),
-            loop_limit_stops: std::sync::atomic::AtomicUsize::new(0),
+            resumes: std::sync::atomic::AtomicUsize::new(0),
+            cpu_copy_jobs: std::sync::atomic::AtomicUsize::new(0),
             on_device: AtomicU64::new(0),
             on_cpu_copy: AtomicU64::new(0),
             timing: Mutex::new((0.0, 0)),
@@ -151,16 +154,24 @@ impl GpuSim {
     }
 
     /// Whether the kernel is sent `job`: it must fit a workgroup. Other jobs
-    /// run on the CPU copy, as do those the kernel stops at llvmpipe's loop
-    /// limit ([`GpuSim::loop_limit_stops`]).
+    /// run on the CPU copy, as do those with a substep that alone passes
+    /// llvmpipe's loop limit ([`GpuSim::cpu_copy_jobs`]).
     pub fn runs_on_device(&self, job: &Job) -> bool {
         job.start.obstacles.len() < MAX_DISCS
     }
 
-    /// How many jobs so far the kernel stopped at llvmpipe's loop limit (their
-    /// extra jam-telling passes ran long); the CPU copy went on with them.
-    pub fn loop_limit_stops(&self) -> usize {
-        self.loop_limit_stops.load(Ordering::Relaxed)
+    /// How many times so far a dispatch went on with a job that the one
+    /// before paused at its bound (`PhysicsParams::dispatch_substeps`, or
+    /// llvmpipe's loop limit).
+    pub fn resumes(&self) -> usize {
+        self.resumes.load(Ordering::Relaxed)
+    }
+
+    /// How many jobs sent to the device so far the CPU copy finished: one of
+    /// their substeps alone needs more loops than llvmpipe allows an
+    /// invocation, so no dispatch could go on with it.
+    pub fn cpu_copy_jobs(&self) -> usize {
+        self.cpu_copy_jobs.load(Ordering::Relaxed)
     }
 
     /// Splits batches into dispatches of at most `n` jobs, as a device with
@@ -169,9 +180,10 @@ impl GpuSim {
         self.max_jobs.store(n.max(1), Ordering::SeqCst);
     }
 
-    /// Stops every job whose loops would pass `n`, as llvmpipe's limit does
-    /// at a larger one, for the CPU copy to go on from there; 0 restores the
-    /// adapter's own limit. For tests of the stop and resume.
+    /// Pauses every job whose loops in a dispatch would pass `n`, as
+    /// llvmpipe's limit does at a larger one, for the next dispatch to go on
+    /// from there; 0 restores the adapter's own limit. For tests of the
+    /// pause and resume.
     pub fn limit_loops(&self, n: u32) {
         self.loop_cap.store(n, Ordering::SeqCst);
     }
@@ -236,32 +248,32 @@ impl GpuSim {
             .min(self.max_jobs.load(Ordering::SeqCst))
     }
 
-    fn run_chunk(&self, dev: &mut Device, jobs: &[Job]) -> Result<Vec<Outcome>> {
+    fn check_lost(&self) -> Result<()> {
         if self.lost.load(Ordering::SeqCst) {
             return Err(Error::Simulator(format!(
                 "the GPU device was lost ({})",
                 self.info.adapter
             )));
         }
+        Ok(())
+    }
+
+    fn run_chunk(&self, dev: &mut Device, jobs: &[Job]) -> Result<Vec<Outcome>> {
+        self.check_lost()?;
         let packed = self.pack(jobs);
         let scope = dev.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
         let inner = dev.device.push_error_scope(wgpu::ErrorFilter::Validation);
         if !dev.buffers.as_ref().is_some_and(|b| b.fit(&packed)) {
             dev.buffers = Some(Buffers::new(&dev.device, &dev.layout, &packed));
         }
-        let b = dev
-            .buffers
-            .as_ref()
-            .ok_or_else(|| Error::Simulator("GPU buffers missing".into()))?;
         let n = packed.jobs.len() as u32;
         let dispatch_x = n.clamp(1, MAX_GROUPS);
-        let dispatch_y = n.div_ceil(dispatch_x).max(1);
-        let params = GpuParams {
+        let mut params = GpuParams {
             n_jobs: n,
             iterations: self.params.iterations,
             max_step: self.params.max_step as f32,
             dispatch_x,
-            unused: 0,
+            resume: 0,
             jam_depth: self.params.jam_depth as f32,
             jam_iterations: self.params.jam_iterations,
             loop_limit: match self.loop_cap.load(Ordering::SeqCst) {
@@ -270,32 +282,42 @@ impl GpuSim {
                 }
                 cap => cap,
             },
+            substep_limit: self.params.dispatch_substeps,
         };
-        dev.queue
-            .write_buffer(&b.params, 0, bytemuck::bytes_of(&params));
-        dev.queue
-            .write_buffer(&b.job_buf, 0, bytemuck::cast_slice(&packed.jobs));
-        dev.queue
-            .write_buffer(&b.discs_in, 0, bytemuck::cast_slice(&packed.discs));
-        dev.queue
-            .write_buffer(&b.wp_buf, 0, bytemuck::cast_slice(&packed.waypoints));
+        {
+            let b = buffers(dev)?;
+            dev.queue
+                .write_buffer(&b.job_buf, 0, bytemuck::cast_slice(&packed.jobs));
+            dev.queue
+                .write_buffer(&b.discs_in, 0, bytemuck::cast_slice(&packed.discs));
+            dev.queue
+                .write_buffer(&b.wp_buf, 0, bytemuck::cast_slice(&packed.waypoints));
+        }
         let disc_bytes = (packed.discs.len() * 8) as u64;
         let result_bytes = (packed.jobs.len() * std::mem::size_of::<GpuResult>()) as u64;
-        let mut enc = dev.device.create_command_encoder(&Default::default());
-        {
-            let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("push_sim"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&dev.pipeline);
-            pass.set_bind_group(0, &b.bind_group, &[]);
-            pass.dispatch_workgroups(dispatch_x, dispatch_y, 1);
+        // Where each job stood before the last dispatch: a paused job that
+        // has not moved on cannot, since one substep alone passes the
+        // dispatch's bound.
+        let mut before: Vec<(u32, u32, u32)> = vec![(0, 1, 0); packed.jobs.len()];
+        let mut results = dispatch(dev, &params, disc_bytes, result_bytes)?;
+        loop {
+            let mut going = 0;
+            for (res, was) in results.iter().zip(before.iter_mut()) {
+                let now = (res.resume_wp, res.resume_step, res.executed);
+                if res.flags & flags::PAUSED != 0 && now != *was {
+                    going += 1;
+                }
+                *was = now;
+            }
+            if going == 0 {
+                break;
+            }
+            self.resumes.fetch_add(going, Ordering::Relaxed);
+            params.resume = 1;
+            results = dispatch(dev, &params, disc_bytes, result_bytes)?;
         }
-        enc.copy_buffer_to_buffer(&b.discs_out, 0, &b.discs_read, 0, disc_bytes);
-        enc.copy_buffer_to_buffer(&b.results, 0, &b.results_read, 0, result_bytes);
-        dev.queue.submit(Some(enc.finish()));
+        let b = buffers(dev)?;
         let discs: Vec<[f32; 2]> = read_back(&dev.device, &b.discs_read, disc_bytes)?;
-        let results: Vec<GpuResult> = read_back(&dev.device, &b.results_read, result_bytes)?;
         for s in [inner, scope] {
             if let Some(e) = pollster::block_on(s.pop()) {
                 return Err(Error::Simulator(format!(
@@ -304,12 +326,7 @@ impl GpuSim {
                 )));
             }
         }
-        if self.lost.load(Ordering::SeqCst) {
-            return Err(Error::Simulator(format!(
-                "the GPU device was lost ({})",
-                self.info.adapter
-            )));
-        }
+        self.check_lost()?;
         // At the kernel's goal of 3e8 substeps/s a rollout takes about 1 µs
         // of GPU; checking its end state takes a third of that on one core
         // (benches/sim_batch.rs, host_check), so the check runs on every core.
@@ -319,41 +336,15 @@ impl GpuSim {
             .zip(&results)
             .map(|((job, gj), res)| {
                 let d = &discs[gj.disc_offset as usize..(gj.disc_offset + gj.n_discs) as usize];
-                if res.flags & flags::LOOP_LIMIT != 0 {
-                    if self.loop_limit_stops.fetch_add(1, Ordering::Relaxed) == 0 {
-                        crate::log::note(
-                            "gpu",
-                            "a job reached llvmpipe's loop limit; such jobs go on from there on the CPU copy of the kernel (said once)",
-                        );
-                    }
-                    let cpu = crate::sim::QuasiStaticSim {
-                        params: self.params,
-                    };
-                    let from = crate::sim::quasi_static::Resume {
-                        discs: d.iter().map(|p| glam::Vec2::new(p[0], p[1])).collect(),
-                        segment: res.resume_wp as usize,
-                        step: res.resume_step,
-                        substeps: res.substeps as u64,
-                        executed: res.executed as u64,
-                        held: job
-                            .grasp
-                            .and_then(|g| crate::sim::disc_slot(job.start, g.object))
-                            .filter(|_| res.holding != 0)
-                            .map(|slot| (slot, glam::Vec2::new(res.held_x, res.held_y))),
-                    };
-                    let out = cpu.resume(job, from);
-                    self.on_device.fetch_add(res.executed as u64, Ordering::Relaxed);
-                    self.on_cpu_copy.fetch_add(
-                        out.executed_substeps - res.executed as u64,
-                        Ordering::Relaxed,
-                    );
-                    return out;
+                if res.flags & flags::PAUSED != 0 {
+                    return self.finish_on_cpu_copy(job, d, res);
                 }
-                self.on_device.fetch_add(res.executed as u64, Ordering::Relaxed);
+                self.on_device
+                    .fetch_add(res.executed as u64, Ordering::Relaxed);
                 let discs = d.iter().map(|p| DVec2::new(p[0] as f64, p[1] as f64));
                 let end = crate::sim::config_from_discs(job.start, discs);
-                let held = (res.holding != 0)
-                    .then(|| DVec2::new(res.held_x as f64, res.held_y as f64));
+                let held =
+                    (res.holding != 0).then(|| DVec2::new(res.held_x as f64, res.held_y as f64));
                 let mut out = Outcome::from_run(job, end, res.substeps as u64, held);
                 out.executed_substeps = res.executed as u64;
                 out.non_finite |= res.flags & flags::NON_FINITE != 0;
@@ -361,6 +352,40 @@ impl GpuSim {
                 out
             })
             .collect())
+    }
+
+    /// The rest of a job the device paused and cannot go on with, on the
+    /// CPU copy, from the state it paused in.
+    fn finish_on_cpu_copy(&self, job: &Job, discs: &[[f32; 2]], res: &GpuResult) -> Outcome {
+        if self.cpu_copy_jobs.fetch_add(1, Ordering::Relaxed) == 0 {
+            crate::log::note(
+                "gpu",
+                "a substep of a job needs more loops than llvmpipe allows; such jobs go on from there on the CPU copy of the kernel (said once)",
+            );
+        }
+        let cpu = crate::sim::QuasiStaticSim {
+            params: self.params,
+        };
+        let from = crate::sim::quasi_static::Resume {
+            discs: discs.iter().map(|p| glam::Vec2::new(p[0], p[1])).collect(),
+            segment: res.resume_wp as usize,
+            step: res.resume_step,
+            substeps: res.substeps as u64,
+            executed: res.executed as u64,
+            held: job
+                .grasp
+                .and_then(|g| crate::sim::disc_slot(job.start, g.object))
+                .filter(|_| res.holding != 0)
+                .map(|slot| (slot, glam::Vec2::new(res.held_x, res.held_y))),
+        };
+        let out = cpu.resume(job, from);
+        self.on_device
+            .fetch_add(res.executed as u64, Ordering::Relaxed);
+        self.on_cpu_copy.fetch_add(
+            out.executed_substeps - res.executed as u64,
+            Ordering::Relaxed,
+        );
+        out
     }
 
     fn count_on_cpu_copy<'o>(&self, outs: impl Iterator<Item = &'o Outcome>) {
@@ -493,4 +518,38 @@ impl Simulator for GpuSim {
         }
         Ok(out)
     }
+}
+
+fn buffers(dev: &Device) -> Result<&Buffers> {
+    dev.buffers
+        .as_ref()
+        .ok_or_else(|| Error::Simulator("GPU buffers missing".into()))
+}
+
+/// One dispatch of the uploaded jobs with `params`: the kernel, the copies
+/// of the discs and results for readback, and the results read.
+fn dispatch(
+    dev: &Device,
+    params: &GpuParams,
+    disc_bytes: u64,
+    result_bytes: u64,
+) -> Result<Vec<GpuResult>> {
+    let b = buffers(dev)?;
+    dev.queue
+        .write_buffer(&b.params, 0, bytemuck::bytes_of(params));
+    let groups_y = params.n_jobs.div_ceil(params.dispatch_x).max(1);
+    let mut enc = dev.device.create_command_encoder(&Default::default());
+    {
+        let mut pass = enc.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("push_sim"),
+            timestamp_writes: None,
+        });
+        pass.set_pipeline(&dev.pipeline);
+        pass.set_bind_group(0, &b.bind_group, &[]);
+        pass.dispatch_workgroups(params.dispatch_x, groups_y, 1);
+    }
+    enc.copy_buffer_to_buffer(&b.discs_out, 0, &b.discs_read, 0, disc_bytes);
+    enc.copy_buffer_to_buffer(&b.results, 0, &b.results_read, 0, result_bytes);
+    dev.queue.submit(Some(enc.finish()));
+    read_back(&dev.device, &b.results_read, result_bytes)
 }

@@ -14,15 +14,19 @@ pub struct GpuParams {
     pub max_step: f32,
     /// Workgroups along x; the job index is `y · dispatch_x + x`.
     pub dispatch_x: u32,
-    /// Unused: each job carries its own friction ([`GpuJob::friction`]).
-    pub unused: u32,
+    /// 1 when this dispatch goes on with the jobs the one before paused
+    /// ([`flags::PAUSED`]), from their results and output discs.
+    pub resume: u32,
     /// Residual overlap past which a substep has jammed (m).
     pub jam_depth: f32,
     /// Most relaxation passes of a substep with residual overlap.
     pub jam_iterations: u32,
     /// Loop iterations an invocation may run before the job stops with
-    /// [`flags::LOOP_LIMIT`]; 0 for none (hardware adapters).
+    /// [`flags::PAUSED`]; 0 for none (hardware adapters).
     pub loop_limit: u32,
+    /// Substeps a job may compute in this dispatch before it pauses
+    /// ([`flags::PAUSED`]); 0 for no limit.
+    pub substep_limit: u32,
 }
 
 /// `JobDesc`: where a job's discs and waypoints are, and its geometry.
@@ -74,16 +78,16 @@ pub const NO_DISC: u32 = u32::MAX;
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuResult {
     /// Bit 0 non-finite, 1 left the shelf, 2 arm touched a wall, 3 too many
-    /// discs, 4 jammed, 5 stopped at the loop limit.
+    /// discs, 4 jammed, 5 paused.
     pub flags: u32,
     /// Substeps the rollout took, the contact-free ones it skipped included.
     pub substeps: u32,
     /// Substeps it computed.
     pub executed: u32,
-    /// Under [`flags::LOOP_LIMIT`], the path segment to go on from.
+    /// Under [`flags::PAUSED`], the path segment to go on from.
     pub resume_wp: u32,
-    /// Under [`flags::LOOP_LIMIT`], the substep of that segment to go on
-    /// from; the discs are as that substep began.
+    /// Under [`flags::PAUSED`], the substep of that segment to go on from;
+    /// the discs are as that substep began.
     pub resume_step: u32,
     /// 1 when the tool holds its disc, at ([`GpuResult::held_x`],
     /// [`GpuResult::held_y`]) from the tip.
@@ -107,7 +111,8 @@ pub mod flags {
     /// A substep's contact solve left an overlap deeper than `jam_depth`;
     /// the rollout stopped there.
     pub const JAMMED: u32 = 16;
-    /// The job reached `loop_limit` and stopped; the host reruns it on the
-    /// CPU copy.
-    pub const LOOP_LIMIT: u32 = 32;
+    /// The job reached its dispatch's bound (`substep_limit`, or
+    /// `loop_limit` on llvmpipe) and stopped there; the next dispatch, with
+    /// `resume` set, goes on from its state.
+    pub const PAUSED: u32 = 32;
 }
