@@ -91,7 +91,7 @@ pub struct RunOptions {
     /// (rapier2d). The result records both verdicts.
     #[cfg_attr(feature = "cli", arg(long, value_enum, default_value = "3d"))]
     pub evaluator: EvaluatorChoice,
-    /// PHIM's leaves per iteration, selected apart by virtual loss (0: 8 on
+    /// PHIM's leaves per iteration, selected apart by virtual loss (0: 2 on
     /// the CPU, 64 on the GPU).
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().batch))]
     pub batch: usize,

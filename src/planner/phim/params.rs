@@ -4,7 +4,9 @@
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct PhimParams {
     /// Leaves selected per iteration (virtual loss keeps them apart); 0
-    /// picks by backend: 8 on the CPU, 64 on the GPU.
+    /// picks by backend: 2 on the CPU, 64 on the GPU (where a dispatch
+    /// wants thousands of jobs). BENCHMARKS.md ("Speed at scale") has 2
+    /// against 8 on the CPU.
     pub batch: usize,
     /// PUCT's exploration constant c.
     pub exploration: f64,
@@ -75,7 +77,7 @@ impl PhimParams {
     /// The batch on a backend: [`PhimParams::batch`], or its default.
     pub fn batch_for(&self, gpu: bool) -> usize {
         match (self.batch, gpu) {
-            (0, false) => 8,
+            (0, false) => 2,
             (0, true) => 64,
             (b, _) => b,
         }
