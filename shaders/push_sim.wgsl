@@ -484,7 +484,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
     var substeps = past.substeps;
     var executed = past.executed;
     // Where this dispatch's substep limit is reached.
-    let executed_limit = select(0xffffffffu, executed + params.substep_limit, params.substep_limit != 0u);
+    let executed_limit = select(0xffffffffu, executed + min(params.substep_limit, 0xffffffffu - executed), params.substep_limit != 0u);
     // The substep the first segment starts from.
     var first_step = past.resume_step;
     // FLAG_JAMMED or FLAG_PAUSED once the rollout must stop.
