@@ -4,7 +4,9 @@
 // polyline; discs are then projected out of the arm capsule and the walls,
 // and disc–disc overlaps are relaxed (Jacobi) until nothing moves or
 // `iterations` passes are done. Floor friction is implicit: a disc only moves
-// when something pushes it. src/sim/quasi_static.rs is the exact CPU copy.
+// when something pushes it, and a contact's friction moves its centre by the
+// share of the slip its spin leaves (`centre_slip`), the rest turning it.
+// src/sim/quasi_static.rs is the exact CPU copy.
 //
 // A disc's pairs are checked against a neighbour list (a Verlet list): the
 // discs within 2r + SKIN of it when the list was built, in index order.
@@ -74,6 +76,9 @@ struct Params {
     loop_limit: u32,
     // Substeps a job may compute in this dispatch, 0 for no limit.
     substep_limit: u32,
+    // The share of a contact's slip that friction takes out of a disc's
+    // centre, the rest turning it (PhysicsParams::centre_slip).
+    centre_slip: f32,
 }
 
 struct JobDesc {
@@ -191,23 +196,28 @@ fn out_of_arm(p: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading
     return q + vec2<f32>(-heading.y, heading.x) * reach;
 }
 
-// Out of the arm along the normal, then Coulomb friction: the disc's motion
-// relative to the arm since the substep began (`origin`) loses its tangential
-// part, up to friction × depth (position-based friction).
-fn pushed_by_arm(p: vec2<f32>, origin: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, friction: f32) -> vec2<f32> {
-    let out = out_of_arm(p, tail, tip, reach, heading);
-    let depth = length(out - p);
-    if (depth == 0.0) {
-        return p;
-    }
-    let n = (out - p) / depth;
-    let rel = (out - origin) - motion;
+// Position-based Coulomb friction at a contact of normal n a disc was
+// projected `depth` out of: its slip `rel` loses its tangential part, up to
+// friction × depth.
+fn rub(out: vec2<f32>, n: vec2<f32>, depth: f32, rel: vec2<f32>, friction: f32) -> vec2<f32> {
     let t = rel - n * dot(rel, n);
     let tl = length(t);
     if (tl <= 1e-9) {
         return out;
     }
     return out - t * (min(friction * depth, tl) / tl);
+}
+
+// Out of the arm along the normal, then friction: the disc's centre follows
+// the arm's tangential motion since the substep began (`origin`) by the
+// share its spin leaves (centre_slip).
+fn pushed_by_arm(p: vec2<f32>, origin: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, friction: f32) -> vec2<f32> {
+    let out = out_of_arm(p, tail, tip, reach, heading);
+    let depth = length(out - p);
+    if (depth == 0.0) {
+        return p;
+    }
+    return rub(out, (out - p) / depth, depth, (out - origin) - motion * params.centre_slip, friction);
 }
 
 // Out of the arm's link, then out of the disc it holds (if any), which is a
@@ -238,13 +248,24 @@ fn captures(d: vec2<f32>, heading: vec2<f32>, reach: f32, job: JobDesc) -> bool 
     return across <= job.lateral && along >= -PRESSED && along <= job.grasp_gap;
 }
 
-// Keeps a disc inside the S, N and back walls; past the open edge there are none.
-fn inside_walls(p: vec2<f32>, job: JobDesc) -> vec2<f32> {
+fn clamp_to_walls(p: vec2<f32>, job: JobDesc) -> vec2<f32> {
+    let r = job.radius;
+    return vec2<f32>(min(p.x, job.depth - r), clamp(p.y, r, job.width - r));
+}
+
+// Keeps a disc inside the S, N and back walls (past the open edge there are
+// none), with the walls' friction against its slide along them since
+// `origin`.
+fn inside_walls(p: vec2<f32>, origin: vec2<f32>, job: JobDesc) -> vec2<f32> {
     if (p.x < 0.0) {
         return p;
     }
-    let r = job.radius;
-    return vec2<f32>(min(p.x, job.depth - r), clamp(p.y, r, job.width - r));
+    let q = clamp_to_walls(p, job);
+    let depth = length(q - p);
+    if (depth == 0.0) {
+        return q;
+    }
+    return clamp_to_walls(rub(q, (q - p) / depth, depth, q - origin, job.friction), job);
 }
 
 fn segment_distance(a: vec2<f32>, b: vec2<f32>, c: vec2<f32>, d: vec2<f32>) -> f32 {
@@ -352,7 +373,7 @@ fn correction(i: u32, n: u32, r: f32, friction: f32, held: u32) -> vec2<f32> {
                 let slip = rel - nrm * dot(rel, nrm);
                 let sl = length(slip);
                 if (sl > 1e-9) {
-                    c -= slip * (0.5 * min(friction * depth / sl, 1.0));
+                    c -= slip * (0.5 * min(friction * depth / sl, params.centre_slip));
                 }
             } else if (i < q) {
                 c += vec2<f32>(0.0, -r);
@@ -374,7 +395,7 @@ fn left_anchor(i: u32, p: vec2<f32>) -> bool {
 // moved past the relaxation's tolerance; y: 1 if it left its anchor.
 fn apply(i: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, job: JobDesc, hold: vec4<f32>) -> vec2<u32> {
     let old = pos[i];
-    let p = inside_walls(pushed_by_tool(old + corr[i], start[i], tail, tip, reach, heading, motion, job, hold), job);
+    let p = inside_walls(pushed_by_tool(old + corr[i], start[i], tail, tip, reach, heading, motion, job, hold), start[i], job);
     pos[i] = p;
     return vec2<u32>(u32(length(p - old) > RELAX_TOL), u32(left_anchor(i, p)));
 }
@@ -570,7 +591,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                     pos[i] = c;
                     continue;
                 }
-                let p = inside_walls(pushed_by_tool(pos[i], pos[i], tail, tip, reach, heading, motion, job, hold), job);
+                let p = inside_walls(pushed_by_tool(pos[i], pos[i], tail, tip, reach, heading, motion, job, hold), pos[i], job);
                 if (any(p != pos[i])) {
                     moved = true;
                     away = away || left_anchor(i, p);

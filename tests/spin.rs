@@ -1,8 +1,9 @@
 //! Discs that may spin (`PhysicsParams::disc_spin`, rapier2d's default): a
 //! disc hit off-centre by the arm's rounded tip slides off it on every 2D
-//! model, spinning or not, and the kernel, whose discs carry no heading,
-//! still flags the jams and moves the obstacles that spinning rapier2d does
-//! on the suite's candidate pushes.
+//! model, spinning or not; the kernel, whose discs carry no heading, lets a
+//! spinning disc roll along the arm where a fixed one is dragged, and still
+//! flags the jams and moves the obstacles that spinning rapier2d does on the
+//! suite's candidate pushes.
 use crate::common;
 
 use common::scene;
@@ -62,6 +63,57 @@ fn a_disc_hit_off_centre_slides_off_the_tip_and_one_hit_square_is_carried() {
             "{name}: a glancing hit moved the disc by {moved}"
         );
     }
+}
+
+/// How far the kernel's disc at (0.3, 0.3) moves along the arm when the
+/// arm's side, beside it, pushes it 3 cm across while sliding 0.6 cm along
+/// its length: inside the friction cone (0.2 against μ = 0.3), so the
+/// contact sticks.
+fn dragged(params: PhysicsParams) -> (f64, f64) {
+    let s = scene([0.55, 0.55], &[[0.3, 0.3]]);
+    let start = s.config();
+    let y = 0.3 + s.arm.radius + s.object_radius + 0.001;
+    let path = [DVec2::new(0.45, y), DVec2::new(0.456, y - 0.03)];
+    let job = Job {
+        scene: &s,
+        start: &start,
+        path: &path,
+        heading: DVec2::X,
+        physics: PhysicsDraw::NOMINAL,
+        grasp: None,
+    };
+    let out = QuasiStaticSim { params }.rollout(&job);
+    assert!(!out.jammed);
+    let moved = out.end.obstacles[0] - DVec2::new(0.3, 0.3);
+    (moved.x, -moved.y)
+}
+
+#[test]
+fn a_spinning_disc_rolls_along_the_arm_where_a_fixed_one_is_dragged() {
+    let spun = PhysicsParams::default();
+    let (along, across) = dragged(spun);
+    let (fixed_along, fixed_across) = dragged(PhysicsParams {
+        disc_spin: false,
+        ..spun
+    });
+    // Pushed across by about the 2.9 cm of overlap either way.
+    assert!(
+        across > 0.025 && fixed_across > 0.025,
+        "{across} {fixed_across}"
+    );
+    // Sticking, a disc that cannot turn goes along with the arm: 0.2 of
+    // its push across.
+    assert!(
+        (fixed_along / fixed_across - 0.2).abs() < 0.03,
+        "{fixed_along} along, {fixed_across} across"
+    );
+    // One that turns goes along by the share its spin leaves.
+    let share = spun.centre_slip();
+    assert!(share > 0.2 && share < 0.5, "{share}");
+    assert!(
+        (along / across - 0.2 * share).abs() < 0.03,
+        "{along} along, {across} across, for a share of {share}"
+    );
 }
 
 #[test]

@@ -95,10 +95,12 @@ pub struct RunOptions {
     /// the CPU, 64 on the GPU).
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().batch))]
     pub batch: usize,
-    /// Whether rapier2d's discs may spin, slowed by the floor's friction
-    /// torque (planning on the CPU backend and the 2D verdict): on by
-    /// default, `--disc-spin false` keeps their headings fixed. `cargo bench
-    /// --bench model_gap` measures both against the 3D evaluator.
+    /// Whether the 2D models' discs may spin: rapier2d's turn, slowed by the
+    /// floor's friction torque (planning on the CPU backend and the 2D
+    /// verdict), and the kernel's friction leaves the share of a contact's
+    /// slip their turn takes (planning on the GPU): on by default, `--disc-spin
+    /// false` keeps their headings fixed. `cargo bench --bench model_gap`
+    /// measures both against the 3D evaluator.
     #[cfg_attr(
         feature = "cli",
         arg(long, value_name = "BOOL", num_args = 0..=1, default_value_t = RunOptions::default().disc_spin,

@@ -89,12 +89,15 @@ pub struct PhysicsParams {
     /// the 3D evaluator's cylinders turn as they roll on each other, and
     /// `cargo bench --bench model_gap` measures spinning discs nearer to it
     /// than fixed headings (BENCHMARKS.md, "The 2D models against the 3D
-    /// evaluator"). The kernel's discs carry no orientation either way;
-    /// both backends let a disc slide along the arm's tip by their
-    /// tangential contact friction.
+    /// evaluator"). The kernel's discs carry no orientation, but a contact's
+    /// friction turns them by [`PhysicsParams::centre_slip`] when on.
     pub disc_spin: bool,
     /// The floor's friction torque on a spinning disc over μ_f·m·g·r: 2/3
-    /// for the uniform pressure of a flat base.
+    /// for the uniform pressure of a flat base, 1 for a base that bears on
+    /// its rim (the 3D evaluator's: parry takes a cylinder's cap for the
+    /// square inscribed in its rim). `cargo bench --bench model_gap` with
+    /// `GAP_SPIN_FRICTION` measures both (BENCHMARKS.md, "The 2D models
+    /// against the 3D evaluator").
     pub spin_friction: f64,
 }
 
@@ -116,6 +119,22 @@ impl Default for PhysicsParams {
             dispatch_substeps: 1024,
             disc_spin: true,
             spin_friction: 2.0 / 3.0,
+        }
+    }
+}
+
+impl PhysicsParams {
+    /// The share of a contact's tangential slip that friction takes out of
+    /// a disc's centre, the rest turning the disc: 1 / (1 + (r/c)²), with
+    /// c = `spin_friction`·r the arm of the floor's friction torque, for a
+    /// disc that slides quasi-statically on the floor (Mason's pushing
+    /// mechanics with an ellipsoidal limit surface); 1 when discs do not
+    /// spin. The kernel's position-based friction uses it.
+    pub fn centre_slip(&self) -> f64 {
+        if self.disc_spin {
+            1.0 / (1.0 + self.spin_friction.powi(-2))
+        } else {
+            1.0
         }
     }
 }

@@ -51,6 +51,7 @@ struct Geometry {
     heading: Vec2,
     arm_len: f32,
     friction: f32,
+    spin: f32,
 }
 
 impl QuasiStaticSim {
@@ -95,6 +96,7 @@ impl QuasiStaticSim {
             heading: job.heading.as_vec2(),
             arm_len: arm_length(s) as f32,
             friction: job.physics.apply(&self.params).contact_friction as f32,
+            spin: self.params.centre_slip() as f32,
         };
         let out_x = outside_x(s) as f32;
         let (mut pos, segment, first_step, mut substeps, mut executed, mut held) = match from {
@@ -158,7 +160,7 @@ impl QuasiStaticSim {
                     if arm.holds(i) {
                         continue;
                     }
-                    let q = inside_walls(arm.push(*p, *p, motion, &g), &g);
+                    let q = inside_walls(arm.push(*p, *p, motion, &g), *p, &g);
                     changed |= q != *p;
                     gap = gap.min(arm.gap(q, &g).max(0.0));
                     *p = q;
@@ -174,13 +176,13 @@ impl QuasiStaticSim {
                 let mut it = 0;
                 let mut before = f32::MAX;
                 loop {
-                    relax(&pos, &start, &mut corr, &arm, g.r, g.friction);
+                    relax(&pos, &start, &mut corr, &arm, &g);
                     let mut moved = false;
                     for (i, ((p, c), s0)) in pos.iter_mut().zip(&corr).zip(&start).enumerate() {
                         if arm.holds(i) {
                             continue;
                         }
-                        let q = inside_walls(arm.push(*p + *c, *s0, motion, &g), &g);
+                        let q = inside_walls(arm.push(*p + *c, *s0, motion, &g), *s0, &g);
                         moved |= (q - *p).length() > RELAX_TOL;
                         *p = q;
                     }
@@ -255,8 +257,11 @@ fn captures(d: Vec2, lateral: f32, gap: f32, g: &Geometry) -> bool {
 }
 
 /// Jacobi disc–disc corrections, in the kernel's summation order; a held
-/// disc is the arm's, and pushes in [`Arm::push`] instead.
-fn relax(pos: &[Vec2], start: &[Vec2], corr: &mut [Vec2], arm: &Arm, r: f32, mu: f32) {
+/// disc is the arm's, and pushes in [`Arm::push`] instead. Friction takes
+/// half a pair's slip out of each disc's centre, less the share their spin
+/// takes ([`PhysicsParams::centre_slip`]).
+fn relax(pos: &[Vec2], start: &[Vec2], corr: &mut [Vec2], arm: &Arm, g: &Geometry) {
+    let (r, mu) = (g.r, g.friction);
     for (i, c) in corr.iter_mut().enumerate() {
         let p = pos[i];
         let mut acc = Vec2::ZERO;
@@ -273,7 +278,7 @@ fn relax(pos: &[Vec2], start: &[Vec2], corr: &mut [Vec2], arm: &Arm, r: f32, mu:
                     let t = rel - n * rel.dot(n);
                     let tl = t.length();
                     if tl > 1e-9 {
-                        acc -= t * (0.5 * (mu * depth / tl).min(1.0));
+                        acc -= t * (0.5 * (mu * depth / tl).min(g.spin));
                     }
                 } else if i < q {
                     acc += Vec2::new(0.0, -r);
@@ -337,8 +342,9 @@ fn out_of(p: Vec2, tail: Vec2, tip: Vec2, reach: f32, g: &Geometry) -> Vec2 {
 }
 
 /// Out of a part of the arm along the normal, then Coulomb friction: the
-/// disc's motion relative to the arm since the substep began (`start`)
-/// loses its tangential part, up to friction × depth.
+/// disc's centre follows the arm's tangential motion since the substep
+/// began (`start`) by the share its spin leaves ([`PhysicsParams::centre_slip`]),
+/// up to friction × depth.
 fn pushed_by(
     p: Vec2,
     start: Vec2,
@@ -353,21 +359,40 @@ fn pushed_by(
     if depth == 0.0 {
         return p;
     }
-    let n = (out - p) / depth;
-    let rel = (out - start) - motion;
+    rub(
+        out,
+        (out - p) / depth,
+        depth,
+        (out - start) - motion * g.spin,
+        g.friction,
+    )
+}
+
+/// Position-based Coulomb friction at a contact of normal `n` a disc was
+/// projected `depth` out of: its slip `rel` loses its tangential part, up
+/// to `mu` × depth.
+fn rub(out: Vec2, n: Vec2, depth: f32, rel: Vec2, mu: f32) -> Vec2 {
     let t = rel - n * rel.dot(n);
     let tl = t.length();
     if tl <= 1e-9 {
         return out;
     }
-    out - t * ((g.friction * depth).min(tl) / tl)
+    out - t * ((mu * depth).min(tl) / tl)
 }
 
-fn inside_walls(p: Vec2, g: &Geometry) -> Vec2 {
+/// Inside the S, N and back walls (none past the open edge), with the
+/// walls' friction against the disc's slide along them since `start`.
+fn inside_walls(p: Vec2, start: Vec2, g: &Geometry) -> Vec2 {
     if p.x < 0.0 {
         return p;
     }
-    Vec2::new(p.x.min(g.depth - g.r), p.y.clamp(g.r, g.width - g.r))
+    let clamp = |p: Vec2| Vec2::new(p.x.min(g.depth - g.r), p.y.clamp(g.r, g.width - g.r));
+    let q = clamp(p);
+    let depth = (q - p).length();
+    if depth == 0.0 {
+        return q;
+    }
+    clamp(rub(q, (q - p) / depth, depth, q - start, g.friction))
 }
 
 impl super::Simulator for QuasiStaticSim {

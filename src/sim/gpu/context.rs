@@ -283,6 +283,7 @@ impl GpuSim {
                 cap => cap,
             },
             substep_limit: self.params.dispatch_substeps,
+            centre_slip: self.params.centre_slip() as f32,
         };
         {
             let b = buffers(dev)?;

@@ -27,6 +27,8 @@ pub struct GpuParams {
     /// Substeps a job may compute in this dispatch before it pauses
     /// ([`flags::PAUSED`]); 0 for no limit.
     pub substep_limit: u32,
+    /// [`crate::sim::PhysicsParams::centre_slip`].
+    pub centre_slip: f32,
 }
 
 /// `JobDesc`: where a job's discs and waypoints are, and its geometry.
