@@ -8,7 +8,7 @@ use crate::common;
 
 use common::scene;
 use glam::DVec2;
-use phpush::scene::Scene;
+use phpush::scene::{Config, Scene};
 use phpush::sim::PhysicsDraw;
 use phpush::sim::{Job, Outcome, PhysicsParams, QuasiStaticSim, RapierSim, Simulator};
 
@@ -19,6 +19,18 @@ fn fixed_headings() -> RapierSim {
     })
 }
 
+/// A nominal push with the arm's link along +x.
+fn push_along_x<'a>(scene: &'a Scene, start: &'a Config, path: &'a [DVec2]) -> Job<'a> {
+    Job {
+        scene,
+        start,
+        path,
+        heading: DVec2::X,
+        physics: PhysicsDraw::NOMINAL,
+        grasp: None,
+    }
+}
+
 /// One disc at (0.3, 0.3), the arm's tip driven 0.2 m along +x from
 /// x = 0.1 at lateral offset `offset` from the disc's centre.
 fn hit(sim: &dyn Simulator, offset: f64) -> (Scene, Outcome) {
@@ -26,14 +38,7 @@ fn hit(sim: &dyn Simulator, offset: f64) -> (Scene, Outcome) {
     let start = s.config();
     let y = 0.3 + offset;
     let path = [DVec2::new(0.1, y), DVec2::new(0.3, y)];
-    let job = Job {
-        scene: &s,
-        start: &start,
-        path: &path,
-        heading: DVec2::X,
-        physics: PhysicsDraw::NOMINAL,
-        grasp: None,
-    };
+    let job = push_along_x(&s, &start, &path);
     let out = sim.run(&[job]).unwrap().remove(0);
     (s, out)
 }
@@ -74,14 +79,7 @@ fn dragged(params: PhysicsParams) -> (f64, f64) {
     let start = s.config();
     let y = 0.3 + s.arm.radius + s.object_radius + 0.001;
     let path = [DVec2::new(0.45, y), DVec2::new(0.456, y - 0.03)];
-    let job = Job {
-        scene: &s,
-        start: &start,
-        path: &path,
-        heading: DVec2::X,
-        physics: PhysicsDraw::NOMINAL,
-        grasp: None,
-    };
+    let job = push_along_x(&s, &start, &path);
     let out = QuasiStaticSim { params }.rollout(&job);
     assert!(!out.jammed);
     let moved = out.end.obstacles[0] - DVec2::new(0.3, 0.3);
