@@ -83,7 +83,8 @@ fn compare(c: &Candidate) -> Pair {
 }
 
 /// The 2D model's constants, with `GAP_CONTACT_FRICTION`,
-/// `GAP_FLOOR_FRICTION`, `GAP_SPIN_FRICTION` and `GAP_DISC_SPIN` overriding the defaults: the
+/// `GAP_FLOOR_FRICTION`, `GAP_SPIN_FRICTION` and `GAP_DISC_SPIN` overriding the defaults,
+/// and for the kernel `GAP_MAX_STEP`, `GAP_ITERATIONS` and `GAP_JAM_DEPTH`: the
 /// bench is how a change to them is judged against the 3D evaluator.
 fn params_2d() -> PhysicsParams {
     let var = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
@@ -96,6 +97,15 @@ fn params_2d() -> PhysicsParams {
     }
     if let Some(v) = var("GAP_SPIN_FRICTION") {
         p.spin_friction = v;
+    }
+    if let Some(v) = var("GAP_MAX_STEP") {
+        p.max_step = v;
+    }
+    if let Some(v) = var("GAP_ITERATIONS") {
+        p.iterations = v as u32;
+    }
+    if let Some(v) = var("GAP_JAM_DEPTH") {
+        p.jam_depth = v;
     }
     if let Ok(v) = std::env::var("GAP_DISC_SPIN") {
         p.disc_spin = v != "0";
