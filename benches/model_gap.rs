@@ -101,8 +101,11 @@ fn params_2d() -> PhysicsParams {
     if let Some(v) = var("GAP_MAX_STEP") {
         p.max_step = v;
     }
-    if let Some(v) = var("GAP_ITERATIONS") {
-        p.iterations = v as u32;
+    if let Some(v) = std::env::var("GAP_ITERATIONS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+    {
+        p.iterations = v;
     }
     if let Some(v) = var("GAP_JAM_DEPTH") {
         p.jam_depth = v;

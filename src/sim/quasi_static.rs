@@ -51,7 +51,7 @@ struct Geometry {
     heading: Vec2,
     arm_len: f32,
     friction: f32,
-    spin: f32,
+    centre_slip: f32,
 }
 
 impl QuasiStaticSim {
@@ -96,7 +96,7 @@ impl QuasiStaticSim {
             heading: job.heading.as_vec2(),
             arm_len: arm_length(s) as f32,
             friction: job.physics.apply(&self.params).contact_friction as f32,
-            spin: self.params.centre_slip() as f32,
+            centre_slip: self.params.centre_slip() as f32,
         };
         let out_x = outside_x(s) as f32;
         let (mut pos, segment, first_step, mut substeps, mut executed, mut held) = match from {
@@ -278,7 +278,7 @@ fn relax(pos: &[Vec2], start: &[Vec2], corr: &mut [Vec2], arm: &Arm, g: &Geometr
                     let t = rel - n * rel.dot(n);
                     let tl = t.length();
                     if tl > 1e-9 {
-                        acc -= t * (0.5 * (mu * depth / tl).min(g.spin));
+                        acc -= t * (0.5 * (mu * depth / tl).min(g.centre_slip));
                     }
                 } else if i < q {
                     acc += Vec2::new(0.0, -r);
@@ -363,7 +363,7 @@ fn pushed_by(
         out,
         (out - p) / depth,
         depth,
-        (out - start) - motion * g.spin,
+        (out - start) - motion * g.centre_slip,
         g.friction,
     )
 }
