@@ -84,7 +84,8 @@ fn compare(c: &Candidate) -> Pair {
 
 /// The 2D model's constants, with `GAP_CONTACT_FRICTION`,
 /// `GAP_FLOOR_FRICTION`, `GAP_SPIN_FRICTION` and `GAP_DISC_SPIN` overriding the defaults,
-/// and for the kernel `GAP_MAX_STEP`, `GAP_ITERATIONS` and `GAP_JAM_DEPTH`: the
+/// and for the kernel `GAP_MAX_STEP`, `GAP_ITERATIONS`, `GAP_JAM_DEPTH` and
+/// `GAP_LEAD_LOAD`: the
 /// bench is how a change to them is judged against the 3D evaluator.
 fn params_2d() -> PhysicsParams {
     let var = |k: &str| std::env::var(k).ok().and_then(|v| v.parse::<f64>().ok());
@@ -109,6 +110,9 @@ fn params_2d() -> PhysicsParams {
     }
     if let Some(v) = var("GAP_JAM_DEPTH") {
         p.jam_depth = v;
+    }
+    if let Some(v) = var("GAP_LEAD_LOAD") {
+        p.lead_load = v;
     }
     if let Ok(v) = std::env::var("GAP_DISC_SPIN") {
         p.disc_spin = v != "0";

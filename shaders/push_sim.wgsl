@@ -79,6 +79,10 @@ struct Params {
     // The share of a contact's slip that friction takes out of a disc's
     // centre, the rest turning it (PhysicsParams::centre_slip).
     centre_slip: f32,
+    // How far a contact's friction drags a disc sideways per unit of push,
+    // over the friction coefficient (PhysicsParams::grip): the arm's and the
+    // discs' contacts, not the walls'.
+    grip: f32,
 }
 
 struct JobDesc {
@@ -210,7 +214,7 @@ fn rub(out: vec2<f32>, n: vec2<f32>, depth: f32, rel: vec2<f32>, friction: f32) 
 
 // Out of the arm along the normal, then friction: the disc's centre follows
 // the arm's tangential motion since the substep began (`origin`) by the
-// share its spin leaves (centre_slip).
+// share its spin leaves (centre_slip), up to grip × depth.
 fn pushed_by_arm(p: vec2<f32>, origin: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, friction: f32) -> vec2<f32> {
     let out = out_of_arm(p, tail, tip, reach, heading);
     let depth = length(out - p);
@@ -223,12 +227,13 @@ fn pushed_by_arm(p: vec2<f32>, origin: vec2<f32>, tail: vec2<f32>, tip: vec2<f32
 // Out of the arm's link, then out of the disc it holds (if any), which is a
 // second contact shape of the arm, 2r from its centre.
 fn pushed_by_tool(p: vec2<f32>, origin: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, job: JobDesc, hold: vec4<f32>) -> vec2<f32> {
-    let q = pushed_by_arm(p, origin, tail, tip, reach, heading, motion, job.friction);
+    let grip = job.friction * params.grip;
+    let q = pushed_by_arm(p, origin, tail, tip, reach, heading, motion, grip);
     if (hold.z == 0.0) {
         return q;
     }
     let c = tip + hold.xy;
-    return pushed_by_arm(q, origin, c, c, 2.0 * job.radius, heading, motion, job.friction);
+    return pushed_by_arm(q, origin, c, c, 2.0 * job.radius, heading, motion, grip);
 }
 
 // The distance from a disc centre to the nearer of the arm's surfaces.
@@ -346,8 +351,8 @@ fn partner(i: u32, t: u32, full: bool, word: ptr<function, u32>) -> u32 {
 
 // The Jacobi correction of disc i: half of every overlap, away from the
 // other disc, and half of the pair's tangential slip this substep, up to
-// friction × depth.
-fn correction(i: u32, n: u32, r: f32, friction: f32, held: u32) -> vec2<f32> {
+// grip × depth (the job's friction times params.grip).
+fn correction(i: u32, n: u32, r: f32, grip: f32, held: u32) -> vec2<f32> {
     let p = pos[i];
     // llvmpipe loads workgroup memory one lane at a time, so each value is
     // loaded once.
@@ -373,7 +378,7 @@ fn correction(i: u32, n: u32, r: f32, friction: f32, held: u32) -> vec2<f32> {
                 let slip = rel - nrm * dot(rel, nrm);
                 let sl = length(slip);
                 if (sl > 1e-9) {
-                    c -= slip * (0.5 * min(friction * depth / sl, params.centre_slip));
+                    c -= slip * (0.5 * min(grip * depth / sl, params.centre_slip));
                 }
             } else if (i < q) {
                 c += vec2<f32>(0.0, -r);
@@ -651,7 +656,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 }
                 loops += pass_base + pair_loops(per_lane, len);
                 for (var i = lid; i < n; i += WG) {
-                    corr[i] = correction(i, n, r, job.friction, held);
+                    corr[i] = correction(i, n, r, job.friction * params.grip, held);
                 }
                 workgroupBarrier();
                 var relaxed = 0u;

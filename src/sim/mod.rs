@@ -99,6 +99,16 @@ pub struct PhysicsParams {
     /// `GAP_SPIN_FRICTION` measures both (BENCHMARKS.md, "The 2D models
     /// against the 3D evaluator").
     pub spin_friction: f64,
+    /// The share of a pushed cylinder's weight its leading edge bears, in
+    /// the kernel's floor model: the rest bears evenly on the rim of its
+    /// base (the 3D evaluator's base, and a can's or a bottle's). The arm and
+    /// its neighbours push a cylinder at mid-height, so the floor's friction
+    /// tips its pressure towards the way it slides; a cylinder loaded at its
+    /// leading edge turns less ([`PhysicsParams::centre_slip`]) and takes
+    /// less force to drag sideways ([`PhysicsParams::grip`]). 0 for a level
+    /// load; `cargo bench --bench model_gap` with `GAP_LEAD_LOAD` measures
+    /// it against the 3D evaluator (docs/physics.md, "The kernel").
+    pub lead_load: f64,
 }
 
 impl Default for PhysicsParams {
@@ -119,20 +129,37 @@ impl Default for PhysicsParams {
             dispatch_substeps: 1024,
             disc_spin: true,
             spin_friction: 2.0 / 3.0,
+            lead_load: 0.25,
         }
     }
 }
 
 impl PhysicsParams {
     /// The share of a contact's tangential slip that friction takes out of
-    /// a disc's centre, the rest turning the disc: 1 / (1 + (r/c)²), with
-    /// c = `spin_friction`·r the arm of the floor's friction torque, for a
-    /// disc that slides quasi-statically on the floor (Mason's pushing
-    /// mechanics with an ellipsoidal limit surface); 1 when discs do not
-    /// spin. The kernel's position-based friction uses it.
+    /// a disc's centre in the kernel, the rest turning the disc: for a disc
+    /// that slides quasi-statically on the floor, pushed at the rim behind
+    /// it, with a share w = `lead_load` of its weight on its leading edge
+    /// and the rest even on its rim, (1 + 3w) / (3 + 5w) (the torque balance
+    /// of docs/physics.md, "The kernel"); 1 when discs do not spin.
     pub fn centre_slip(&self) -> f64 {
         if self.disc_spin {
-            1.0 / (1.0 + self.spin_friction.powi(-2))
+            let w = self.lead_load;
+            (1.0 + 3.0 * w) / (3.0 + 5.0 * w)
+        } else {
+            1.0
+        }
+    }
+
+    /// How far a contact's friction can drag a disc sideways in the kernel,
+    /// per unit of the push along its normal, over the friction
+    /// coefficient: a disc loaded at its leading edge turns about it, so a
+    /// sideways force moves it further than it would a disc that only
+    /// slides, (1 + 3w) / ((1 − w)(1 + 2w)) with w = `lead_load`; 1 when
+    /// discs do not spin.
+    pub fn grip(&self) -> f64 {
+        if self.disc_spin {
+            let w = self.lead_load;
+            (1.0 + 3.0 * w) / ((1.0 - w) * (1.0 + 2.0 * w))
         } else {
             1.0
         }

@@ -50,7 +50,11 @@ struct Geometry {
     width: f32,
     heading: Vec2,
     arm_len: f32,
+    /// The job's contact friction, for the walls.
     friction: f32,
+    /// That friction times [`PhysicsParams::grip`], for the arm's and the
+    /// discs' contacts.
+    grip: f32,
     centre_slip: f32,
 }
 
@@ -86,6 +90,7 @@ impl QuasiStaticSim {
         deadline: Option<std::time::Instant>,
     ) -> Option<Outcome> {
         let s = job.scene;
+        let friction = job.physics.apply(&self.params).contact_friction as f32;
         let g = Geometry {
             r: s.object_radius as f32,
             // Summed in f32, as the kernel sums them: the f64 sum rounded
@@ -95,7 +100,8 @@ impl QuasiStaticSim {
             width: s.shelf.width as f32,
             heading: job.heading.as_vec2(),
             arm_len: arm_length(s) as f32,
-            friction: job.physics.apply(&self.params).contact_friction as f32,
+            friction,
+            grip: friction * self.params.grip() as f32,
             centre_slip: self.params.centre_slip() as f32,
         };
         let out_x = outside_x(s) as f32;
@@ -259,9 +265,9 @@ fn captures(d: Vec2, lateral: f32, gap: f32, g: &Geometry) -> bool {
 /// Jacobi disc–disc corrections, in the kernel's summation order; a held
 /// disc is the arm's, and pushes in [`Arm::push`] instead. Friction takes
 /// half a pair's slip out of each disc's centre, less the share their spin
-/// takes ([`PhysicsParams::centre_slip`]).
+/// takes ([`PhysicsParams::centre_slip`]), up to the grip.
 fn relax(pos: &[Vec2], start: &[Vec2], corr: &mut [Vec2], arm: &Arm, g: &Geometry) {
-    let (r, mu) = (g.r, g.friction);
+    let (r, mu) = (g.r, g.grip);
     for (i, c) in corr.iter_mut().enumerate() {
         let p = pos[i];
         let mut acc = Vec2::ZERO;
@@ -344,7 +350,7 @@ fn out_of(p: Vec2, tail: Vec2, tip: Vec2, reach: f32, g: &Geometry) -> Vec2 {
 /// Out of a part of the arm along the normal, then Coulomb friction: the
 /// disc's centre follows the arm's tangential motion since the substep
 /// began (`start`) by the share its spin leaves ([`PhysicsParams::centre_slip`]),
-/// up to friction × depth.
+/// up to the grip × depth.
 fn pushed_by(
     p: Vec2,
     start: Vec2,
@@ -364,13 +370,13 @@ fn pushed_by(
         (out - p) / depth,
         depth,
         (out - start) - motion * g.centre_slip,
-        g.friction,
+        g.grip,
     )
 }
 
 /// Position-based Coulomb friction at a contact of normal `n` a disc was
 /// projected `depth` out of: its slip `rel` loses its tangential part, up
-/// to `mu` × depth.
+/// to `mu` × depth (`mu` the grip, or the walls' friction).
 fn rub(out: Vec2, n: Vec2, depth: f32, rel: Vec2, mu: f32) -> Vec2 {
     let t = rel - n * rel.dot(n);
     let tl = t.length();

@@ -284,6 +284,7 @@ impl GpuSim {
             },
             substep_limit: self.params.dispatch_substeps,
             centre_slip: self.params.centre_slip() as f32,
+            grip: self.params.grip() as f32,
         };
         {
             let b = buffers(dev)?;

@@ -29,6 +29,8 @@ pub struct GpuParams {
     pub substep_limit: u32,
     /// [`crate::sim::PhysicsParams::centre_slip`].
     pub centre_slip: f32,
+    /// [`crate::sim::PhysicsParams::grip`].
+    pub grip: f32,
 }
 
 /// `JobDesc`: where a job's discs and waypoints are, and its geometry.
