@@ -8,6 +8,7 @@ mod common;
 mod bad_inputs;
 mod cli;
 mod export;
+mod fidelity;
 mod fuzz;
 mod gpu;
 mod jams;

@@ -92,12 +92,13 @@ pub struct PhysicsParams {
     /// evaluator"). The kernel's discs carry no orientation, but a contact's
     /// friction turns them by [`PhysicsParams::centre_slip`] when on.
     pub disc_spin: bool,
-    /// The floor's friction torque on a spinning disc over μ_f·m·g·r: 2/3
-    /// for the uniform pressure of a flat base, 1 for a base that bears on
-    /// its rim (the 3D evaluator's: parry takes a cylinder's cap for the
-    /// square inscribed in its rim). `cargo bench --bench model_gap` with
-    /// `GAP_SPIN_FRICTION` measures both (BENCHMARKS.md, "The 2D models
-    /// against the 3D evaluator").
+    /// The floor's friction torque on a spinning rapier2d disc over
+    /// μ_f·m·g·r: 2/3 for the uniform pressure of a flat base, 1 for a base
+    /// that bears on its rim (the 3D evaluator's: parry takes a cylinder's
+    /// cap for the square inscribed in its rim). `cargo bench --bench
+    /// model_gap` with `GAP_SPIN_FRICTION` measures both (BENCHMARKS.md,
+    /// "The 2D models against the 3D evaluator"). The kernel's floor is
+    /// [`PhysicsParams::lead_load`]'s.
     pub spin_friction: f64,
     /// The share of a pushed cylinder's weight its leading edge bears, in
     /// the kernel's floor model: the rest bears evenly on the rim of its
