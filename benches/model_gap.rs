@@ -33,9 +33,9 @@ struct Pair {
 
 fn main() {
     println!(
-        "| folder | pushes | 2D jams | 3D stalls, jams, topples or falls | flags agree | same Π(X) obstacles after (unflagged pushes) | carried: median, p90 difference (mm) | chained: median, p90 difference (mm) | chained cylinders | a cylinder 1 cm apart |"
+        "| folder | pushes | 2D jams | 3D stalls, jams, topples or falls | flags agree | flagged in 2D only, in 3D only | same Π(X) obstacles after (unflagged pushes) | carried: median, p90 difference (mm) | chained: median, p90 difference (mm) | chained cylinders | a cylinder 1 cm apart |"
     );
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for folder in ["scenes/papallas", "scenes/random", "scenes/dense"] {
         let scenes: Vec<Scene> = scene_files(&[folder.into()])
             .expect("a bundled folder")
@@ -170,7 +170,7 @@ fn report(folder: &str, pairs: &[Pair]) {
     let (c50, c90, _) = gaps(|p| &p.carried);
     let (h50, h90, hn) = gaps(|p| &p.chained);
     println!(
-        "| {} | {} | {} | {} | {:.1}% | {:.1}% of {} | {:.1}, {:.1} | {:.1}, {:.1} | {} | {:.1}% |",
+        "| {} | {} | {} | {} | {:.1}% | {}, {} | {:.1}% of {} | {:.1}, {:.1} | {:.1}, {:.1} | {} | {:.1}% |",
         folder.trim_start_matches("scenes/"),
         pairs.len(),
         pairs.iter().filter(|p| p.flagged_2d).count(),
@@ -181,6 +181,14 @@ fn report(folder: &str, pairs: &[Pair]) {
                 .filter(|p| p.flagged_2d == p.flagged_3d)
                 .count() as f64
             / pairs.len().max(1) as f64,
+        pairs
+            .iter()
+            .filter(|p| p.flagged_2d && !p.flagged_3d)
+            .count(),
+        pairs
+            .iter()
+            .filter(|p| !p.flagged_2d && p.flagged_3d)
+            .count(),
         100.0 * same as f64 / unflagged.len().max(1) as f64,
         unflagged.len(),
         c50,
