@@ -226,8 +226,7 @@ fn pushed_by_arm(p: vec2<f32>, origin: vec2<f32>, tail: vec2<f32>, tip: vec2<f32
 
 // Out of the arm's link, then out of the disc it holds (if any), which is a
 // second contact shape of the arm, 2r from its centre.
-fn pushed_by_tool(p: vec2<f32>, origin: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, job: JobDesc, hold: vec4<f32>) -> vec2<f32> {
-    let grip = job.friction * params.grip;
+fn pushed_by_tool(p: vec2<f32>, origin: vec2<f32>, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, job: JobDesc, hold: vec4<f32>, grip: f32) -> vec2<f32> {
     let q = pushed_by_arm(p, origin, tail, tip, reach, heading, motion, grip);
     if (hold.z == 0.0) {
         return q;
@@ -398,9 +397,9 @@ fn left_anchor(i: u32, p: vec2<f32>) -> bool {
 
 // Applies disc i's correction, then the arm and the walls. x: 1 if it
 // moved past the relaxation's tolerance; y: 1 if it left its anchor.
-fn apply(i: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, job: JobDesc, hold: vec4<f32>) -> vec2<u32> {
+fn apply(i: u32, tail: vec2<f32>, tip: vec2<f32>, reach: f32, heading: vec2<f32>, motion: vec2<f32>, job: JobDesc, hold: vec4<f32>, grip: f32) -> vec2<u32> {
     let old = pos[i];
-    let p = inside_walls(pushed_by_tool(old + corr[i], start[i], tail, tip, reach, heading, motion, job, hold), start[i], job);
+    let p = inside_walls(pushed_by_tool(old + corr[i], start[i], tail, tip, reach, heading, motion, job, hold, grip), start[i], job);
     pos[i] = p;
     return vec2<u32>(u32(length(p - old) > RELAX_TOL), u32(left_anchor(i, p)));
 }
@@ -596,7 +595,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                     pos[i] = c;
                     continue;
                 }
-                let p = inside_walls(pushed_by_tool(pos[i], pos[i], tail, tip, reach, heading, motion, job, hold), pos[i], job);
+                let p = inside_walls(pushed_by_tool(pos[i], pos[i], tail, tip, reach, heading, motion, job, hold, job.friction * params.grip), pos[i], job);
                 if (any(p != pos[i])) {
                     moved = true;
                     away = away || left_anchor(i, p);
@@ -635,10 +634,16 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
             // Relax for `iterations` passes (fewer once nothing moves), then
             // measure what overlap is left. Past jam_depth keep relaxing while
             // the overlap shrinks (a long pushed chain), up to jam_iterations
-            // passes; an overlap that no pass shrinks is a jam.
+            // passes; an overlap that no pass shrinks is a jam. The grip is how
+            // far friction drags a disc sliding on a tipped load; whether a
+            // wedge holds against the arm is Coulomb's cone, so a round that
+            // stalls with the grip relaxes on with the friction alone, and
+            // only a stall there is a jam.
             var it = 0u;
             var before = 3.4e38;
+            var by_mu = false;
             loop {
+                let grip = job.friction * select(params.grip, 1.0, by_mu);
                 let pairs_now = select(pair_loops(per_lane, len), worst_pairs, rebuild);
                 if (over_budget(loops + pass_base + pairs_now + worst_pairs + reserve)) {
                     halt = FLAG_PAUSED;
@@ -656,7 +661,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                 }
                 loops += pass_base + pair_loops(per_lane, len);
                 for (var i = lid; i < n; i += WG) {
-                    corr[i] = correction(i, n, r, job.friction * params.grip, held);
+                    corr[i] = correction(i, n, r, grip, held);
                 }
                 workgroupBarrier();
                 var relaxed = 0u;
@@ -665,7 +670,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                     if (i == held) {
                         continue;
                     }
-                    let a = apply(i, tail, tip, reach, heading, motion, job, hold);
+                    let a = apply(i, tail, tip, reach, heading, motion, job, hold, grip);
                     relaxed |= a.x;
                     away |= a.y;
                 }
@@ -709,6 +714,12 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_index) 
                     break;
                 }
                 if (settled || it >= params.jam_iterations || deepest > before - RELAX_TOL) {
+                    if (!by_mu) {
+                        by_mu = true;
+                        it = 0u;
+                        before = 3.4e38;
+                        continue;
+                    }
                     halt = FLAG_JAMMED;
                     break;
                 }

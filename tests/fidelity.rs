@@ -3,7 +3,7 @@
 //! (`PhysicsParams::lead_load`), so the arm's rounded tip carries it about
 //! as far as the 3D evaluator does, and on the suite's root pushes the
 //! kernel leaves the same obstacles in Π(X) as 3D about as often as
-//! rapier2d does.
+//! rapier2d does, and flags no more jams that 3D passes.
 use std::sync::OnceLock;
 
 use crate::common;
@@ -74,13 +74,26 @@ fn suite_3d() -> &'static [Outcome] {
     })
 }
 
+fn flagged_3d(o: &Outcome) -> bool {
+    o.stalled || o.jammed || o.toppled || o.fell
+}
+
+/// The suite's root pushes a 2D model jams that 3D passes, and those 3D
+/// flags that it does not jam.
+fn jam_errors(two: &[Outcome]) -> (usize, usize) {
+    let pairs = || two.iter().zip(suite_3d());
+    let false_jams = pairs().filter(|(a, b)| a.jammed && !flagged_3d(b)).count();
+    let missed = pairs().filter(|(a, b)| !a.jammed && flagged_3d(b)).count();
+    (false_jams, missed)
+}
+
 /// The share of the suite's root pushes that neither model flags on which
 /// a 2D model leaves the same obstacles in Π(X) as 3D.
 fn same_region(two: &[Outcome]) -> (f64, usize) {
     let three = suite_3d();
     let (mut same, mut n) = (0, 0);
     for ((c, a), b) in common::suite_candidates().iter().zip(two).zip(three) {
-        if a.jammed || b.stalled || b.jammed || b.toppled || b.fell {
+        if a.jammed || flagged_3d(b) {
             continue;
         }
         n += 1;
@@ -100,5 +113,26 @@ fn the_kernel_keeps_the_path_regions_obstacles_as_often_as_rapier2d() {
     assert!(
         kernel >= rapier - 0.01,
         "the kernel keeps 3D's Π(X) obstacles on {kernel} of its unflagged pushes, rapier2d on {rapier}"
+    );
+}
+
+#[test]
+fn the_kernel_jams_no_more_pushes_that_3d_passes_than_rapier2d() {
+    // A wedge the grip holds is tested again with Coulomb's μ; judged by the
+    // grip alone the kernel flagged several times rapier2d's false jams.
+    let (kernel, kernel_missed) = jam_errors(common::suite_exact());
+    let (rapier, rapier_missed) = jam_errors(common::suite_rapier());
+    println!(
+        "jams 3D passes: kernel {kernel}, rapier2d {rapier}; 3D flags missed: kernel {kernel_missed}, rapier2d {rapier_missed}"
+    );
+    assert!(
+        kernel <= rapier,
+        "the kernel jams {kernel} pushes 3D passes, rapier2d {rapier}"
+    );
+    assert!(
+        kernel + kernel_missed <= rapier + rapier_missed,
+        "the kernel's jam flags differ from 3D's on {} pushes, rapier2d's on {}",
+        kernel + kernel_missed,
+        rapier + rapier_missed
     );
 }

@@ -43,6 +43,7 @@ pub struct Resume {
     pub held: Option<(usize, Vec2)>,
 }
 
+#[derive(Clone, Copy)]
 struct Geometry {
     r: f32,
     reach: f32,
@@ -53,7 +54,7 @@ struct Geometry {
     /// The job's contact friction, for the walls.
     friction: f32,
     /// That friction times [`PhysicsParams::grip`], for the arm's and the
-    /// discs' contacts.
+    /// discs' contacts; the friction alone in a jam test's Coulomb round.
     grip: f32,
     centre_slip: f32,
 }
@@ -103,6 +104,13 @@ impl QuasiStaticSim {
             friction,
             grip: friction * self.params.grip() as f32,
             centre_slip: self.params.centre_slip() as f32,
+        };
+        // The grip is how far friction drags a disc that slides on a tipped
+        // load; whether a wedge of discs holds against the arm is Coulomb's
+        // cone, μ. So a jam test that stalls with the grip relaxes on with μ.
+        let coulomb = Geometry {
+            grip: friction,
+            ..g
         };
         let out_x = outside_x(s) as f32;
         let (mut pos, segment, first_step, mut substeps, mut executed, mut held) = match from {
@@ -181,14 +189,17 @@ impl QuasiStaticSim {
                 }
                 let mut it = 0;
                 let mut before = f32::MAX;
+                // Only a stall in the round with μ is a jam.
+                let mut by_mu = false;
                 loop {
-                    relax(&pos, &start, &mut corr, &arm, &g);
+                    let g = if by_mu { &coulomb } else { &g };
+                    relax(&pos, &start, &mut corr, &arm, g);
                     let mut moved = false;
                     for (i, ((p, c), s0)) in pos.iter_mut().zip(&corr).zip(&start).enumerate() {
                         if arm.holds(i) {
                             continue;
                         }
-                        let q = inside_walls(arm.push(*p + *c, *s0, motion, &g), *s0, &g);
+                        let q = inside_walls(arm.push(*p + *c, *s0, motion, g), *s0, g);
                         moved |= (q - *p).length() > RELAX_TOL;
                         *p = q;
                     }
@@ -198,12 +209,16 @@ impl QuasiStaticSim {
                     }
                     let deepest = (0..pos.len())
                         .filter(|&i| !arm.holds(i))
-                        .map(|i| residual(&pos, i, &arm, &g))
+                        .map(|i| residual(&pos, i, &arm, g))
                         .fold(0.0f32, f32::max);
                     if deepest <= self.params.jam_depth as f32 {
                         break;
                     }
                     if !moved || it >= self.params.jam_iterations || deepest > before - RELAX_TOL {
+                        if !by_mu {
+                            (by_mu, it, before) = (true, 0, f32::MAX);
+                            continue;
+                        }
                         jammed = true;
                         break 'path;
                     }
