@@ -247,6 +247,57 @@ fn lockstep_searches_plan_what_each_search_plans_alone_in_one_batch_per_layer() 
     }
 }
 
+/// The kernel's CPU copy, slowed by `pause` a batch: a device shared with
+/// many searches.
+struct Slow(std::time::Duration);
+
+impl Simulator for Slow {
+    fn info(&self) -> BackendInfo {
+        phpush::sim::QuasiStaticSim::default().info()
+    }
+    fn run(&self, jobs: &[Job]) -> phpush::Result<Vec<Outcome>> {
+        std::thread::sleep(self.0);
+        phpush::sim::QuasiStaticSim::default().run(jobs)
+    }
+}
+
+#[test]
+fn a_lockstep_search_is_timed_by_its_share_not_by_the_runs_wall_clock() {
+    use phpush::planner::{lockstep, lockstep_search};
+    let scenes: Vec<Scene> = (1..=16)
+        .map(|i| load_scene(format!("scenes/dense/dense-{i:03}.json").as_ref()).unwrap())
+        .collect();
+    // The run's batches alone take longer than a search's limit, each
+    // search's share of them far less.
+    let pause = Duration::from_secs(1);
+    let mut settings = PlanSettings::default();
+    settings.budget.time = Duration::from_millis(1500);
+    let searches = scenes
+        .iter()
+        .map(|s| lockstep_search("phis", s, settings, phpush::sim::BackendKind::Cpu).unwrap())
+        .collect();
+    let started = std::time::Instant::now();
+    let (together, stats) = lockstep(searches, &Slow(pause)).unwrap();
+    assert!(
+        started.elapsed() > settings.budget.time,
+        "{} batches took {:?}",
+        stats.batches,
+        started.elapsed()
+    );
+    let exact = phpush::sim::QuasiStaticSim::default();
+    for (s, got) in scenes.iter().zip(&together) {
+        let alone = plan("phis", s, &exact, &PlanSettings::default());
+        assert_eq!(
+            (got.status, &got.actions),
+            (alone.status, &alone.actions),
+            "{}: {:?} charged of {:?}",
+            s.name,
+            got.planning_time,
+            started.elapsed()
+        );
+    }
+}
+
 /// The suite's random scenes, enough to show what the clearance does.
 fn some_random_scenes() -> Vec<Scene> {
     (1..=100)

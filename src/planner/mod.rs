@@ -250,6 +250,10 @@ pub trait Search: Send {
     fn finish(self: Box<Self>) -> Plan;
     /// When its time limit runs out.
     fn deadline(&self) -> Instant;
+    /// Sets the time it has used to `spent` (its share of a lock-step run,
+    /// [`lockstep`]), the wall clock counting on from there: a search that
+    /// waits on other searches' batches must not run out of time for it.
+    fn charge(&mut self, spent: Duration);
     /// Makes the search pass over these plans as goals and go on to its
     /// next; false for a search that cannot (the default). Called before
     /// the first [`Search::expand`].
@@ -294,7 +298,9 @@ impl std::ops::AddAssign for LockstepStats {
 ///
 /// A plan's `planning_time` is what its search cost: its own expanding and
 /// absorbing, plus its share of each batch's simulator time by job count.
-/// (Its wall time would be the whole run's, as it waits on every batch.) The
+/// (Its wall time would be the whole run's, as it waits on every batch.)
+/// That share is also what its time limit counts ([`Search::charge`]), so
+/// a search stops where it would alone, however many share the run. The
 /// searches expand in parallel, so these times can add up to more than the
 /// run's wall time.
 pub fn lockstep<'a>(
@@ -309,6 +315,7 @@ pub fn lockstep<'a>(
             .zip(&mut spent)
             .map(|(search, spent)| {
                 let t = Instant::now();
+                search.charge(*spent);
                 let c = search.expand();
                 *spent += t.elapsed();
                 c
@@ -340,6 +347,7 @@ pub fn lockstep<'a>(
             .filter(|(_, layer)| !layer.is_empty())
             .for_each(|((search, spent), layer)| {
                 let t = Instant::now();
+                search.charge(*spent);
                 search.absorb(layer);
                 *spent += t.elapsed();
             });
@@ -368,10 +376,13 @@ pub(crate) fn run_by(
         .collect())
 }
 
-/// A wall-clock deadline.
+/// A time limit on a search's own time: the wall clock since it started,
+/// or in lock-step ([`Clock::charge`]) the share [`lockstep`] charges it.
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct Clock {
     start: Instant,
+    /// Time charged before `start`.
+    before: Duration,
     limit: Duration,
 }
 
@@ -379,20 +390,28 @@ impl Clock {
     pub(crate) fn start(limit: Duration) -> Self {
         Clock {
             start: Instant::now(),
+            before: Duration::ZERO,
             limit,
         }
     }
 
+    /// Counts `spent` as all the time used so far, and the wall clock from
+    /// now on.
+    pub(crate) fn charge(&mut self, spent: Duration) {
+        self.before = spent;
+        self.start = Instant::now();
+    }
+
     pub(crate) fn expired(&self) -> bool {
-        self.start.elapsed() >= self.limit
+        self.elapsed() >= self.limit
     }
 
     pub(crate) fn deadline(&self) -> Instant {
-        self.start + self.limit
+        self.start + self.limit.saturating_sub(self.before)
     }
 
     pub(crate) fn elapsed(&self) -> Duration {
-        self.start.elapsed()
+        self.before + self.start.elapsed()
     }
 }
 

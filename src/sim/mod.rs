@@ -74,9 +74,11 @@ pub struct PhysicsParams {
     /// A cylinder still deeper than this into the arm, a wall or another
     /// cylinder after a step's contact solve has been jammed (m).
     pub jam_depth: f64,
-    /// Most projection passes the kernel takes in a substep whose residual
-    /// overlap exceeds `jam_depth`, to tell a long pushed chain (which
-    /// relaxes) from a jam (which does not).
+    /// Most projection passes of a round the kernel takes in a substep
+    /// whose residual overlap exceeds `jam_depth`, to tell a long pushed
+    /// chain (which relaxes) from a jam (which does not); a round that
+    /// stalls with the grip gets a second with the friction alone
+    /// (docs/physics.md, "Planning: the 2D backends").
     pub jam_iterations: u32,
     /// Most substeps the kernel computes for one job in one dispatch. A job
     /// with more pauses there and the next dispatch goes on from its state

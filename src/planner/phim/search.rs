@@ -273,6 +273,10 @@ impl Search for PhimSearch<'_> {
         self.clock.deadline()
     }
 
+    fn charge(&mut self, spent: std::time::Duration) {
+        self.clock.charge(spent);
+    }
+
     fn finish(self: Box<Self>) -> Plan {
         let chosen = self.chosen.map(|c| self.found[c].clone());
         // Anytime: a budget that stopped the search is reported as such,

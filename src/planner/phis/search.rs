@@ -329,6 +329,10 @@ impl Search for PhisSearch<'_> {
         self.clock.deadline()
     }
 
+    fn charge(&mut self, spent: std::time::Duration) {
+        self.clock.charge(spent);
+    }
+
     fn pass_over(&mut self, plans: &[Vec<Action>]) -> bool {
         self.past = plans.to_vec();
         true
