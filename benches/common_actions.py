@@ -10,7 +10,7 @@ import collections
 import json
 import sys
 
-PAIRS = [("phis+", "phia+"), ("phis", "phia"), ("phia", "ooa"), ("phis", "ooa")]
+PAIRS = [("phis+", "phia+"), ("phis", "phia"), ("phia", "ooa"), ("phis", "ooa"), ("phis+", "ooa-pick")]
 
 
 def main():

@@ -183,6 +183,40 @@ fn ooa_pick_picks_what_no_sweep_clears_and_phis_plus_mixes_picks_in_where_they_p
     assert_eq!(with.actions, without.actions);
 }
 
+/// A pick pays only where it costs less: where a sweep meets the rule, a
+/// plan that picks and clears by the clearance but takes longer neither
+/// beats it nor sends the search deeper for a goal of more pushes.
+#[test]
+fn a_pick_that_costs_more_than_a_sweep_meeting_the_rule_is_not_taken() {
+    let sim = RapierSim::default();
+    let pushes = PlanSettings::default();
+    let mixed = PlanSettings {
+        picks: true,
+        ..PlanSettings::default()
+    };
+    let phis = planner_by_name("phis+").unwrap();
+    // Held-out random-014 (`phpush gen --kind random --seed 777`): one sweep
+    // meets the rule, and a plan that picks first opened the way to one of
+    // three pushes with the clearance, 13 s longer.
+    let mut held_out = phpush::generate::generate_suite(phpush::generate::Kind::Random, 14, 777);
+    let mut s = held_out.swap_remove(13);
+    s.arm.tool = Tool::Suction;
+    let alone = phis.plan(&s, &sim, &pushes).unwrap();
+    let with = phis.plan(&s, &sim, &mixed).unwrap();
+    assert_eq!(alone.status, Status::Solved);
+    assert_eq!(with.actions, alone.actions);
+    // dense-005 past its first plan, as after a failed 3D check: one
+    // short sweep meets the rule, where a pick and a sweep take 13 s more.
+    let d = bundled("scenes/dense/dense-005.json", Tool::Suction);
+    let first = phis.plan(&d, &sim, &mixed).unwrap();
+    let past = [first.actions];
+    let next = |settings| phis.plan_past(&d, &sim, settings, &past).unwrap().unwrap();
+    let (alone, with) = (next(&pushes), next(&mixed));
+    assert_eq!(alone.status, Status::Solved);
+    assert_eq!(with.actions, alone.actions);
+    assert!(with.actions.iter().all(|a| a.primitive != Primitive::Pick));
+}
+
 #[test]
 fn a_pick_costs_its_path_and_two_grasp_times() {
     let (s, a) = free_pick();

@@ -6,9 +6,9 @@
 //! fewest pushes within a few particles of the likeliest), and stays with
 //! its validation (`phim/validation.rs`).
 
-use super::Action;
 use super::belief::{Belief, Model};
 use super::plans::plan_cost;
+use super::{Action, Primitive};
 use crate::scene::Scene;
 
 /// The share of pushes on whose outcome the 2D model and the 3D world
@@ -48,6 +48,8 @@ pub(crate) struct Rating {
     pub cost: f64,
     /// Its pushes.
     pub pushes: usize,
+    /// It picks an obstacle off the shelf.
+    pub picks: bool,
 }
 
 impl Rating {
@@ -55,11 +57,12 @@ impl Rating {
     pub fn new(scene: &Scene, model: &Model, actions: &[&Action], belief: &Belief) -> Self {
         let wall = model.wall_clearance(scene, actions.iter().copied());
         let cost = plan_cost(scene, actions.iter().copied(), &belief.nominal);
-        Self::of(scene, model, belief, wall, cost, actions.len())
+        let picks = actions.iter().any(|a| a.primitive == Primitive::Pick);
+        Self::of(scene, model, belief, wall, cost, actions.len(), picks)
     }
 
     /// Rates a plan of `pushes` pushes that left `belief`, with arm path
-    /// `cost` and wall clearance `wall`.
+    /// `cost` and wall clearance `wall`, `picks` if one of them is a pick.
     pub fn of(
         scene: &Scene,
         model: &Model,
@@ -67,6 +70,7 @@ impl Rating {
         wall: f64,
         cost: f64,
         pushes: usize,
+        picks: bool,
     ) -> Self {
         let exact = belief.exact_at_goal(scene);
         let rule = belief.goal_share(scene, 0.0);
@@ -89,6 +93,7 @@ impl Rating {
             wall,
             cost,
             pushes,
+            picks,
         }
     }
 
@@ -96,7 +101,18 @@ impl Rating {
     /// or a fallback by the wall clearance it keeps, then the cheaper;
     /// short of the confidence those that work in the exact world first,
     /// then the share discounted by `trust` a push, then the cheaper.
+    ///
+    /// A pick clears what it takes by any clearance, so a plan that picks
+    /// would always outrank a fallback that only pushes: it does only where
+    /// it is cheaper. A pick is taken where it pays, not where a sweep that
+    /// meets the rule does the job in less time.
     pub fn beats(&self, o: &Rating, trust: f64) -> bool {
+        if self.picks != o.picks && self.tier.min(o.tier) == Tier::Fallback {
+            let (pick, push) = if self.picks { (self, o) } else { (o, self) };
+            if pick.tier == Tier::Goal && push.cost <= pick.cost {
+                return !self.picks;
+            }
+        }
         if self.tier != o.tier {
             return self.tier > o.tier;
         }
@@ -190,6 +206,7 @@ mod tests {
             wall,
             cost,
             pushes,
+            picks: false,
         }
     }
 
@@ -212,5 +229,26 @@ mod tests {
         let fails_there = rating(0, false, 0.875, 0.0, 1.0, 1);
         assert!(short.beats(&fails_there, trust));
         assert!(!short.beats(&short, trust), "a tie is not an improvement");
+    }
+
+    #[test]
+    fn a_goal_that_picks_beats_a_fallback_that_pushes_only_where_it_is_cheaper() {
+        let trust = 0.95;
+        let pick = |cost| Rating {
+            picks: true,
+            ..rating(2, true, 1.0, 0.02, cost, 2)
+        };
+        let sweep = rating(1, true, 1.0, 0.02, 2.0, 1);
+        assert!(sweep.beats(&pick(3.0), trust) && !pick(3.0).beats(&sweep, trust));
+        assert!(pick(1.5).beats(&sweep, trust) && !sweep.beats(&pick(1.5), trust));
+        // A goal that only pushes still outranks the fallback at any cost.
+        let push_goal = rating(2, true, 1.0, 0.02, 3.0, 2);
+        assert!(push_goal.beats(&sweep, trust));
+        // A fallback that picks is no better for it.
+        let pick_fallback = Rating {
+            picks: true,
+            ..rating(1, true, 1.0, 0.02, 1.0, 1)
+        };
+        assert!(push_goal.beats(&pick_fallback, trust));
     }
 }

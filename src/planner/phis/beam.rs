@@ -12,10 +12,12 @@ type PushKind<'a> = (
 );
 
 impl PhisSearch<'_> {
-    /// A node below which no plan is wanted: past the fallback's depth, a
-    /// plan with the clearance would cost more than one extra push.
+    /// A node below which no plan is wanted: while the fallback is the
+    /// answer, past its depth, a plan with the clearance would cost more
+    /// than one extra push.
     pub(super) fn too_deep(&self, depth: usize) -> bool {
-        self.best.is_none() && self.fallback.is_some_and(|f| depth > f.rating.pushes)
+        self.solved()
+            .is_some_and(|f| f.rating.tier == Tier::Fallback && depth > f.rating.pushes)
     }
 
     /// What node `n`'s last push does, whatever its margins: its parent,

@@ -57,6 +57,7 @@ impl PhisSearch<'_> {
         let node = &self.nodes[n];
         let cost = with_reach(self.scene, node.cost, node.at, &node.belief.nominal);
         let wall = self.wall_clearance(n);
+        let picks = self.actions_to(n).any(|a| a.primitive == Primitive::Pick);
         let rating = Rating::of(
             self.scene,
             &self.model,
@@ -64,6 +65,7 @@ impl PhisSearch<'_> {
             wall,
             cost,
             node.depth,
+            picks,
         );
         if rating.share <= 0.0 || (rating.tier > Tier::Short && self.passed_over(None, n)) {
             return false;
@@ -80,6 +82,15 @@ impl PhisSearch<'_> {
             *slot = Some(Found { node: n, rating });
         }
         rating.tier > Tier::Short
+    }
+
+    /// The answer so far: the goal, or the fallback where it beats the goal
+    /// ([`Rating::beats`]: a goal that picks and costs more).
+    pub(super) fn solved(&self) -> Option<Found> {
+        match (self.best, self.fallback) {
+            (Some(b), Some(f)) if f.rating.beats(&b.rating, PUSH_TRUST) => Some(f),
+            (b, f) => b.or(f),
+        }
     }
 
     /// The pushes on the way to node `n`, the last first.

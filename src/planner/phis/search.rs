@@ -339,7 +339,7 @@ impl Search for PhisSearch<'_> {
     }
 
     fn finish(self: Box<Self>) -> Plan {
-        let solved = self.best.or(self.fallback);
+        let solved = self.solved();
         let status = match (solved, self.budget_hit) {
             (Some(_), _) => Status::Solved,
             (None, true) => Status::Budget,
