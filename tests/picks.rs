@@ -7,7 +7,7 @@ use common::phpush;
 use common::scene;
 use glam::DVec2;
 use phpush::geometry::pick::{NoPick, plan_pick};
-use phpush::planner::{Action, PlanSettings, Primitive, Status, planner_by_name};
+use phpush::planner::{Action, OoaPick, PlanSettings, Planner, Primitive, Status, planner_by_name};
 use phpush::region::path_region;
 use phpush::scene::{Config, Scene, Tool};
 use phpush::sim::{Evaluator, Job, Outcome, QuasiStaticSim, Rapier3dSim, RapierSim};
@@ -215,6 +215,35 @@ fn a_pick_that_costs_more_than_a_sweep_meeting_the_rule_is_not_taken() {
     assert_eq!(alone.status, Status::Solved);
     assert_eq!(with.actions, alone.actions);
     assert!(with.actions.iter().all(|a| a.primitive != Primitive::Pick));
+}
+
+/// random-086 with suction: every plan mixed `phis+` checks leaves a
+/// cylinder in Π(X) in 3D; the check then tries picking every blocker, and
+/// that passes.
+#[test]
+fn a_mixed_planner_whose_plans_all_fail_in_3d_picks_every_blocker_last() {
+    let s = bundled("scenes/random/random-086.json", Tool::Suction);
+    let (sim, eval) = (RapierSim::default(), Rapier3dSim::default());
+    let mixed = PlanSettings {
+        picks: true,
+        ..PlanSettings::default()
+    };
+    let phis = planner_by_name("phis+").unwrap();
+    let check = |settings: &PlanSettings| {
+        let first = phis.plan(&s, &sim, settings).unwrap();
+        let params = phpush::planner::verify::VerifyParams::default();
+        phpush::planner::verify::verified(phis.as_ref(), &s, &sim, settings, first, &eval, &params)
+            .unwrap()
+    };
+    // Without picks the same checks find nothing that passes.
+    let pushes = check(&PlanSettings::default());
+    assert_eq!(pushes.probability_3d, Some(0.0));
+    let plan = check(&mixed);
+    let every = OoaPick.plan(&s, &sim, &mixed).unwrap();
+    assert_eq!(plan.probability_3d, Some(1.0));
+    assert_eq!(plan.status, Status::Solved);
+    assert_eq!(plan.actions, every.actions);
+    assert!(plan.actions.iter().all(|a| a.primitive == Primitive::Pick));
 }
 
 #[test]

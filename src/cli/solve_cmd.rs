@@ -72,12 +72,26 @@ pub fn run(a: Args) -> phpush::Result<ExitCode> {
             format!(" (at the goal on {:.0}% of its particles)", 100.0 * p)
         });
         let n = r.actions.len();
+        let picks = r
+            .actions
+            .iter()
+            .filter(|a| a.primitive == phpush::planner::Primitive::Pick)
+            .count();
+        let plural =
+            |k: usize, one: &str, many: &str| format!("{k} {}", if k == 1 { one } else { many });
+        let actions = match picks {
+            0 => plural(n, "push", "pushes"),
+            _ => format!(
+                "{} ({})",
+                plural(n, "action", "actions"),
+                plural(picks, "pick", "picks")
+            ),
+        };
         super::out::line(format_args!(
-            "{}: {} {} in {n} push{}{believed}{under_noise}, planning {:.3} s, execution {:.1} s, {} nodes",
+            "{}: {} {} in {actions}{believed}{under_noise}, planning {:.3} s, execution {:.1} s, {} nodes",
             a.scene.display(),
             a.planner,
             if r.success { "succeeded" } else { "failed" },
-            if n == 1 { "" } else { "es" },
             r.planning_time_s,
             r.execution_time_s,
             r.nodes_expanded,

@@ -5,9 +5,12 @@
 //! without particles), and where too few of them succeed the planner goes
 //! on to its next goal (a search, [`Planner::plan_past`]) or, where it has
 //! none, plans again with a wider clearance, up to
-//! [`VerifyParams::attempts`] plans in all. The plan returned is the one
-//! that succeeds on the largest share, the earlier on a tie; that share is
-//! its `plan_probability_3d`.
+//! [`VerifyParams::attempts`] plans in all. A planner that may pick whose
+//! plans all fall short tries last the plan that picks every blocker
+//! ([`super::OoaPick`]'s): a pick carries one cylinder out along a lane and
+//! relies far less on how pushed groups slide than any sweep does. The plan
+//! returned is the one that succeeds on the largest share, the earlier on a
+//! tie; that share is its `plan_probability_3d`.
 
 use rayon::prelude::*;
 
@@ -166,6 +169,17 @@ pub fn verified(
         let s = share(&plan);
         if s > best.0 {
             best = (s, plan);
+        }
+    }
+    if settings.picks && best.0 < wanted && spent < settings.budget.time {
+        at.budget.time = settings.budget.time.saturating_sub(spent);
+        let picks = super::OoaPick.plan(scene, sim, &at)?;
+        spent += picks.planning_time;
+        if picks.status == Status::Solved {
+            let s = share(&picks);
+            if s > best.0 {
+                best = (s, picks);
+            }
         }
     }
     let (s, mut plan) = best;
