@@ -142,6 +142,9 @@ pub struct PickReport {
     pub room: [f64; 2],
     /// Why it cannot be picked; absent when it can.
     pub refused: Option<String>,
+    /// The cylinders in its straight lane, nearest the opening first: what
+    /// a mixed planner may pick off first where it has no lane in.
+    pub in_the_lane: Vec<usize>,
 }
 
 /// Π(X) in an [`Inspection`].
@@ -214,6 +217,7 @@ impl Inspection {
                             .map(|p| p.heading.y.atan2(p.heading.x).to_degrees()),
                         room: [s, n],
                         refused: pick.err().map(|e| e.to_string()),
+                        in_the_lane: crate::geometry::pick::in_the_lane(scene, &config, i),
                     }
                 })
                 .collect(),

@@ -246,6 +246,50 @@ fn a_mixed_planner_whose_plans_all_fail_in_3d_picks_every_blocker_last() {
     assert!(plan.actions.iter().all(|a| a.primitive == Primitive::Pick));
 }
 
+/// dense-049 with suction: no blocker of Π(X) has a lane in, so picks of
+/// blockers alone give nothing; the cylinder in a blocker's straight lane
+/// is a candidate, and with it mixed `phis+` clears the way, where pushing
+/// alone finds no plan.
+#[test]
+fn a_cylinder_in_a_blockers_lane_is_picked_to_open_it() {
+    use phpush::analysis::{Analysis, TopologyParams};
+    use phpush::geometry::pick::in_the_lane;
+    // In a toy shelf: the cylinder in front, not the one beside the lane.
+    let mut toy = scene([0.5, 0.3], &[[0.3, 0.3], [0.15, 0.31], [0.15, 0.45]]);
+    toy.arm.tool = Tool::Suction;
+    assert_eq!(in_the_lane(&toy, &toy.config(), 0), vec![1]);
+    let s = bundled("scenes/dense/dense-049.json", Tool::Suction);
+    let start = s.config();
+    let an = Analysis::new(&s, &start, &TopologyParams::default());
+    assert!(
+        an.blockers
+            .iter()
+            .all(|&i| plan_pick(&s, &start, i) == Err(NoPick::NoLane))
+    );
+    let picks = phpush::planner::pick_actions(&s, &start, &an, &Default::default());
+    assert!(!picks.is_empty());
+    for a in &picks {
+        let j = a.objects[0];
+        assert!(!an.blockers.contains(&j), "{j} is a blocker");
+        assert!(
+            an.blockers
+                .iter()
+                .any(|&i| in_the_lane(&s, &start, i).contains(&j))
+        );
+    }
+    let sim = RapierSim::default();
+    let mixed = PlanSettings {
+        picks: true,
+        ..PlanSettings::default()
+    };
+    let phis = planner_by_name("phis+").unwrap();
+    let pushes = phis.plan(&s, &sim, &PlanSettings::default()).unwrap();
+    let plan = phis.plan(&s, &sim, &mixed).unwrap();
+    assert_ne!(pushes.status, Status::Solved);
+    assert_eq!(plan.status, Status::Solved);
+    assert!(plan.actions.iter().any(|a| a.primitive == Primitive::Pick));
+}
+
 #[test]
 fn a_pick_costs_its_path_and_two_grasp_times() {
     let (s, a) = free_pick();

@@ -92,7 +92,8 @@ fn print_summary(an: &Inspection) -> phpush::Result<()> {
     }
     for p in &an.picks {
         let how = match (&p.refused, p.lane_deg) {
-            (Some(why), _) => why.clone(),
+            (Some(why), _) if p.in_the_lane.is_empty() => why.clone(),
+            (Some(why), _) => format!("{why}; in its straight lane: {:?}", p.in_the_lane),
             (None, Some(deg)) => format!("on a lane {deg:+.0}° off straight in"),
             (None, None) => String::new(),
         };

@@ -174,6 +174,36 @@ pub fn plan_pick_off_walls(
         })
 }
 
+/// The obstacles in the way of the straight lane to obstacle `object`
+/// (the most forgiving way the tool goes in), nearest the opening first:
+/// picked off first, they may open that lane.
+pub fn in_the_lane(scene: &Scene, config: &Config, object: usize) -> Vec<usize> {
+    let (Some(tool), Some(c)) = (
+        toolings(scene).first().copied(),
+        config.obstacles.get(object),
+    ) else {
+        return Vec::new();
+    };
+    let front = *c + DVec2::X * tool.reach;
+    let mut ways: Vec<(usize, f64)> = config
+        .present()
+        .filter(|&(i, p)| i != object && !strip_clear(scene, front, DVec2::X, tool.half, p))
+        .map(|(i, p)| (i, p.x))
+        .collect();
+    ways.sort_by(|a, b| a.1.total_cmp(&b.1));
+    ways.into_iter().map(|(i, _)| i).collect()
+}
+
+/// A cylinder centred at `p` clears the strip `half` either side of the
+/// line along `heading` that ends at `front`: across beyond its
+/// half-width, or along beyond its front.
+fn strip_clear(scene: &Scene, front: DVec2, heading: DVec2, half: f64, p: DVec2) -> bool {
+    let d = p - front;
+    let along = d.dot(heading).max(0.0);
+    let across = (d.perp_dot(heading).abs() - half).max(0.0);
+    along.hypot(across) >= scene.object_radius
+}
+
 /// The tool's footprint along the lane, a strip of its width from outside
 /// the shelf to as far as it reaches ([`Tooling`]), clear of every other
 /// cylinder and `wall` off the walls.
@@ -185,7 +215,6 @@ fn lane_is_free(
     wall: f64,
     tool: &Tooling,
 ) -> bool {
-    let r = scene.object_radius;
     let (half, reach) = (tool.half, tool.reach);
     let c = config.obstacles[object];
     let front = c + heading * reach;
@@ -206,14 +235,7 @@ fn lane_is_free(
                 .iter()
                 .all(|&(p, q)| segment_distance(a, b, p, q) >= wall)
         });
-    // Distance from a centre to the strip: across beyond its half-width,
-    // and along beyond its front.
-    let apart = |p: DVec2| {
-        let d = p - front;
-        let along = d.dot(heading).max(0.0);
-        let across = (d.perp_dot(heading).abs() - half).max(0.0);
-        along.hypot(across) >= r
-    };
+    let apart = |p: DVec2| strip_clear(scene, front, heading, half, p);
     let others_clear = std::iter::once(config.target)
         .chain(
             config

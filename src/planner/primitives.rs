@@ -135,8 +135,9 @@ fn plus_primitives(
 }
 
 /// A pick of each obstacle to clear that the tool can take
-/// ([`crate::geometry::pick::plan_pick`]): what the mixed planners add to
-/// their pushes (`PlanSettings::picks`). Told of actuation noise `noise`,
+/// ([`crate::geometry::pick::plan_pick`]), or where one has no lane in, of
+/// the first cylinder in its straight lane that it can take: what the mixed
+/// planners add to their pushes (`PlanSettings::picks`). Told of actuation noise `noise`,
 /// each lane keeps as many deviations further off the walls as the robust
 /// sweeps do, where it can, and the rule's 1 mm where only that fits.
 pub fn pick_actions(
@@ -145,18 +146,26 @@ pub fn pick_actions(
     analysis: &Analysis,
     noise: &crate::uncertainty::Uncertainty,
 ) -> Vec<Action> {
-    use crate::geometry::pick::{plan_pick, plan_pick_off_walls};
+    use crate::geometry::pick::{NoPick, Pick, in_the_lane, plan_pick, plan_pick_off_walls};
     let wall = Margins::default().wall + super::belief::MARGIN_SIGMAS * noise.actuation;
-    analysis
-        .blockers
-        .iter()
-        .filter_map(|&i| {
-            plan_pick_off_walls(scene, config, i, wall)
-                .or_else(|_| plan_pick(scene, config, i))
-                .ok()
-        })
-        .map(Action::from_pick)
-        .collect()
+    let pick = |i: usize| {
+        plan_pick_off_walls(scene, config, i, wall).or_else(|_| plan_pick(scene, config, i))
+    };
+    let mut picked = Vec::new();
+    for &i in &analysis.blockers {
+        // A blocker with no lane in may get one once what stands in its
+        // straight lane is picked off: the first of those that can be.
+        let next = match pick(i) {
+            Err(NoPick::NoLane) => in_the_lane(scene, config, i)
+                .into_iter()
+                .find_map(|j| pick(j).ok()),
+            p => p.ok(),
+        };
+        if let Some(p) = next.filter(|p| picked.iter().all(|q: &Pick| q.object != p.object)) {
+            picked.push(p);
+        }
+    }
+    picked.into_iter().map(Action::from_pick).collect()
 }
 
 /// Two arm paths within a micrometre of each other, waypoint by waypoint.
