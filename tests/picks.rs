@@ -288,6 +288,10 @@ fn a_cylinder_in_a_blockers_lane_is_picked_to_open_it() {
     assert_ne!(pushes.status, Status::Solved);
     assert_eq!(plan.status, Status::Solved);
     assert!(plan.actions.iter().any(|a| a.primitive == Primitive::Pick));
+    // `ooa-pick` clears such a lane first too, where it once gave up.
+    let ooa = OoaPick.plan(&s, &sim, &mixed).unwrap();
+    assert_eq!(ooa.status, Status::Solved);
+    assert!(!an.blockers.contains(&ooa.actions[0].objects[0]));
 }
 
 #[test]

@@ -1,16 +1,19 @@
 //! `ooa-pick`: the baseline that pushes nothing and picks the blockers of
-//! Π(X) off the shelf one at a time, nearest the opening first, so the
-//! table shows what pushing saves.
+//! Π(X) off the shelf one at a time, nearest the opening first (or what
+//! stands in the lane of one it cannot reach), so the table shows what
+//! pushing saves.
 
 use super::episode::Episode;
+use super::primitives::pick_towards;
 use super::{Action, Plan, PlanSettings, Planner, Status, judge};
 use crate::analysis::Analysis;
 use crate::error::Result;
-use crate::geometry::pick::plan_pick;
+use crate::geometry::walls::WALL_CLEARANCE;
 use crate::sim::Simulator;
 
-/// Picks the blocker nearest the opening that the tool can take; where it
-/// cannot take that one, the next nearest.
+/// Picks the blocker nearest the opening that the tool can take, or where
+/// it has no lane in, the first cylinder in its way ([`pick_towards`]);
+/// where it can take neither, the next nearest.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct OoaPick;
 
@@ -36,16 +39,17 @@ impl Planner for OoaPick {
             order.sort_by(|&a, &b| depth(a).total_cmp(&depth(b)));
             let mut next = None;
             for i in order {
-                let Ok(pick) = plan_pick(scene, &ep.state, i) else {
+                let Some(pick) = pick_towards(scene, &ep.state, i, WALL_CLEARANCE) else {
                     continue;
                 };
+                let taken = pick.object;
                 let a = Action::from_pick(pick);
                 let Some(out) = super::run_by(sim, &[a.job(scene, &ep.state)], &ep.clock)? else {
                     return Ok(ep.finish(Status::Budget));
                 };
                 let out = &out[0];
                 if let Some(c) = super::note(&mut ep.rejected, judge(scene, settings, out))
-                    && !c.is_present(i)
+                    && !c.is_present(taken)
                 {
                     next = Some((a, c));
                     break;

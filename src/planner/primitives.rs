@@ -1,4 +1,5 @@
 use crate::analysis::Analysis;
+use crate::geometry::pick::{NoPick, Pick, in_the_lane, plan_pick, plan_pick_off_walls};
 use crate::planner::action::{Action, Primitive};
 use crate::push::{Direction, Margins, SweepAt, cluster_push, paper_reach};
 use crate::scene::{Config, Scene};
@@ -134,38 +135,44 @@ fn plus_primitives(
     }
 }
 
-/// A pick of each obstacle to clear that the tool can take
-/// ([`crate::geometry::pick::plan_pick`]), or where one has no lane in, of
-/// the first cylinder in its straight lane that it can take: what the mixed
-/// planners add to their pushes (`PlanSettings::picks`). Told of actuation noise `noise`,
-/// each lane keeps as many deviations further off the walls as the robust
-/// sweeps do, where it can, and the rule's 1 mm where only that fits.
+/// A pick of each obstacle to clear that the tool can take, or where one
+/// has no lane in, of what stands in its way ([`pick_towards`]): what the
+/// mixed planners add to their pushes (`PlanSettings::picks`). Told of
+/// actuation noise `noise`, each lane keeps as many deviations further off
+/// the walls as the robust sweeps do, where it can, and the rule's 1 mm
+/// where only that fits.
 pub fn pick_actions(
     scene: &Scene,
     config: &Config,
     analysis: &Analysis,
     noise: &crate::uncertainty::Uncertainty,
 ) -> Vec<Action> {
-    use crate::geometry::pick::{NoPick, Pick, in_the_lane, plan_pick, plan_pick_off_walls};
     let wall = Margins::default().wall + super::belief::MARGIN_SIGMAS * noise.actuation;
-    let pick = |i: usize| {
-        plan_pick_off_walls(scene, config, i, wall).or_else(|_| plan_pick(scene, config, i))
-    };
-    let mut picked = Vec::new();
+    let mut picked: Vec<Pick> = Vec::new();
     for &i in &analysis.blockers {
-        // A blocker with no lane in may get one once what stands in its
-        // straight lane is picked off: the first of those that can be.
-        let next = match pick(i) {
-            Err(NoPick::NoLane) => in_the_lane(scene, config, i)
-                .into_iter()
-                .find_map(|j| pick(j).ok()),
-            p => p.ok(),
-        };
-        if let Some(p) = next.filter(|p| picked.iter().all(|q: &Pick| q.object != p.object)) {
+        if let Some(p) = pick_towards(scene, config, i, wall)
+            .filter(|p| picked.iter().all(|q| q.object != p.object))
+        {
             picked.push(p);
         }
     }
     picked.into_iter().map(Action::from_pick).collect()
+}
+
+/// The pick that clears the way to obstacle `blocker`: its own, its lane
+/// kept `wall` off the walls where it can be and the rule's 1 mm where only
+/// that fits; where it has no lane in, the pick of the first cylinder in
+/// its straight lane that the tool can take, which may open one.
+pub fn pick_towards(scene: &Scene, config: &Config, blocker: usize, wall: f64) -> Option<Pick> {
+    let pick = |i: usize| {
+        plan_pick_off_walls(scene, config, i, wall).or_else(|_| plan_pick(scene, config, i))
+    };
+    match pick(blocker) {
+        Err(NoPick::NoLane) => in_the_lane(scene, config, blocker)
+            .into_iter()
+            .find_map(|j| pick(j).ok()),
+        p => p.ok(),
+    }
 }
 
 /// Two arm paths within a micrometre of each other, waypoint by waypoint.
