@@ -111,6 +111,27 @@ fn a_gripper_cannot_pick_a_cylinder_a_centimetre_off_the_wall_and_suction_can() 
     assert!(out.failure().is_none(), "{out:?}");
 }
 
+/// A cylinder resting against the S wall, in it by 0.3 mm as contacts
+/// leave one, is drawn out along the wall without touching it; carried 2 mm
+/// further towards the wall on its way out, it cuts in.
+#[test]
+fn a_cylinder_drawn_out_along_a_wall_does_not_touch_it_and_one_carried_into_it_does() {
+    let mut s = scene([0.5, 0.3], &[[0.3, 0.0297]]);
+    s.arm.tool = Tool::Suction;
+    let start = s.config();
+    let a = Action::from_pick(plan_pick(&s, &start, 0).expect("by its face"));
+    let g = a.grasp.expect("a pick closes its tool");
+    let held = start.obstacles[0] - a.waypoints[g.at];
+    let judged = |a: &Action| Outcome::from_run(&a.job(&s, &start), start.clone(), 0, Some(held));
+    let out = judged(&a);
+    assert!(!out.arm_hit_wall && out.failure().is_none(), "{out:?}");
+    let mut into = a.clone();
+    let sideways = into.waypoints[g.at] + DVec2::new(-0.05, -0.002);
+    into.waypoints.insert(g.at + 1, sideways);
+    let out = judged(&into);
+    assert!(out.arm_hit_wall, "{out:?}");
+}
+
 #[test]
 fn a_removed_obstacle_is_out_of_the_path_region_and_the_physics() {
     let s = scene([0.5, 0.3], &[[0.3, 0.3]]);

@@ -324,17 +324,27 @@ fn arm_hits_wall(job: &Job) -> bool {
 }
 
 /// Whether a held cylinder, `offset` from the tip from waypoint `from` on,
-/// cuts into a wall: exact at the waypoints, as the walls are convex and
-/// it moves in straight lines between them.
+/// is carried into a wall: deeper into one at some waypoint than it stood
+/// when taken. A cylinder resting against a wall stands in it by the
+/// physics' contact penetration, and drawn out along the wall it only
+/// slides there; carried towards the wall it cuts in. Exact at the
+/// waypoints, as the walls are convex and it moves in straight lines
+/// between them.
 fn held_hits_wall(job: &Job, from: usize, offset: DVec2) -> bool {
     let s = job.scene;
     let r = s.object_radius;
+    let depth = |c: DVec2| {
+        (r - c.y)
+            .max(c.y - (s.shelf.width - r))
+            .max(c.x - (s.shelf.depth - r))
+    };
+    let Some(&taken) = job.path.get(from) else {
+        return false;
+    };
+    let allowed = depth(taken + offset).max(0.0) + WALL_TOL;
     job.path.iter().skip(from).any(|&w| {
         let c = w + offset;
-        c.x >= 0.0
-            && (c.y < r - WALL_TOL
-                || c.y > s.shelf.width - r + WALL_TOL
-                || c.x > s.shelf.depth - r + WALL_TOL)
+        c.x >= 0.0 && depth(c) > allowed
     })
 }
 
