@@ -359,6 +359,47 @@ fn a_closed_loop_whose_replan_finds_nothing_goes_on_with_its_plan() {
     assert_eq!(e.replans, e.actions.len().min(first.actions.len() - 1));
 }
 
+/// Seen without noise after a pick of the one blocker, a cylinder beside
+/// Π(X) by `beside` (m): the loop ends there only if that clears the
+/// planner's clearance; otherwise it replans (here with [`Empty`], which
+/// leaves it nothing to go on with).
+fn replans_after_a_pick_leaving_a_cylinder_beside_the_region(beside: f64) -> usize {
+    let w = 0.04 + 0.03;
+    let mut s = common::scene([0.5, 0.3], &[[0.25, 0.3], [0.3, 0.3 + w + beside]]);
+    s.arm.tool = phpush::scene::Tool::Suction;
+    let pick = phpush::geometry::pick::plan_pick(&s, &s.config(), 0).expect("a free blocker");
+    let first = [phpush::planner::Action::from_pick(pick)];
+    let sim = RapierSim::default();
+    let params = phpush::execute::ExecuteParams::default();
+    let e = closed_loop(
+        &s,
+        &first,
+        &Empty,
+        &sim,
+        &PlanSettings::default(),
+        &sim,
+        &params,
+        &mut ChaCha8Rng::seed_from_u64(12),
+    )
+    .unwrap();
+    assert_eq!(e.actions.len(), 1, "{:?}", e.failure);
+    assert!(e.states[0].is_present(1) && !e.states[0].is_present(0));
+    e.replans
+}
+
+#[test]
+fn a_closed_loop_ends_only_where_it_sees_the_region_clear_by_the_clearance() {
+    let clearance = PlanSettings::default().clearance;
+    assert_eq!(
+        replans_after_a_pick_leaving_a_cylinder_beside_the_region(clearance / 2.0),
+        1
+    );
+    assert_eq!(
+        replans_after_a_pick_leaving_a_cylinder_beside_the_region(clearance * 2.0),
+        0
+    );
+}
+
 #[test]
 fn the_closed_loop_runs_as_trials() {
     let s = fig1();

@@ -3,7 +3,7 @@ use rand_chacha::ChaCha8Rng;
 use super::{ExecuteParams, Execution, Replanner, Run};
 use crate::error::Result;
 use crate::planner::{Action, PlanSettings, Planner};
-use crate::reach::is_goal;
+use crate::reach::is_goal_with;
 use crate::scene::{Config, Scene};
 use crate::sim::{Evaluator, Simulator};
 
@@ -11,7 +11,7 @@ use crate::sim::{Evaluator, Simulator};
 /// nominal poses), then an observation of the true world through fresh pose
 /// noise drawn from `observe`, a new plan from that observation with
 /// `planner` on `sim`, its first push, and so on, until the observation
-/// looks solved, neither the new plan nor the rest of the last one has a
+/// clears Π(X) by `settings.clearance`, neither the new plan nor the rest of the last one has a
 /// push left, a rule is broken or `settings.budget.max_depth` pushes are
 /// spent. The episode is judged on the true world.
 ///
@@ -54,7 +54,12 @@ pub(super) fn drive(
             break;
         }
         let seen = p.noise.sample_config(scene, &run.truth, observe);
-        if is_goal(scene, &seen) || run.pushes() >= settings.budget.max_depth {
+        // Seen through pose noise, a cylinder just out of Π(X) may be just
+        // in it: the loop ends where the view clears the region by the
+        // planner's own clearance, and otherwise lets it push on.
+        if is_goal_with(scene, &seen, settings.clearance)
+            || run.pushes() >= settings.budget.max_depth
+        {
             break;
         }
         let replan = planner
