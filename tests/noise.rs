@@ -364,8 +364,10 @@ fn a_closed_loop_whose_replan_finds_nothing_goes_on_with_its_plan() {
 /// planner's clearance; otherwise it replans (here with [`Empty`], which
 /// leaves it nothing to go on with).
 fn replans_after_a_pick_leaving_a_cylinder_beside_the_region(beside: f64) -> usize {
-    let w = 0.04 + 0.03;
-    let mut s = common::scene([0.5, 0.3], &[[0.25, 0.3], [0.3, 0.3 + w + beside]]);
+    let mut s = common::scene([0.5, 0.3], &[[0.25, 0.3]]);
+    // Π(X)'s half-width (docs/design.md).
+    let w = s.arm.radius + s.object_radius;
+    s.obstacles.push([0.3, 0.3 + w + beside]);
     s.arm.tool = phpush::scene::Tool::Suction;
     let pick = phpush::geometry::pick::plan_pick(&s, &s.config(), 0).expect("a free blocker");
     let first = [phpush::planner::Action::from_pick(pick)];

@@ -11,9 +11,10 @@ use crate::sim::{Evaluator, Simulator};
 /// nominal poses), then an observation of the true world through fresh pose
 /// noise drawn from `observe`, a new plan from that observation with
 /// `planner` on `sim`, its first push, and so on, until the observation
-/// clears Π(X) by `settings.clearance`, neither the new plan nor the rest of the last one has a
-/// push left, a rule is broken or `settings.budget.max_depth` pushes are
-/// spent. The episode is judged on the true world.
+/// clears Π(X) by `settings.clearance`, neither the new plan nor the rest of
+/// the last one has a push left, a rule is broken or
+/// `settings.budget.max_depth` pushes are spent. The episode is judged on
+/// the true world.
 ///
 /// Each new plan may move the target only what the rule has left of its
 /// shift since the start, as seen: the rule judges the whole episode's
