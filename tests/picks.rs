@@ -166,17 +166,23 @@ fn a_removed_obstacle_is_out_of_the_path_region_and_the_physics() {
     }
 }
 
+/// The settings of `--primitives push`: the mixed planners kept to pushes.
+fn pushes_only() -> PlanSettings {
+    PlanSettings {
+        picks: false,
+        ..PlanSettings::default()
+    }
+}
+
+/// The mixed planners mix by default (docs/design.md, "Planners").
 #[test]
 fn ooa_pick_picks_what_no_sweep_clears_and_phis_plus_mixes_picks_in_where_they_pay() {
     let s = unpushable(Tool::Suction);
     let sim = RapierSim::default();
-    let mixed = PlanSettings {
-        picks: true,
-        ..PlanSettings::default()
-    };
+    let mixed = PlanSettings::default();
     let pushes = planner_by_name("phis+")
         .unwrap()
-        .plan(&s, &sim, &PlanSettings::default())
+        .plan(&s, &sim, &pushes_only())
         .unwrap();
     let ooa = planner_by_name("ooa-pick")
         .unwrap()
@@ -199,7 +205,7 @@ fn ooa_pick_picks_what_no_sweep_clears_and_phis_plus_mixes_picks_in_where_they_p
         .unwrap();
     let without = planner_by_name("phis+")
         .unwrap()
-        .plan(&easy, &sim, &PlanSettings::default())
+        .plan(&easy, &sim, &pushes_only())
         .unwrap();
     assert_eq!(with.actions, without.actions);
 }
@@ -210,11 +216,7 @@ fn ooa_pick_picks_what_no_sweep_clears_and_phis_plus_mixes_picks_in_where_they_p
 #[test]
 fn a_pick_that_costs_more_than_a_sweep_meeting_the_rule_is_not_taken() {
     let sim = RapierSim::default();
-    let pushes = PlanSettings::default();
-    let mixed = PlanSettings {
-        picks: true,
-        ..PlanSettings::default()
-    };
+    let (pushes, mixed) = (pushes_only(), PlanSettings::default());
     let phis = planner_by_name("phis+").unwrap();
     // Held-out random-014 (`phpush gen --kind random --seed 777`): one sweep
     // meets the rule, and a plan that picks first opened the way to one of
@@ -245,10 +247,7 @@ fn a_pick_that_costs_more_than_a_sweep_meeting_the_rule_is_not_taken() {
 fn a_mixed_planner_whose_plans_all_fail_in_3d_picks_every_blocker_last() {
     let s = bundled("scenes/random/random-086.json", Tool::Suction);
     let (sim, eval) = (RapierSim::default(), Rapier3dSim::default());
-    let mixed = PlanSettings {
-        picks: true,
-        ..PlanSettings::default()
-    };
+    let mixed = PlanSettings::default();
     let phis = planner_by_name("phis+").unwrap();
     let check = |settings: &PlanSettings| {
         let first = phis.plan(&s, &sim, settings).unwrap();
@@ -257,7 +256,7 @@ fn a_mixed_planner_whose_plans_all_fail_in_3d_picks_every_blocker_last() {
             .unwrap()
     };
     // Without picks the same checks find nothing that passes.
-    let pushes = check(&PlanSettings::default());
+    let pushes = check(&pushes_only());
     assert_eq!(pushes.probability_3d, Some(0.0));
     let plan = check(&mixed);
     let every = OoaPick.plan(&s, &sim, &mixed).unwrap();
@@ -299,12 +298,9 @@ fn a_cylinder_in_a_blockers_lane_is_picked_to_open_it() {
         );
     }
     let sim = RapierSim::default();
-    let mixed = PlanSettings {
-        picks: true,
-        ..PlanSettings::default()
-    };
+    let mixed = PlanSettings::default();
     let phis = planner_by_name("phis+").unwrap();
-    let pushes = phis.plan(&s, &sim, &PlanSettings::default()).unwrap();
+    let pushes = phis.plan(&s, &sim, &pushes_only()).unwrap();
     let plan = phis.plan(&s, &sim, &mixed).unwrap();
     assert_ne!(pushes.status, Status::Solved);
     assert_eq!(plan.status, Status::Solved);
@@ -339,6 +335,44 @@ fn solve_unpushable(extra: &[&str]) -> std::process::Output {
     ];
     args.extend_from_slice(extra);
     phpush(&args)
+}
+
+/// `phis+` picks unless told `--primitives push`, and its line says which.
+#[cfg(feature = "cli")]
+#[test]
+fn the_cli_mixes_by_default_and_primitives_push_keeps_to_pushes() {
+    let solve = |extra: &[&str]| {
+        let mut args = vec![
+            "solve",
+            "scenes/random/random-029.json",
+            "--backend",
+            "cpu",
+            "--tool",
+            "suction",
+            "--verify",
+            "none",
+            "--json",
+        ];
+        args.extend_from_slice(extra);
+        let o = phpush(&args);
+        let d: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        (o.status.code(), d)
+    };
+    let (code, mixed) = solve(&[]);
+    assert_eq!(code, Some(0), "{mixed}");
+    let picked = |d: &serde_json::Value| {
+        d["actions"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|a| a["primitive"] == "pick")
+    };
+    assert!(picked(&mixed), "{mixed}");
+    assert_eq!(mixed["run"]["settings"]["primitives"], "push,pick");
+    let (code, pushes) = solve(&["--primitives", "push"]);
+    assert_eq!(code, Some(1), "{pushes}");
+    assert!(!picked(&pushes), "{pushes}");
+    assert!(pushes["run"]["settings"].get("primitives").is_none());
 }
 
 #[cfg(feature = "cli")]

@@ -53,11 +53,21 @@ fn fig1() -> Scene {
     load_scene("scenes/fig1/fig1.json".as_ref()).unwrap()
 }
 
-/// `first`, `planner`'s plan of `s`, through [`verified`] with the default
-/// settings on rapier2d and the 3D evaluator.
+/// The default settings kept to pushes: with picks, a check whose plans
+/// all fail tries picking every blocker last (tests/picks.rs), which these
+/// tests of the widening leave out.
+fn pushes_only() -> PlanSettings {
+    PlanSettings {
+        picks: false,
+        ..PlanSettings::default()
+    }
+}
+
+/// `first`, `planner`'s plan of `s`, through [`verified`] with
+/// [`pushes_only`] on rapier2d and the 3D evaluator.
 fn check(planner: &Picky, s: &Scene, first: Plan) -> Plan {
     let (sim, eval) = (RapierSim::default(), Rapier3dSim::default());
-    let settings = PlanSettings::default();
+    let settings = pushes_only();
     verified(
         planner,
         s,
@@ -74,7 +84,7 @@ fn check(planner: &Picky, s: &Scene, first: Plan) -> Plan {
 fn a_plan_that_fails_in_3d_is_planned_again_wider_and_the_better_kept() {
     let s = fig1();
     let sim = RapierSim::default();
-    let settings = PlanSettings::default();
+    let settings = pushes_only();
     let picky = new_picky(0.015);
     let first = picky.plan(&s, &sim, &settings).unwrap();
     let (first_time, first_nodes) = (first.planning_time, first.nodes_expanded);

@@ -157,8 +157,9 @@ pub struct PlanSettings {
     pub phim: PhimParams,
     /// Whether the improved and robust planners (`phia+`, `phis+`, `rphia`,
     /// `rphis`, `phim`) may pick obstacles off the shelf as well as push
-    /// them (`--primitives push,pick`), choosing by one cost
-    /// ([`Action::cost`]). The paper's planners only push.
+    /// them, choosing by one cost ([`Action::cost`]): on by default, as
+    /// docs/design.md has it (`--primitives push` turns it off). The
+    /// paper's planners only push.
     pub picks: bool,
 }
 
@@ -173,7 +174,7 @@ impl Default for PlanSettings {
             robust: RobustParams::default(),
             clearance: 0.01,
             phim: PhimParams::default(),
-            picks: false,
+            picks: true,
         }
     }
 }

@@ -126,11 +126,18 @@ pub struct RunOptions {
     #[cfg_attr(feature = "cli", arg(long, default_value_t = RunOptions::default().eval_dt))]
     pub eval_dt: f64,
     /// What the improved and robust planners (phia+, phis+, rphia, rphis,
-    /// phim) may do: push, or push,pick to pick obstacles off the shelf as
-    /// well, choosing by one cost (arm time plus two grasp times a pick).
+    /// phim) may do: push,pick, the default, picks obstacles off the shelf
+    /// as well as pushing them, choosing by one cost (arm time plus two
+    /// grasp times a pick); push keeps them to pushes.
     #[cfg_attr(
         feature = "cli",
-        arg(long, value_enum, value_delimiter = ',', default_value = "push")
+        arg(
+            long,
+            value_enum,
+            value_delimiter = ',',
+            default_values_t = RunOptions::default().primitives,
+            hide_default_value = true
+        )
     )]
     #[serde(deserialize_with = "primitive_list")]
     pub primitives: Vec<PrimitiveKind>,
@@ -354,7 +361,9 @@ impl Default for RunOptions {
             eval_dt: PhysicsParams::default().eval_dt,
             verify: Verify::default(),
             verify_attempts: VerifyParams::default().attempts,
-            primitives: vec![PrimitiveKind::Push],
+            primitives: std::iter::once(PrimitiveKind::Push)
+                .chain(plan.picks.then_some(PrimitiveKind::Pick))
+                .collect(),
             tool: None,
         }
     }
