@@ -125,7 +125,7 @@ fn a_plan_that_fails_in_3d_is_planned_again_wider_and_the_better_kept() {
 
 #[cfg(feature = "cli")]
 #[test]
-fn by_default_phis_plus_and_phia_plus_are_checked_and_the_rest_are_not() {
+fn by_default_the_plus_and_robust_searches_are_checked_and_the_rest_are_not() {
     let solve = |planner: &str, extra: &[&str]| -> serde_json::Value {
         let mut args = vec!["solve", "scenes/fig1/fig1.json", "--planner", planner];
         args.extend_from_slice(&["--backend", "cpu", "--json"]);
@@ -142,8 +142,9 @@ fn by_default_phis_plus_and_phia_plus_are_checked_and_the_rest_are_not() {
     for (planner, checked) in [
         ("phis+", true),
         ("phia+", true),
+        ("rphis", true),
         ("phis", false),
-        ("rphis", false),
+        ("phim", false),
     ] {
         let d = solve(planner, &[]);
         assert_eq!(d["run"]["settings"]["verify"], "auto", "{planner}");
@@ -179,7 +180,7 @@ fn by_default_phis_plus_and_phia_plus_are_checked_and_the_rest_are_not() {
 fn verify_3d_records_the_share_and_runs_in_the_fingerprint() {
     let noisy = ["--pose-noise", "0.005", "--actuation-noise", "0.005"];
     let run = |extra: &[&str]| common::solve_fig1_rphis(&[&noisy[..], extra].concat());
-    let plain = run(&[]);
+    let plain = run(&["--verify", "none"]);
     assert!(plain.get("plan_probability_3d").is_none());
     let checked = run(&["--verify", "3d"]);
     let share = checked["plan_probability_3d"].as_f64().unwrap();

@@ -84,12 +84,13 @@ pub const PLANNERS: &[PlannerSpec] = &[
         Build::Search(|s, p, _| Box::new(PhisSearch::new(s, p, PrimitiveSet::Plus))),
     )
     .check_in_3d(),
-    spec("rphia", false, Build::Planner(|| Box::new(Rphia))),
+    spec("rphia", false, Build::Planner(|| Box::new(Rphia))).check_in_3d(),
     spec(
         "rphis",
         false,
         Build::Search(|s, p, _| Box::new(PhisSearch::robust(s, p))),
-    ),
+    )
+    .check_in_3d(),
     spec(
         "phim",
         false,

@@ -27,11 +27,13 @@ use crate::uncertainty::{Stream, Uncertainty};
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 pub enum Verify {
     /// The planners the table marks ([`super::PlannerSpec::checked`]:
-    /// `phis+` and `phia+`, whose check is one nominal 3D execution) are
-    /// checked, the rest returned as planned: the paper's planners and the
-    /// baselines stay as published, and a robust planner's check on its
-    /// particles costs seconds a plan (BENCHMARKS.md, "Checked in 3D before
-    /// it is returned", measures both).
+    /// `phis+` and `phia+`, whose check is one nominal 3D execution, and
+    /// `rphis` and `rphia`, whose check on 16 particle worlds gives the
+    /// share their `plan_probability_3d` forecasts trials by) are checked,
+    /// the rest returned as planned: the paper's planners and the baselines
+    /// stay as published, and PHIM, whose rollouts already replay its best
+    /// plans, is checked when asked (BENCHMARKS.md, "Checked in 3D before it
+    /// is returned", measures them).
     #[default]
     Auto,
     /// Every plan returned as planned.

@@ -113,8 +113,8 @@ pub struct RunOptions {
     /// --confidence asks (or the nominal fails), the planner goes on to its
     /// next goal or plans again with twice the clearance, up to
     /// --verify-attempts plans, returning the best by that share
-    /// (`plan_probability_3d`). auto checks phis+ and phia+, 3d every
-    /// planner, none no planner.
+    /// (`plan_probability_3d`). auto checks phis+, phia+, rphis and rphia,
+    /// 3d every planner, none no planner.
     #[cfg_attr(feature = "cli", arg(long, value_enum, default_value = "auto"))]
     pub verify: Verify,
     /// Most plans a checked planner makes, the first included, before it
