@@ -86,6 +86,49 @@ fn a_tool_that_closes_beside_the_cylinder_takes_nothing() {
     }
 }
 
+/// Told of noise, a suction pick reaches past the face it sees, so one a
+/// little further than seen is still taken in every physics, where the
+/// pick planned on the face as seen closes on air; a gripper's fingers
+/// reach that far as they are, and its pick does not change.
+#[test]
+fn told_of_noise_a_suction_pick_reaches_past_the_face_it_sees() {
+    use phpush::geometry::pick::plan_pick_with;
+    let noise = phpush::uncertainty::Uncertainty::new(0.005, 0.005).unwrap();
+    let m = phpush::planner::pick_margins(&noise);
+    let exact = phpush::planner::pick_margins(&Default::default());
+    assert_eq!(exact, Default::default());
+    for tool in [Tool::Suction, Tool::Gripper] {
+        let mut s = scene([0.5, 0.3], &[[0.3, 0.3]]);
+        s.arm.tool = tool;
+        let seen = s.config();
+        let plain = plan_pick(&s, &seen, 0).unwrap();
+        let told = plan_pick_with(&s, &seen, 0, m).unwrap();
+        // The cylinder 1.2 cm further along the lane than seen: past the
+        // cup's 1.1 cm, within two deviations of 7.1 mm.
+        let mut truth = seen.clone();
+        truth.obstacles[0] += plain.heading * 0.012;
+        let taken = |p: &phpush::geometry::pick::Pick| {
+            let a = Action::from_pick(p.clone());
+            each_physics(&a.job(&s, &truth))
+                .into_iter()
+                .map(|(name, out)| (name, out.end.removed == vec![0]))
+                .collect::<Vec<_>>()
+        };
+        match tool {
+            Tool::Suction => {
+                let deeper = (told.waypoints[1] - plain.waypoints[1]).dot(plain.heading);
+                assert!(deeper > 0.003 && deeper <= 0.006 + 1e-9, "{deeper} m");
+                assert!(taken(&told).iter().all(|t| t.1), "{:?}", taken(&told));
+                assert!(taken(&plain).iter().all(|t| !t.1), "{:?}", taken(&plain));
+            }
+            Tool::Gripper => {
+                assert_eq!(told.waypoints, plain.waypoints);
+                assert!(taken(&plain).iter().all(|t| t.1), "{:?}", taken(&plain));
+            }
+        }
+    }
+}
+
 #[test]
 fn what_the_arm_meets_on_its_way_to_a_pick_is_pushed() {
     let (s, a) = free_pick();

@@ -7,7 +7,7 @@ use glam::DVec2;
 
 use super::walls::{WALL_CLEARANCE, outside_x, segment_distance, wall_segments};
 use crate::scene::{Config, Scene, Tool};
-use crate::sim::Grasp;
+use crate::sim::{Grasp, PRESSED};
 
 /// Room each finger needs beside the cylinder, beyond its own width (m).
 pub const FINGER_ROOM: f64 = 0.005;
@@ -32,6 +32,29 @@ const LANE_ANGLES: [f64; 13] = [
 /// How far past the open edge a carried cylinder's surface is before the
 /// arm turns for the place (m).
 const CARRY_CLEAR: f64 = 0.01;
+
+/// What a pick keeps in hand for a world it does not know exactly.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PickMargins {
+    /// How far the tool's footprint keeps off every wall (m).
+    pub wall: f64,
+    /// How much further from the arm the cylinder's face may be along the
+    /// lane than planned (m): the tool goes in deep enough that a face this
+    /// much further is still within its reach ([`Grasp::gap`]), pressing
+    /// into a face where it is as planned by at most [`PRESSED`], as a
+    /// compliant cup or pad may.
+    pub along: f64,
+}
+
+impl Default for PickMargins {
+    /// The rule's 1 mm off the walls, the cylinder where it is seen.
+    fn default() -> Self {
+        PickMargins {
+            wall: WALL_CLEARANCE,
+            along: 0.0,
+        }
+    }
+}
 
 /// One pick as planned.
 #[derive(Clone, Debug, PartialEq)]
@@ -133,18 +156,19 @@ fn toolings(scene: &Scene) -> Vec<Tooling> {
 /// The pick of obstacle `object` in `config` on the nearest lane to
 /// straight in that the tool fits, or why there is none.
 pub fn plan_pick(scene: &Scene, config: &Config, object: usize) -> Result<Pick, NoPick> {
-    plan_pick_off_walls(scene, config, object, WALL_CLEARANCE)
+    plan_pick_with(scene, config, object, PickMargins::default())
 }
 
-/// [`plan_pick`] with the tool's footprint kept `wall` off every wall (m):
-/// a planner told of actuation noise keeps its lanes as far off the walls
-/// as its sweeps.
-pub fn plan_pick_off_walls(
+/// [`plan_pick`] with margins `m`: a planner told of noise keeps its lanes
+/// as far off the walls as its sweeps, and reaches in for a face that may
+/// be further than it saw it.
+pub fn plan_pick_with(
     scene: &Scene,
     config: &Config,
     object: usize,
-    wall: f64,
+    m: PickMargins,
 ) -> Result<Pick, NoPick> {
+    let wall = m.wall;
     let r = scene.object_radius;
     if scene.arm.tool == Tool::Gripper && scene.arm.gripper_aperture < 2.0 * (r + FINGER_ROOM) {
         return Err(NoPick::TooWide);
@@ -159,7 +183,7 @@ pub fn plan_pick_off_walls(
         })
         .find_map(|(heading, t)| {
             lane_is_free(scene, config, object, heading, wall, t)
-                .then(|| pick_on(scene, c, object, heading, t))
+                .then(|| pick_on(scene, c, object, heading, t, m.along))
         })
         .ok_or_else(|| match scene.arm.tool {
             Tool::Gripper => {
@@ -284,10 +308,19 @@ fn on_x(p: DVec2, heading: DVec2, x: f64) -> DVec2 {
     p - heading * ((p.x - x) / heading.x)
 }
 
-/// The arm path of a pick of the cylinder at `c` along `heading`.
-fn pick_on(scene: &Scene, c: DVec2, object: usize, heading: DVec2, tool: &Tooling) -> Pick {
+/// The arm path of a pick of the cylinder at `c` along `heading`, its
+/// grasp deep enough for a face up to `along` further ([`PickMargins`]).
+fn pick_on(
+    scene: &Scene,
+    c: DVec2,
+    object: usize,
+    heading: DVec2,
+    tool: &Tooling,
+    along: f64,
+) -> Pick {
     let (arm, r) = (scene.arm.radius, scene.object_radius);
-    let grasp_tip = c - heading * (arm + r + tool.standoff);
+    let standoff = tool.standoff.min(tool.gap - along).max(-PRESSED);
+    let grasp_tip = c - heading * (arm + r + standoff);
     let entry = on_x(grasp_tip, heading, outside_x(scene));
     let offset = c - grasp_tip;
     // Out until the carried cylinder's surface is past the open edge.

@@ -62,6 +62,18 @@ pub(crate) const FALLBACK_WALL_SIGMAS: [f64; 2] = [1.0, 2.0];
 /// "PHIM on the dense tier", where 1.5 also did better than 3).
 pub(crate) const LANE_SIGMAS: f64 = 1.5;
 
+/// How many standard deviations of the cylinder against the arm (pose and
+/// actuation noise together) a pick told of noise reaches past the face it
+/// sees ([`super::pick_margins`]): a face further than the tool reaches is
+/// missed and the arm withdraws empty, one nearer is pushed ahead and
+/// taken. A suction cup closes on a face at most 1.1 cm off it: stopping
+/// 1 mm short as planned, at 5 mm of each noise (7.1 mm together) one pick
+/// in 13 finds the face past that; at two deviations the cup is planned
+/// 3.1 mm into the face (the arm pushes the cylinder that far) and one in
+/// 44 does (normal tails; BENCHMARKS.md, "Picks", has what it does to
+/// trials). A gripper's fingers reach 2.5 cm: its grasp stays as it is.
+pub(crate) const GRASP_SIGMAS: f64 = 2.0;
+
 impl Model {
     /// One exact particle: success is the nominal's.
     pub fn exact() -> Self {

@@ -31,8 +31,8 @@ pub use ooa_pick::OoaPick;
 pub use phim::{EdgeStats, EndState, PhimParams, PhimSearch, puct, reward};
 pub use phis::PhisSearch;
 pub use primitives::{
-    Candidate, PrimitiveSet, candidate_actions, pick_actions, pick_towards, robust_candidates,
-    root_candidates,
+    Candidate, PrimitiveSet, candidate_actions, pick_actions, pick_margins, pick_towards,
+    robust_candidates, root_candidates,
 };
 pub(crate) use rejection::note;
 pub use rejection::{Rejection, Rejections};

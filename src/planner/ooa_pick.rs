@@ -4,16 +4,16 @@
 //! pushing saves.
 
 use super::episode::Episode;
-use super::primitives::pick_towards;
+use super::primitives::{pick_margins, pick_towards};
 use super::{Action, Plan, PlanSettings, Planner, Status, judge};
 use crate::analysis::Analysis;
 use crate::error::Result;
-use crate::geometry::walls::WALL_CLEARANCE;
 use crate::sim::Simulator;
 
 /// Picks the blocker nearest the opening that the tool can take, or where
 /// it has no lane in, the first cylinder in its way ([`pick_towards`]);
-/// where it can take neither, the next nearest.
+/// where it can take neither, the next nearest. Told of noise, its picks
+/// keep the margins the mixed planners' do ([`pick_margins`]).
 #[derive(Clone, Copy, Debug, Default)]
 pub struct OoaPick;
 
@@ -29,6 +29,7 @@ impl Planner for OoaPick {
         settings: &PlanSettings,
     ) -> Result<Plan> {
         let mut ep = Episode::new(scene, settings, 0.0);
+        let margins = pick_margins(&settings.uncertainty);
         loop {
             if let Some(status) = ep.stop() {
                 return Ok(ep.finish(status));
@@ -39,7 +40,7 @@ impl Planner for OoaPick {
             order.sort_by(|&a, &b| depth(a).total_cmp(&depth(b)));
             let mut next = None;
             for i in order {
-                let Some(pick) = pick_towards(scene, &ep.state, i, WALL_CLEARANCE) else {
+                let Some(pick) = pick_towards(scene, &ep.state, i, margins) else {
                     continue;
                 };
                 let taken = pick.object;

@@ -1,8 +1,10 @@
 use crate::analysis::Analysis;
-use crate::geometry::pick::{NoPick, Pick, in_the_lane, plan_pick, plan_pick_off_walls};
+use crate::geometry::pick::{NoPick, Pick, PickMargins, in_the_lane, plan_pick_with};
+use crate::geometry::walls::WALL_CLEARANCE;
 use crate::planner::action::{Action, Primitive};
 use crate::push::{Direction, Margins, SweepAt, cluster_push, paper_reach};
 use crate::scene::{Config, Scene};
+use crate::uncertainty::Uncertainty;
 
 /// Which pushes a planner may choose among.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -137,20 +139,18 @@ fn plus_primitives(
 
 /// A pick of each obstacle to clear that the tool can take, or where one
 /// has no lane in, of what stands in its way ([`pick_towards`]): what the
-/// mixed planners add to their pushes (`PlanSettings::picks`). Told of
-/// actuation noise `noise`, each lane keeps as many deviations further off
-/// the walls as the robust sweeps do, where it can, and the rule's 1 mm
-/// where only that fits.
+/// mixed planners add to their pushes (`PlanSettings::picks`), with the
+/// margins [`pick_margins`] gives for `noise`.
 pub fn pick_actions(
     scene: &Scene,
     config: &Config,
     analysis: &Analysis,
-    noise: &crate::uncertainty::Uncertainty,
+    noise: &Uncertainty,
 ) -> Vec<Action> {
-    let wall = Margins::default().wall + super::belief::MARGIN_SIGMAS * noise.actuation;
+    let m = pick_margins(noise);
     let mut picked: Vec<Pick> = Vec::new();
     for &i in &analysis.blockers {
-        if let Some(p) = pick_towards(scene, config, i, wall)
+        if let Some(p) = pick_towards(scene, config, i, m)
             .filter(|p| picked.iter().all(|q| q.object != p.object))
         {
             picked.push(p);
@@ -159,13 +159,36 @@ pub fn pick_actions(
     picked.into_iter().map(Action::from_pick).collect()
 }
 
-/// The pick that clears the way to obstacle `blocker`: its own, its lane
-/// kept `wall` off the walls where it can be and the rule's 1 mm where only
-/// that fits; where it has no lane in, the pick of the first cylinder in
-/// its straight lane that the tool can take, which may open one.
-pub fn pick_towards(scene: &Scene, config: &Config, blocker: usize, wall: f64) -> Option<Pick> {
+/// The margins of a pick told of `noise` (none for the exact world): its
+/// lane as many actuation deviations further off the walls as the robust
+/// sweeps keep ([`super::belief::MARGIN_SIGMAS`]), and its grasp deep
+/// enough for a face [`super::belief::GRASP_SIGMAS`] deviations of the
+/// cylinder against the arm (pose and actuation noise together) further
+/// along the lane than seen.
+pub fn pick_margins(noise: &Uncertainty) -> PickMargins {
+    PickMargins {
+        wall: Margins::default().wall + super::belief::MARGIN_SIGMAS * noise.actuation,
+        along: super::belief::GRASP_SIGMAS * noise.pose.hypot(noise.actuation),
+    }
+}
+
+/// The pick that clears the way to obstacle `blocker`: its own with the
+/// margins `m`, or with the rule's 1 mm off the walls where only that
+/// fits; where it has no lane in, the pick of the first cylinder in its
+/// straight lane that the tool can take, which may open one.
+pub fn pick_towards(
+    scene: &Scene,
+    config: &Config,
+    blocker: usize,
+    m: PickMargins,
+) -> Option<Pick> {
+    let near_walls = PickMargins {
+        wall: WALL_CLEARANCE,
+        ..m
+    };
     let pick = |i: usize| {
-        plan_pick_off_walls(scene, config, i, wall).or_else(|_| plan_pick(scene, config, i))
+        plan_pick_with(scene, config, i, m)
+            .or_else(|_| plan_pick_with(scene, config, i, near_walls))
     };
     match pick(blocker) {
         Err(NoPick::NoLane) => in_the_lane(scene, config, blocker)
