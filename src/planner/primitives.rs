@@ -161,8 +161,8 @@ pub fn pick_actions(
 
 /// The margins of a pick told of `noise` (none for the exact world): its
 /// lane as many actuation deviations further off the walls as the robust
-/// sweeps keep ([`super::belief::MARGIN_SIGMAS`]), and its grasp deep
-/// enough for a face [`super::belief::GRASP_SIGMAS`] deviations of the
+/// sweeps keep (`MARGIN_SIGMAS` in planner/belief.rs), and its grasp deep
+/// enough for a face `GRASP_SIGMAS` deviations of the
 /// cylinder against the arm (pose and actuation noise together) further
 /// along the lane than seen.
 pub fn pick_margins(noise: &Uncertainty) -> PickMargins {
